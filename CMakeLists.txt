@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.16)
+project(hyperfit VERSION 0.1.0 LANGUAGES C CXX)
+
+# Release by default: the fit kernel and the benchmarks are meaningless in Debug.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(HYPERFIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HYPERFIT_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HYPERFIT_BUILD_BENCH "Build the Google Benchmark binary" ON)
+option(HYPERFIT_BUILD_RENDER "Build the OSMesa renderer and the hyperfit app" ON)
+option(HYPERFIT_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+
+find_package(mujoco REQUIRED)
+# Debian's mujoco 2.2.2 config names /usr/include/libqhull_r/ as an include directory even
+# when libqhull-dev is not installed: drop include directories that do not exist.
+get_target_property(_mj_inc mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIES)
+if(_mj_inc)
+  set(_mj_inc_ok "")
+  foreach(_d IN LISTS _mj_inc)
+    if(EXISTS "${_d}")
+      list(APPEND _mj_inc_ok "${_d}")
+    endif()
+  endforeach()
+  set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mj_inc_ok}")
+endif()
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+
+add_library(hyperfit_warnings INTERFACE)
+target_compile_options(hyperfit_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(HYPERFIT_SANITIZE)
+  target_compile_options(hyperfit_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(hyperfit_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+add_subdirectory(src)
+
+if(HYPERFIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HYPERFIT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

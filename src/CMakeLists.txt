@@ -1,0 +1,47 @@
+# hyperfit core: kinematics, curves and the control scheme. No OpenGL here.
+add_library(hyperfit
+  model/chain.cc
+  model/mujoco_util.cc
+  model/snake_generator.cc
+)
+file(GLOB HYPERFIT_CURVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/curve/*.cc)
+file(GLOB HYPERFIT_SCHEME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scheme/*.cc)
+target_sources(hyperfit PRIVATE ${HYPERFIT_CURVE_SOURCES} ${HYPERFIT_SCHEME_SOURCES})
+add_library(hyperfit::hyperfit ALIAS hyperfit)
+target_include_directories(hyperfit PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<INSTALL_INTERFACE:include/hyperfit>)
+target_link_libraries(hyperfit PUBLIC mujoco::mujoco Eigen3::Eigen Threads::Threads
+                                PRIVATE $<BUILD_INTERFACE:hyperfit_warnings>)
+
+# the model generator
+add_executable(hyperfit_gen app/gen_main.cc)
+target_link_libraries(hyperfit_gen PRIVATE hyperfit hyperfit_warnings)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt AND HYPERFIT_BUILD_RENDER)
+  add_subdirectory(render)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/io/CMakeLists.txt)
+  add_subdirectory(io)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt)
+  add_subdirectory(sim)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt)
+  add_subdirectory(app)
+endif()
+
+# install: the core library, its headers and a CMake package (find_package(hyperfit))
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS hyperfit EXPORT hyperfitTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY model curve scheme DESTINATION include/hyperfit FILES_MATCHING PATTERN "*.h")
+install(EXPORT hyperfitTargets NAMESPACE hyperfit:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hyperfit)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/hyperfitConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/hyperfitConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hyperfit)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/hyperfitConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/hyperfitConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/hyperfitConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/hyperfit)

@@ -1,0 +1,172 @@
+#include "model/chain.h"
+
+#include <stdexcept>
+
+namespace hf {
+namespace {
+
+std::string BodyName(const mjModel* m, int b) {
+  const char* n = mj_id2name(m, mjOBJ_BODY, b);
+  return n && *n ? std::string("body '") + n + "'" : "body #" + std::to_string(b);
+}
+
+std::string JointName(const mjModel* m, int j) {
+  const char* n = mj_id2name(m, mjOBJ_JOINT, j);
+  return n && *n ? n : "#" + std::to_string(j);
+}
+
+Pose BodyPose(const mjModel* m, int b) { return Pose::FromPosQuat(m->body_pos + 3 * b, m->body_quat + 4 * b); }
+
+const char* JointTypeName(int type) {
+  switch (type) {
+    case mjJNT_FREE: return "free";
+    case mjJNT_BALL: return "ball";
+    case mjJNT_SLIDE: return "slide";
+    default: return "hinge";
+  }
+}
+
+}  // namespace
+
+Chain Chain::FromModel(const mjModel* m, const std::string& source) {
+  auto fail = [&](const std::string& what) { throw std::runtime_error(source + ": " + what); };
+  if (m->njnt < 1) fail("model has no joints; hyperfit needs a serial chain of hinge joints");
+
+  // the jointed bodies, in tree order; each must hold exactly one hinge
+  std::vector<int> bodies;
+  for (int b = 1; b < m->nbody; ++b) {
+    if (m->body_jntnum[b] == 0) continue;
+    if (m->body_jntnum[b] > 1)
+      fail(BodyName(m, b) + " has " + std::to_string(m->body_jntnum[b]) +
+           " joints; a serial chain needs one hinge per body");
+    const int j = m->body_jntadr[b];
+    if (m->jnt_type[j] != mjJNT_HINGE)
+      fail(std::string("joint '") + JointName(m, j) + "' is a " + JointTypeName(m->jnt_type[j]) +
+           " joint; only hinge joints are supported");
+    bodies.push_back(b);
+  }
+
+  // nearest jointed ancestor of each jointed body must be the previous one (no branches)
+  auto jointed_ancestor = [&](int b, Pose* X_AB) {
+    Pose X = BodyPose(m, b);
+    int a = m->body_parentid[b];
+    while (a != 0 && m->body_jntnum[a] == 0) {
+      X = BodyPose(m, a) * X;
+      a = m->body_parentid[a];
+    }
+    *X_AB = X;
+    return a;  // 0: the world
+  };
+
+  Chain c;
+  const int n = static_cast<int>(bodies.size());
+  std::vector<Pose> parent_to_body(n);
+  for (int i = 0; i < n; ++i) {
+    const int expected = i == 0 ? 0 : bodies[i - 1];
+    const int a = jointed_ancestor(bodies[i], &parent_to_body[i]);
+    if (a != expected) {
+      fail(i == 0 ? BodyName(m, bodies[i]) + " is under jointed " + BodyName(m, a) +
+                        " out of chain order"
+                  : "the chain branches: " + BodyName(m, bodies[i]) + " hangs from " +
+                        (a == 0 ? std::string("the world") : BodyName(m, a)) + ", not from " +
+                        BodyName(m, bodies[i - 1]));
+    }
+  }
+
+  // the tip site: on the last jointed body or a jointless body fixed to it
+  const int tip = mj_name2id(m, mjOBJ_SITE, "tip");
+  if (tip < 0) fail("no site named 'tip' (the chain's distal end)");
+  Pose X_tip = Pose::FromPosQuat(m->site_pos + 3 * tip, m->site_quat + 4 * tip);
+  {
+    int b = m->site_bodyid[tip];
+    while (b != 0 && b != bodies.back() && m->body_jntnum[b] == 0) {
+      X_tip = BodyPose(m, b) * X_tip;
+      b = m->body_parentid[b];
+    }
+    if (b != bodies.back()) fail("site 'tip' is not on the last link (" + BodyName(m, bodies.back()) + ")");
+  }
+
+  for (int i = 0; i < n; ++i) {
+    const int j = m->body_jntadr[bodies[i]];
+    if (!m->jnt_limited[j]) fail(std::string("joint '") + JointName(m, j) + "' has no limits (set limited=\"true\" and a range)");
+    const double lo = m->jnt_range[2 * j], hi = m->jnt_range[2 * j + 1];
+    if (!(lo < hi)) fail(std::string("joint '") + JointName(m, j) + "' has an empty range");
+    Eigen::Vector3d u(m->jnt_axis[3 * j], m->jnt_axis[3 * j + 1], m->jnt_axis[3 * j + 2]);
+    c.axis_.push_back(u.normalized());
+    c.anchor_.emplace_back(m->jnt_pos[3 * j], m->jnt_pos[3 * j + 1], m->jnt_pos[3 * j + 2]);
+    c.lower_.push_back(lo);
+    c.upper_.push_back(hi);
+    c.qpos_adr_.push_back(m->jnt_qposadr[j]);
+    c.dof_adr_.push_back(m->jnt_dofadr[j]);
+    c.body_.push_back(bodies[i]);
+    c.name_.push_back(JointName(m, j));
+  }
+  // E_{-1} = root body * Trans(a_0);  L_i = Trans(-a_i) * (body i -> body i+1) * Trans(a_{i+1})
+  c.model_base_ = parent_to_body[0];
+  c.root_offset_ = Pose::Translation(c.anchor_[0]);
+  for (int i = 0; i < n; ++i) {
+    const Pose next = i + 1 < n ? parent_to_body[i + 1] * Pose::Translation(c.anchor_[i + 1]) : X_tip;
+    c.link_.push_back(Pose::Translation(-c.anchor_[i]) * next);
+  }
+  c.root_body_ = bodies[0];
+  c.tip_site_ = tip;
+  return c;
+}
+
+Chain Chain::Sub(int first, int count) const {
+  if (first < 0 || count < 1 || first + count > joints())
+    throw std::out_of_range("Chain::Sub: joints [" + std::to_string(first) + ", " +
+                            std::to_string(first + count) + ") outside the chain");
+  Chain s;
+  auto slice = [&](const auto& v) { return std::decay_t<decltype(v)>(v.begin() + first, v.begin() + first + count); };
+  s.axis_ = slice(axis_);
+  s.anchor_ = slice(anchor_);
+  s.link_ = slice(link_);
+  s.lower_ = slice(lower_);
+  s.upper_ = slice(upper_);
+  s.qpos_adr_ = slice(qpos_adr_);
+  s.dof_adr_ = slice(dof_adr_);
+  s.body_ = slice(body_);
+  s.name_ = slice(name_);
+  return s;  // base: identity root offset, i.e. the module's own frame E_{first-1}
+}
+
+double Chain::length() const {
+  double l = 0.0;
+  for (int i = 0; i < joints(); ++i) l += link_length(i);
+  return l;
+}
+
+void ForwardKinematics(const Chain& chain, const Pose& X_RB, const double* q, ChainData* data) {
+  std::vector<Pose>& f = data->frames;
+  f[0] = X_RB * chain.root_offset();
+  for (int i = 0; i < chain.joints(); ++i) {
+    const Pose& L = chain.link(i);
+    const Eigen::Matrix3d R = f[i].R * AxisRotation(chain.axis(i), q[i]);
+    f[i + 1].R.noalias() = R * L.R;
+    f[i + 1].p = f[i].p + R * L.p;
+  }
+}
+
+void PointJacobian(const Chain& chain, const ChainData& data, int c, Eigen::Ref<Eigen::MatrixXd> J) {
+  const std::vector<Pose>& f = data.frames;
+  const Eigen::Vector3d& p = f[c + 1].p;
+  J.setZero();
+  for (int j = 0; j <= c; ++j) {
+    const Eigen::Vector3d w = f[j].R * chain.axis(j);
+    J.col(j) = w.cross(p - f[j].p);
+  }
+}
+
+void FrameJacobian(const Chain& chain, const ChainData& data, int c, Eigen::Ref<Eigen::MatrixXd> J) {
+  const std::vector<Pose>& f = data.frames;
+  const Eigen::Vector3d& p = f[c + 1].p;
+  J.setZero();
+  for (int j = 0; j <= c; ++j) {
+    const Eigen::Vector3d w = f[j].R * chain.axis(j);
+    J.block<3, 1>(0, j) = w.cross(p - f[j].p);
+    J.block<3, 1>(3, j) = w;
+  }
+}
+
+}  // namespace hf
