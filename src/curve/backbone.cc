@@ -1,0 +1,244 @@
+#include "curve/backbone.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace hf {
+namespace {
+
+std::string Vec(const Eigen::Vector3d& v) {
+  std::ostringstream o;
+  o << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return o.str();
+}
+
+// samples a parametric curve densely, then picks points at uniform arc-length spacing,
+// re-evaluating the curve at the interpolated parameter so that every point is on it
+template <typename F>
+std::vector<Eigen::Vector3d> UniformArc(F&& f, double spacing, int dense) {
+  std::vector<double> t(dense + 1), s(dense + 1);
+  Eigen::Vector3d prev = f(0.0);
+  s[0] = 0.0;
+  for (int i = 0; i <= dense; ++i) {
+    t[i] = static_cast<double>(i) / dense;
+    if (i > 0) {
+      const Eigen::Vector3d p = f(t[i]);
+      s[i] = s[i - 1] + (p - prev).norm();
+      prev = p;
+    }
+  }
+  const double total = s.back();
+  if (!(total > 0)) throw std::invalid_argument("curve has zero length");
+  const int n = std::max(1, static_cast<int>(std::ceil(total / spacing - 1e-9)));
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(n + 1);
+  int j = 0;
+  for (int i = 0; i <= n; ++i) {
+    const double target = total * i / n;
+    while (j + 1 < dense && s[j + 1] < target) ++j;
+    const double ds = s[j + 1] - s[j];
+    const double a = ds > 0 ? std::clamp((target - s[j]) / ds, 0.0, 1.0) : 0.0;
+    out.push_back(f(t[j] + a * (t[j + 1] - t[j])));
+  }
+  return out;
+}
+
+}  // namespace
+
+Backbone Backbone::FromPoints(std::vector<Eigen::Vector3d> points, double max_turn_rad) {
+  if (points.size() < 2) throw std::invalid_argument("curve needs at least two points, got " + std::to_string(points.size()));
+  for (size_t i = 0; i < points.size(); ++i)
+    if (!points[i].allFinite()) throw std::invalid_argument("curve point " + std::to_string(i) + " is not finite");
+  for (size_t i = 0; i + 1 < points.size(); ++i)
+    if ((points[i + 1] - points[i]).norm() <= 1e-12)
+      throw std::invalid_argument("curve points " + std::to_string(i) + " and " + std::to_string(i + 1) +
+                                  " repeat " + Vec(points[i]));
+  for (size_t i = 1; i + 1 < points.size(); ++i) {
+    const Eigen::Vector3d a = (points[i] - points[i - 1]).normalized(), b = (points[i + 1] - points[i]).normalized();
+    const double turn = std::acos(std::clamp(a.dot(b), -1.0, 1.0));
+    if (turn > max_turn_rad)
+      throw std::invalid_argument("curve has a cusp at point " + std::to_string(i) + " " + Vec(points[i]) +
+                                  " (turns by " + std::to_string(turn * 180 / M_PI) + " deg)");
+  }
+  Backbone b;
+  b.points_ = std::move(points);
+  b.Finish();
+  return b;
+}
+
+void Backbone::Finish() {
+  const int n = size();
+  arc_.assign(n, 0.0);
+  for (int i = 1; i < n; ++i) arc_[i] = arc_[i - 1] + (points_[i] - points_[i - 1]).norm();
+  tangent_.assign(n, Eigen::Vector3d::UnitX());
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d t;
+    if (n == 2) {
+      t = points_[1] - points_[0];
+    } else if (i == 0) {  // second-order one-sided differences at the ends
+      const double h1 = arc_[1] - arc_[0], h2 = arc_[2] - arc_[0];
+      t = -(h1 + h2) / (h1 * h2) * points_[0] + h2 / (h1 * (h2 - h1)) * points_[1] - h1 / (h2 * (h2 - h1)) * points_[2];
+    } else if (i == n - 1) {
+      const double h1 = arc_[n - 1] - arc_[n - 2], h2 = arc_[n - 1] - arc_[n - 3];
+      t = (h1 + h2) / (h1 * h2) * points_[n - 1] - h2 / (h1 * (h2 - h1)) * points_[n - 2] + h1 / (h2 * (h2 - h1)) * points_[n - 3];
+    } else {  // central difference, second order on non-uniform spacing
+      const double hm = arc_[i] - arc_[i - 1], hp = arc_[i + 1] - arc_[i];
+      t = (hm / (hp * (hm + hp))) * points_[i + 1] + ((hp - hm) / (hm * hp)) * points_[i] - (hp / (hm * (hm + hp))) * points_[i - 1];
+    }
+    const double norm = t.norm();
+    tangent_[i] = norm > 0 ? Eigen::Vector3d(t / norm) : (points_[std::min(i + 1, n - 1)] - points_[std::max(i - 1, 0)]).normalized();
+  }
+}
+
+NearestPoint Backbone::Nearest(const Eigen::Vector3d& p, int first, int last) const {
+  if (last < 0 || last >= size()) last = size() - 1;
+  first = std::clamp(first, 0, last);
+  NearestPoint best;
+  best.distance = (p - points_[first]).norm();
+  best.segment = std::min(first, size() - 2);
+  best.arc = arc_[first];
+  best.point = points_[first];
+  double best2 = best.distance * best.distance;
+  for (int i = first; i < last; ++i) {
+    const Eigen::Vector3d d = points_[i + 1] - points_[i];
+    const double len2 = d.squaredNorm();
+    const double a = std::clamp((p - points_[i]).dot(d) / len2, 0.0, 1.0);
+    const Eigen::Vector3d q = points_[i] + a * d;
+    const double dist2 = (p - q).squaredNorm();
+    if (dist2 < best2) {
+      best2 = dist2;
+      best.segment = i;
+      best.arc = arc_[i] + a * (arc_[i + 1] - arc_[i]);
+      best.point = q;
+    }
+  }
+  best.distance = std::sqrt(best2);
+  return best;
+}
+
+int Backbone::IndexAtArc(double s) const {
+  auto it = std::upper_bound(arc_.begin(), arc_.end(), s);
+  return std::max(0, static_cast<int>(it - arc_.begin()) - 1);
+}
+
+Eigen::Vector3d Backbone::PointAt(double s) const {
+  s = std::clamp(s, 0.0, length());
+  const int i = std::min(IndexAtArc(s), size() - 2);
+  const double a = (s - arc_[i]) / (arc_[i + 1] - arc_[i]);
+  return points_[i] + a * (points_[i + 1] - points_[i]);
+}
+
+Eigen::Vector3d Backbone::TangentAt(double s) const {
+  s = std::clamp(s, 0.0, length());
+  const int i = std::min(IndexAtArc(s), size() - 2);
+  const double a = (s - arc_[i]) / (arc_[i + 1] - arc_[i]);
+  return ((1 - a) * tangent_[i] + a * tangent_[i + 1]).normalized();
+}
+
+Backbone Backbone::Resampled(double spacing) const {
+  if (!(spacing > 0) || !std::isfinite(spacing)) throw std::invalid_argument("spacing must be > 0");
+  const int n = std::max(1, static_cast<int>(std::ceil(length() / spacing - 1e-9)));
+  std::vector<Eigen::Vector3d> pts;
+  pts.reserve(n + 1);
+  for (int i = 0; i <= n; ++i) pts.push_back(PointAt(length() * i / n));
+  return FromPoints(std::move(pts), M_PI);
+}
+
+Backbone Backbone::Transformed(const Pose& X) const {
+  Backbone b;
+  b.points_.reserve(points_.size());
+  for (const auto& p : points_) b.points_.push_back(X * p);
+  b.arc_ = arc_;
+  b.tangent_.reserve(tangent_.size());
+  for (const auto& t : tangent_) b.tangent_.push_back(X.R * t);
+  return b;
+}
+
+Backbone Backbone::Slice(int first, int last) const {
+  Backbone b;
+  b.points_.assign(points_.begin() + first, points_.begin() + last + 1);
+  b.tangent_.assign(tangent_.begin() + first, tangent_.begin() + last + 1);
+  b.arc_.assign(arc_.begin() + first, arc_.begin() + last + 1);
+  for (double& s : b.arc_) s -= arc_[first];
+  return b;
+}
+
+Eigen::Vector3d BezierPoint(const std::vector<Eigen::Vector3d>& control, double t) {
+  // de Casteljau on a small stack copy for the common degrees
+  const int n = static_cast<int>(control.size());
+  std::array<Eigen::Vector3d, 16> buf;
+  std::vector<Eigen::Vector3d> heap;
+  Eigen::Vector3d* b = buf.data();
+  if (n > 16) {
+    heap = control;
+    b = heap.data();
+  } else {
+    for (int i = 0; i < n; ++i) buf[i] = control[i];
+  }
+  for (int r = 1; r < n; ++r)
+    for (int i = 0; i < n - r; ++i) b[i] = (1.0 - t) * b[i] + t * b[i + 1];
+  return b[0];
+}
+
+Backbone BezierBackbone(const std::vector<Eigen::Vector3d>& control, double spacing) {
+  if (control.size() < 2) throw std::invalid_argument("a Bezier curve needs at least 2 control points");
+  for (size_t i = 0; i < control.size(); ++i)
+    if (!control[i].allFinite()) throw std::invalid_argument("control point " + std::to_string(i) + " is not finite");
+  if (!(spacing > 0) || !std::isfinite(spacing)) throw std::invalid_argument("spacing must be > 0");
+  return Backbone::FromPoints(UniformArc([&](double t) { return BezierPoint(control, t); }, spacing, 20000));
+}
+
+Backbone HelixBackbone(double radius, double pitch, double turns, const Eigen::Vector3d& center, double spacing) {
+  if (!(radius > 0) || !std::isfinite(radius)) throw std::invalid_argument("helix radius must be > 0");
+  if (!std::isfinite(pitch)) throw std::invalid_argument("helix pitch must be finite");
+  if (!(turns > 0) || !std::isfinite(turns)) throw std::invalid_argument("helix turns must be > 0");
+  if (!(spacing > 0) || !std::isfinite(spacing)) throw std::invalid_argument("spacing must be > 0");
+  auto f = [&](double t) {
+    const double a = 2 * M_PI * turns * t;
+    return Eigen::Vector3d(center.x() + radius * std::cos(a), center.y() + radius * std::sin(a), center.z() + pitch * turns * t);
+  };
+  return Backbone::FromPoints(UniformArc(f, spacing, 20000));
+}
+
+std::vector<Eigen::Vector3d> ReadPointsCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open curve file");
+  std::vector<Eigen::Vector3d> pts;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ss(line);
+    std::string tok[4];
+    int count = 0;
+    while (count < 4 && ss >> tok[count]) ++count;
+    if (count != 3) {
+      if (pts.empty() && lineno == 1 && std::isalpha(static_cast<unsigned char>(tok[0][0]))) continue;  // header
+      throw std::runtime_error(path + ":" + std::to_string(lineno) + ": expected 3 values x,y,z, got " + std::to_string(count));
+    }
+    Eigen::Vector3d p;
+    for (int k = 0; k < 3; ++k) {
+      char* end = nullptr;
+      p[k] = std::strtod(tok[k].c_str(), &end);
+      if (end == tok[k].c_str() || *end != '\0') {
+        if (pts.empty() && lineno == 1) { p.setConstant(NAN); break; }
+        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": '" + tok[k] + "' is not a number");
+      }
+      if (!std::isfinite(p[k])) throw std::runtime_error(path + ":" + std::to_string(lineno) + ": value '" + tok[k] + "' is not finite");
+    }
+    if (p.hasNaN()) continue;  // header line
+    pts.push_back(p);
+  }
+  if (pts.size() < 2) throw std::runtime_error(path + ": needs at least two points, found " + std::to_string(pts.size()));
+  return pts;
+}
+
+}  // namespace hf

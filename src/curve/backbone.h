@@ -1,0 +1,78 @@
+// The desired backbone curve as a dense point set (the paper's p_d), and curve generators.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "model/pose.h"
+
+namespace hf {
+
+/// Nearest point of a polyline to a query point.
+struct NearestPoint {
+  double distance = 0.0;  // Euclidean distance to the polyline
+  int segment = 0;        // index i of the segment [point(i), point(i+1)]
+  double arc = 0.0;       // arc length of the nearest point from the polyline start
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+};
+
+/// A point set with cumulative arc length and unit tangents (central differences).
+/// Invariants (checked by FromPoints): at least two points, all finite, consecutive points
+/// distinct, no cusp (consecutive chords turning by more than `max_turn`).
+class Backbone {
+ public:
+  Backbone() = default;
+  /// Validates and wraps `points`. Throws std::invalid_argument naming the first bad point.
+  static Backbone FromPoints(std::vector<Eigen::Vector3d> points, double max_turn_rad = 2.0);
+
+  int size() const { return static_cast<int>(points_.size()); }
+  const Eigen::Vector3d& point(int i) const { return points_[i]; }
+  const std::vector<Eigen::Vector3d>& points() const { return points_; }
+  /// Cumulative arc length of point i (arc(0) = 0).
+  double arc(int i) const { return arc_[i]; }
+  double length() const { return arc_.back(); }
+  /// Unit tangent at point i.
+  const Eigen::Vector3d& tangent(int i) const { return tangent_[i]; }
+
+  /// Nearest point on the polyline restricted to points [first, last] (last inclusive;
+  /// -1 = the end).
+  NearestPoint Nearest(const Eigen::Vector3d& p, int first = 0, int last = -1) const;
+  /// Point and tangent at arc length s (clamped to [0, length]), linearly interpolated.
+  Eigen::Vector3d PointAt(double s) const;
+  Eigen::Vector3d TangentAt(double s) const;
+  /// Index of the last point with arc(i) <= s.
+  int IndexAtArc(double s) const;
+
+  /// The same polyline resampled at uniform arc-length spacing (end points kept).
+  Backbone Resampled(double spacing) const;
+  /// Every point mapped through X (e.g. world to a module's base frame).
+  Backbone Transformed(const Pose& X) const;
+  /// Points [first, last] as a Backbone of their own.
+  Backbone Slice(int first, int last) const;
+
+ private:
+  void Finish();  // computes arc length and tangents
+  std::vector<Eigen::Vector3d> points_, tangent_;
+  std::vector<double> arc_;
+};
+
+/// Bézier curve of any degree (Eq. 9 of the paper, generalised), sampled at uniform arc-length
+/// spacing with every sample exactly on the curve. Throws std::invalid_argument on < 2 control
+/// points, non-finite values or spacing <= 0.
+Backbone BezierBackbone(const std::vector<Eigen::Vector3d>& control, double spacing);
+
+/// The Bézier point at parameter t in [0, 1] (de Casteljau).
+Eigen::Vector3d BezierPoint(const std::vector<Eigen::Vector3d>& control, double t);
+
+/// A helix about the +z axis through `center`: radius, rise per turn, number of turns,
+/// starting at angle 0, sampled at uniform arc-length spacing.
+Backbone HelixBackbone(double radius, double pitch, double turns, const Eigen::Vector3d& center,
+                       double spacing);
+
+/// Points of a CSV file (columns x,y,z; an optional header line; '#' comments). Throws
+/// std::runtime_error "<file>:<line>: ..." on a malformed or non-finite value.
+std::vector<Eigen::Vector3d> ReadPointsCsv(const std::string& path);
+
+}  // namespace hf

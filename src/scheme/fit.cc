@@ -1,0 +1,108 @@
+#include "scheme/fit.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace hf {
+
+double GridFitter::Dist2(const Eigen::Vector3d& p) const {
+  // squared distance to the bracket polyline
+  double best = (p - bracket_[0]).squaredNorm();
+  const int segs = static_cast<int>(seg_dir_.size());
+  for (int i = 0; i < segs; ++i) {
+    const Eigen::Vector3d w = p - bracket_[i];
+    const double t = std::clamp(w.dot(seg_dir_[i]) / seg_len2_[i], 0.0, 1.0);
+    const double d2 = (w - t * seg_dir_[i]).squaredNorm();
+    best = std::min(best, d2);
+  }
+  return best;
+}
+
+double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double partial) {
+  const std::vector<Candidate>& cands = table_[depth];
+  const bool last = depth + 1 == depth_;
+  for (int c = 0; c < static_cast<int>(cands.size()); ++c) {
+    const Eigen::Vector3d pc = p + R * cands[c].p;
+    ++evaluations_;
+    const double cost = partial + Dist2(pc);
+    if (prune_ && cost >= best_) continue;  // costs only grow deeper: exact pruning
+    choice_[depth] = c;
+    if (last) {
+      if (cost < best_) {
+        best_ = cost;
+        std::copy(choice_, choice_ + depth_, best_choice_);
+      }
+    } else {
+      Search(depth + 1, R * cands[c].R, pc, cost);
+    }
+  }
+  return best_;
+}
+
+FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, const FitParams& params, double* q,
+                         int joints_to_fit) {
+  const int n = chain.joints();
+  if (joints_to_fit < 0 || joints_to_fit > n) joints_to_fit = n;
+  std::fill(q, q + n, 0.0);
+  FitStats stats;
+  const int k = std::max(1, std::min(params.k, kMaxModuleJoints));
+  const int commit = params.commit > 0 ? std::min(params.commit, k) : k;
+  prune_ = params.prune;
+  if (static_cast<int>(table_.size()) < k) table_.resize(k);
+
+  Pose F;          // frame before the window's first joint
+  int start = 0;   // first curve point the bracket may use (forward-only search)
+  int i = 0;
+  while (i < joints_to_fit) {
+    const int kk = std::min(k, joints_to_fit - i);
+    // grid candidates per window joint: A = Rot(u, v) * L for each grid value v
+    double l_k = 0.0;
+    for (int d = 0; d < kk; ++d) {
+      const int j = i + d;
+      l_k += chain.link_length(j);
+      const double lo = std::max(params.q_min, chain.lower(j)), hi = std::min(params.q_max, chain.upper(j));
+      std::vector<Candidate>& t = table_[d];
+      t.clear();
+      const int steps = static_cast<int>(std::floor((hi - lo) / params.step + 1e-9));
+      for (int s = 0; s <= steps; ++s) {
+        const double v = lo + s * params.step;
+        const Eigen::Matrix3d Rj = AxisRotation(chain.axis(j), v);
+        t.push_back(Candidate{Rj * chain.link(j).R, Rj * chain.link(j).p, v});
+      }
+      if (t.empty()) t.push_back(Candidate{chain.link(j).R, chain.link(j).p, 0.0});
+    }
+    // bracketing (Eq. 2): from the point nearest the window base until arc >= l_k
+    const NearestPoint np = curve.Nearest(F.p, start);
+    start = np.segment;
+    const double s_end = np.arc + params.bracket_scale * l_k;
+    int end = std::min(curve.size() - 1, curve.IndexAtArc(s_end) + 1);
+    end = std::max(end, std::min(start + 1, curve.size() - 1));
+    bracket_.assign(curve.points().begin() + start, curve.points().begin() + end + 1);
+    seg_dir_.resize(bracket_.size() - 1);
+    seg_len2_.resize(bracket_.size() - 1);
+    for (size_t s = 0; s + 1 < bracket_.size(); ++s) {
+      seg_dir_[s] = bracket_[s + 1] - bracket_[s];
+      seg_len2_[s] = std::max(seg_dir_[s].squaredNorm(), 1e-300);
+    }
+    // grid search (Eq. 3), depth first with pruning
+    depth_ = kk;
+    best_ = std::numeric_limits<double>::infinity();
+    evaluations_ = 0;
+    std::fill(best_choice_, best_choice_ + kk, 0);
+    Search(0, F.R, F.p, 0.0);
+    stats.evaluations += evaluations_;
+    stats.cost += best_;
+    ++stats.windows;
+    // commit the first joints of the window (all of them in the last window)
+    const int keep = (i + kk >= joints_to_fit) ? kk : std::min(commit, kk);
+    for (int d = 0; d < keep; ++d) {
+      const Candidate& c = table_[d][best_choice_[d]];
+      q[i + d] = c.value;
+      F = F * Pose{c.R, c.p};
+    }
+    i += keep;
+  }
+  return stats;
+}
+
+}  // namespace hf

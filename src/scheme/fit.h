@@ -1,0 +1,50 @@
+// Bracketing (Eq. 2) and the grid fit of k joints at a time (Eq. 3).
+#pragma once
+
+#include <vector>
+
+#include "scheme/types.h"
+
+namespace hf {
+
+/// Statistics of one fit.
+struct FitStats {
+  double cost = 0;        // sum over windows of the best window cost
+  long evaluations = 0;   // link-end positions evaluated
+  int windows = 0;        // windows fitted
+};
+
+/// Grid fit of a chain (based at the identity) to `curve` (same frame), k joints at a time.
+/// Each window: the bracket starts at the curve point nearest the window's base (searching
+/// forward only) and extends until its arc length reaches bracket_scale * l_k (Eq. 2); the
+/// window cost is the sum over the window's link ends of the squared distance to the
+/// bracketed polyline (Eq. 3); `commit` joints are kept and the next window starts after them.
+/// Joints beyond `joints_to_fit` (default all) are left at 0. Writes q (chain.joints()).
+/// Reuses `scratch` between calls (no allocation once it has grown).
+class GridFitter {
+ public:
+  FitStats Fit(const Chain& chain, const Backbone& curve, const FitParams& params, double* q,
+               int joints_to_fit = -1);
+
+ private:
+  struct Candidate {
+    Eigen::Matrix3d R;  // A = Rot(u, v) * L, rotation part
+    Eigen::Vector3d p;  // translation part
+    double value;       // joint angle
+  };
+  double Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double partial);
+  double Dist2(const Eigen::Vector3d& p) const;
+
+  std::vector<std::vector<Candidate>> table_;  // per joint of the window: grid candidates
+  std::vector<Eigen::Vector3d> bracket_;       // bracket polyline points
+  std::vector<Eigen::Vector3d> seg_dir_;       // bracket segment vectors
+  std::vector<double> seg_len2_;               // their squared lengths
+  int depth_ = 0;                              // joints in the current window
+  double best_ = 0;
+  long evaluations_ = 0;
+  bool prune_ = true;
+  int choice_[kMaxModuleJoints] = {};
+  int best_choice_[kMaxModuleJoints] = {};
+};
+
+}  // namespace hf

@@ -1,0 +1,29 @@
+// A module controller: grid fit, weighted least norm, null-space shape refinement.
+#pragma once
+
+#include "scheme/fit.h"
+#include "scheme/types.h"
+#include "scheme/wln.h"
+
+namespace hf {
+
+/// Sum of squared distances of the chain's link ends (all but the last, which the end
+/// constraint fixes, unless `include_end`) to `curve`; chain based at the identity.
+double ShapeCost(const Chain& chain, const Backbone& curve, const double* q, ChainData* data, bool include_end = false);
+
+/// Solves ModuleTasks. Holds only a workspace: one controller per thread, any task.
+class ModuleController {
+ public:
+  /// Runs the task's stages; never throws for numerical trouble (the status says it), but a
+  /// task with inject_fault throws std::runtime_error (for fault-handling tests).
+  ModuleSolution Solve(const ModuleTask& task);
+
+ private:
+  // Gauss-Newton on the shape cost in the null space of the end constraints
+  // (position_only: the end frame is out of reach; keep the position, weigh the orientation)
+  int Refine(const ModuleTask& task, bool position_only, double* q);
+
+  GridFitter fitter_;
+};
+
+}  // namespace hf

@@ -1,0 +1,281 @@
+#include "scheme/scheme.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace hf {
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+int HardwareThreads() {
+  const unsigned h = std::thread::hardware_concurrency();
+  return h ? static_cast<int>(h) : 1;
+}
+
+}  // namespace
+
+Scheme::Scheme(Chain chain, SchemeParams params) : chain_(std::move(chain)), params_(params) {
+  const int threads = params_.threads > 0 ? params_.threads : HardwareThreads();
+  pool_ = std::make_unique<ThreadPool>(threads);
+  controllers_.resize(threads);
+}
+
+SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
+                           int inject_fault_module) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SchemeResult r;
+  r.method = params_.method;
+  r.base = X_WB;
+  r.segmentation = Segment(chain_, curve, X_WB, params_);
+  Segmentation& seg = r.segmentation;
+  r.segment_seconds = Seconds(t0);
+  const int n = chain_.joints();
+  const int m = static_cast<int>(seg.tasks.size());
+  r.q.assign(n, 0.0);
+  r.modules.resize(m);
+
+  // configure the module tasks for the method
+  for (ModuleTask& t : seg.tasks) {
+    t.fit_params = params_.fit;
+    t.wln_params = params_.wln;
+    t.refine_params = params_.refine;
+    t.fit = params_.method != Method::kWlnOnly;
+    t.wln = params_.method != Method::kFitOnly;
+    t.refine = params_.method == Method::kModular;
+    if (params_.method == Method::kPaper) t.wln_params.bounded = false;
+    t.q_start.setZero(t.chain.joints());
+    t.inject_fault = t.index == inject_fault_module;
+  }
+
+  std::vector<ModuleSolution> sols(m);
+  auto solve_one = [&](ModuleController& mc, const ModuleTask& task) {
+    try {
+      return mc.Solve(task);
+    } catch (const std::exception& e) {
+      // a failed controller: keep the module's previous target and say so
+      ModuleSolution s;
+      s.index = task.index;
+      s.status = SolveStatus::kFailed;
+      s.message = e.what();
+      const int nm = task.chain.joints();
+      s.q.setZero(nm);
+      if (previous && static_cast<int>(previous->size()) == n)
+        for (int i = 0; i < nm; ++i) s.q(i) = (*previous)[task.first_joint + i];
+      s.q_fit = s.q;
+      return s;
+    }
+  };
+
+  const auto tm = std::chrono::steady_clock::now();
+  if (params_.method == Method::kSingle) {
+    // the heavy baseline: one grid fit of every joint along the whole covered curve
+    ModuleTask whole;
+    whole.chain = chain_.Sub(0, n);
+    const int last = std::min(curve.size() - 1, curve.IndexAtArc(chain_.length()) + 1);
+    whole.segment = curve.Slice(0, last).Transformed(seg.frames[0].Inverse());
+    whole.kind = ModuleKind::kPartial;  // no end constraint
+    whole.wln = whole.refine = false;
+    whole.fit_params = params_.fit;
+    ModuleSolution s = solve_one(controllers_[0], whole);
+    for (int i = 0; i < n; ++i) r.q[i] = s.q(i);
+    for (int j = 0; j < m; ++j) {
+      ModuleSolution& mj = sols[j];
+      mj.index = j;
+      const int nm = seg.tasks[j].chain.joints();
+      mj.q = s.q.segment(seg.tasks[j].first_joint, nm);
+      mj.q_fit = mj.q;
+      mj.status = SolveStatus::kNotRun;
+    }
+    sols[0].fit_evaluations = s.fit_evaluations;
+    sols[0].fit_cost = s.fit_cost;
+    sols[0].seconds = s.seconds;
+    sols[0].fit_seconds = s.fit_seconds;
+    r.modules_seconds = Seconds(tm);
+  } else {
+    // module controllers: independent tasks, in parallel
+    pool_->Run(m, [&](int worker, int j) { sols[j] = solve_one(controllers_[worker], seg.tasks[j]); });
+    r.modules_seconds = Seconds(tm);
+    for (int j = 0; j < m; ++j)
+      for (int i = 0; i < seg.tasks[j].chain.joints(); ++i) r.q[seg.tasks[j].first_joint + i] = sols[j].q(i);
+
+    // downstream repair: a module whose base frame was not reached is re-solved from the
+    // frame actually reached (serial: it depends on the upstream result)
+    if (params_.method == Method::kModular && params_.repair) {
+      const auto tr = std::chrono::steady_clock::now();
+      ChainData data(chain_);
+      auto resolve = [&](int j, double weight) {
+        ModuleTask& t = seg.tasks[j];
+        ForwardKinematics(chain_, X_WB, r.q.data(), &data);
+        RebaseTask(curve, seg, data.frames[t.first_joint], &t);
+        t.refine_params.orientation_weight = weight;
+        sols[j] = solve_one(controllers_[0], t);
+        sols[j].repaired = j > 0;
+        for (int i = 0; i < t.chain.joints(); ++i) r.q[t.first_joint + i] = sols[j].q(i);
+      };
+      auto drifted = [&](int j) {
+        ForwardKinematics(chain_, X_WB, r.q.data(), &data);
+        const Pose& reached = data.frames[seg.tasks[j].first_joint];
+        return (reached.p - seg.frames[j].p).norm() > 10 * params_.wln.tol_pos ||
+               RotationAngle(reached.R, seg.frames[j].R) > 10 * params_.wln.tol_rot;
+      };
+      int last = -1;
+      for (int j = 0; j < m; ++j)
+        if (seg.tasks[j].kind != ModuleKind::kUncontrolled) last = j;
+      for (int j = 1; j <= last; ++j)
+        if (drifted(j)) resolve(j, params_.refine.orientation_weight);
+      // an unreachable end frame upstream can leave the last module out of reach: weigh the
+      // upstream orientation errors more, until the last module meets its constraints
+      auto tip_miss = [&] { return sols[last].pos_error + sols[last].rot_error; };
+      if (last > 0 && seg.tasks[last].kind == ModuleKind::kFull && sols[last].status != SolveStatus::kConverged) {
+        std::vector<double> best_q = r.q;
+        std::vector<ModuleSolution> best_sols = sols;
+        double best_miss = tip_miss();
+        for (double w = 2 * params_.refine.orientation_weight; w <= 16 * params_.refine.orientation_weight; w *= 2) {
+          int j0 = 0;
+          while (j0 < last && sols[j0].status != SolveStatus::kUnreachable) ++j0;
+          if (j0 >= last) break;
+          for (int j = j0; j <= last; ++j) resolve(j, w);
+          ++r.escalations;
+          if (tip_miss() < best_miss) {
+            best_miss = tip_miss();
+            best_q = r.q;
+            best_sols = sols;
+          }
+          if (sols[last].status == SolveStatus::kConverged) break;
+        }
+        r.q = best_q;
+        sols = best_sols;
+      }
+      for (const ModuleSolution& s : sols) r.repaired += s.repaired ? 1 : 0;
+      r.repair_seconds = Seconds(tr);
+    }
+  }
+  for (int j = 0; j < m; ++j) {
+    r.modules[j].kind = seg.tasks[j].kind;
+    r.modules[j].solution = std::move(sols[j]);
+  }
+  Finish(curve, &r);
+  r.seconds = Seconds(t0);
+  return r;
+}
+
+void Scheme::Finish(const Backbone& curve, SchemeResult* r) const {
+  const Segmentation& seg = r->segmentation;
+  const int m = static_cast<int>(r->modules.size());
+  ChainData data(chain_);
+  ForwardKinematics(chain_, r->base, r->q.data(), &data);
+  int links = 0, last_full = -1;
+  r->all_met = true;
+  for (int j = 0; j < m; ++j) {
+    ModuleReport& mr = r->modules[j];
+    const ModuleSolution& s = mr.solution;
+    r->cpu_seconds += s.seconds;
+    r->max_module_seconds = std::max(r->max_module_seconds, s.seconds);
+    r->fit_evaluations += s.fit_evaluations;
+    r->max_module_evaluations = std::max(r->max_module_evaluations, s.fit_evaluations);
+    if (mr.kind == ModuleKind::kUncontrolled) continue;
+    const int end_joint = seg.tasks[j].first_joint + seg.tasks[j].chain.joints();
+    const Pose& E = data.frames[end_joint];
+    if (mr.kind == ModuleKind::kFull) {
+      mr.junction_pos_error = (E.p - seg.frames[j + 1].p).norm();
+      mr.junction_rot_error = RotationAngle(E.R, seg.frames[j + 1].R);
+      mr.junction_curve_distance = curve.Nearest(E.p, 0, seg.end_index[j]).distance;
+      if (mr.junction_pos_error > 1e-6 || mr.junction_rot_error > 1e-6) r->all_met = false;
+      last_full = j;
+      links = end_joint;
+    } else {
+      links = end_joint;
+    }
+  }
+  if (last_full >= 0) {
+    const int end_joint = seg.tasks[last_full].first_joint + seg.tasks[last_full].chain.joints();
+    const int idx = seg.end_index[last_full];
+    r->tip_error = (data.frames[end_joint].p - curve.point(idx)).norm();
+    const double c = std::clamp(data.frames[end_joint].R.col(0).dot(curve.tangent(idx)), -1.0, 1.0);
+    r->tip_angle_error = std::acos(c);
+  } else {
+    r->all_met = false;
+  }
+  r->shape = MeasureShape(chain_, r->base, r->q.data(), curve, seg.covered_length, links);
+}
+
+TipMoveResult Scheme::MoveTip(const std::vector<double>& q, const Pose& X_WB, const Eigen::Vector3d& tip_W,
+                              const Eigen::Vector3d* approach_W) {
+  const int n = chain_.joints();
+  if (static_cast<int>(q.size()) != n) throw std::invalid_argument("MoveTip: q has the wrong size");
+  const int nm = params_.module_joints;
+  const int first = n - nm;
+  const Chain module = chain_.Sub(first, nm);
+  ChainData data(chain_);
+  ForwardKinematics(chain_, X_WB, q.data(), &data);
+  const Pose base = data.frames[first];
+  const std::vector<Pose> before = data.frames;
+  Pose target;
+  target.p = base.Inverse() * tip_W;
+  if (approach_W) target.R = MinimalRotation(Eigen::Vector3d::UnitX(), base.R.transpose() * approach_W->normalized());
+  TipMoveResult out;
+  out.q = q;
+  ModuleVector qm(nm), qfit(nm);
+  for (int i = 0; i < nm; ++i) qm(i) = qfit(i) = q[first + i];
+  WlnSolver wln(module);
+  out.wln = wln.Solve(module, target, params_.wln, qfit.data(), qm.data(),
+                      approach_W ? TaskMode::kPositionAxis : TaskMode::kPosition);
+  for (int i = 0; i < nm; ++i) out.q[first + i] = qm(i);
+  ForwardKinematics(chain_, X_WB, out.q.data(), &data);
+  out.tip_error = (data.frames[n].p - tip_W).norm();
+  double change = 0;
+  for (int i = 0; i < n; ++i) change += (out.q[i] - q[i]) * (out.q[i] - q[i]);
+  out.config_change = std::sqrt(change);
+  for (int c = 0; c <= first; ++c)
+    out.max_body_motion = std::max(out.max_body_motion, (data.frames[c].p - before[c].p).norm());
+  return out;
+}
+
+ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve, double covered,
+                          int links) {
+  ShapeMetrics s;
+  ChainData data(chain);
+  ForwardKinematics(chain, X_WB, q, &data);
+  const int last = std::min(curve.size() - 1, curve.IndexAtArc(covered + 1e-12));
+  double sum2 = 0, sum = 0;
+  std::vector<Eigen::Vector3d> robot{data.frames[0].p};
+  for (int c = 0; c < links; ++c) {
+    const double d = curve.Nearest(data.frames[c + 1].p, 0, std::max(last, 1)).distance;
+    sum2 += d * d;
+    sum += d;
+    s.max = std::max(s.max, d);
+    robot.push_back(data.frames[c + 1].p);
+  }
+  s.points = links;
+  if (links > 0) {
+    s.rms = std::sqrt(sum2 / links);
+    s.mean = sum / links;
+    std::vector<Eigen::Vector3d> target(curve.points().begin(), curve.points().begin() + std::max(last, 1) + 1);
+    s.frechet = DiscreteFrechet(robot, target);
+  }
+  return s;
+}
+
+double DiscreteFrechet(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b) {
+  if (a.empty() || b.empty()) return 0.0;
+  const size_t nb = b.size();
+  std::vector<double> prev(nb), cur(nb);
+  for (size_t i = 0; i < a.size(); ++i) {
+    for (size_t j = 0; j < nb; ++j) {
+      const double d = (a[i] - b[j]).norm();
+      if (i == 0 && j == 0) cur[j] = d;
+      else if (i == 0) cur[j] = std::max(cur[j - 1], d);
+      else if (j == 0) cur[j] = std::max(prev[0], d);
+      else cur[j] = std::max(std::min({prev[j], prev[j - 1], cur[j - 1]}), d);
+    }
+    std::swap(prev, cur);
+  }
+  return prev[nb - 1];
+}
+
+}  // namespace hf

@@ -1,0 +1,95 @@
+// The whole modular control scheme (paper section 2) and its comparison methods.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "scheme/main_controller.h"
+#include "scheme/module_controller.h"
+#include "scheme/thread_pool.h"
+#include "scheme/types.h"
+
+namespace hf {
+
+/// How well a configuration follows the desired curve.
+struct ShapeMetrics {
+  double rms = 0, mean = 0, max = 0;  // distance of the link ends to the covered curve
+  double frechet = 0;                 // discrete Fréchet distance, joint polyline vs curve
+  int points = 0;                     // link ends measured
+};
+
+/// One module in the assembled robot.
+struct ModuleReport {
+  ModuleKind kind = ModuleKind::kFull;
+  ModuleSolution solution;
+  double junction_pos_error = 0;  // assembled module end vs desired frame j (world)
+  double junction_rot_error = 0;  // rad
+  double junction_curve_distance = 0;  // assembled module end to the curve
+};
+
+/// The outcome of one scheme solve.
+struct SchemeResult {
+  Method method = Method::kModular;
+  std::vector<double> q;           // all joints, rad, chain order (= MJCF joint order)
+  Pose base;                       // X_WB: world pose of the chain's root body
+  Segmentation segmentation;
+  std::vector<ModuleReport> modules;
+  ShapeMetrics shape;
+  double tip_error = 0;            // tip vs the end of the last segment
+  double tip_angle_error = 0;      // last link's x axis vs the curve tangent there (rad)
+  double segment_seconds = 0;      // main controller
+  double modules_seconds = 0;      // wall time of the module controllers (parallel section)
+  double repair_seconds = 0;       // wall time of downstream repairs
+  double seconds = 0;              // whole solve, wall
+  double cpu_seconds = 0;          // sum over module controllers
+  double max_module_seconds = 0;   // the largest module controller
+  long fit_evaluations = 0;        // sum over module controllers
+  long max_module_evaluations = 0;
+  int repaired = 0;                // modules re-solved from the reached upstream frame
+  int escalations = 0;             // repair passes with a raised orientation weight
+  bool all_met = false;            // every controlled module met its end constraints
+};
+
+/// Result of repositioning the tip with the last module only (paper section 2.4).
+struct TipMoveResult {
+  std::vector<double> q;     // all joints (only the last module's changed)
+  WlnResult wln;
+  double tip_error = 0;      // reached tip vs the requested one
+  double config_change = 0;  // |q_new - q_old| over all joints (rad)
+  double max_body_motion = 0;  // largest displacement of a link end outside the last module
+};
+
+/// Runs the scheme; owns the thread pool and one module-controller workspace per thread.
+class Scheme {
+ public:
+  Scheme(Chain chain, SchemeParams params);
+  const Chain& chain() const { return chain_; }
+  const SchemeParams& params() const { return params_; }
+
+  /// Solves for `curve` (world) with the robot's root body at X_WB. `previous` (optional,
+  /// all joints) is what a failed module controller falls back to.
+  SchemeResult Solve(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous = nullptr,
+                     int inject_fault_module = -1);
+
+  /// Moves the tip to `tip_W` (and, if given, its approach axis to `approach_W`) by WLN on the
+  /// last controlled module from the configuration `q` (all joints), the rest held.
+  TipMoveResult MoveTip(const std::vector<double>& q, const Pose& X_WB, const Eigen::Vector3d& tip_W,
+                        const Eigen::Vector3d* approach_W = nullptr);
+
+ private:
+  void Finish(const Backbone& curve, SchemeResult* r) const;
+  Chain chain_;
+  SchemeParams params_;
+  std::unique_ptr<ThreadPool> pool_;
+  std::vector<ModuleController> controllers_;
+};
+
+/// Shape metrics of link ends [0, links) of the full chain against `curve` up to arc length
+/// `covered` (world).
+ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve,
+                          double covered, int links);
+
+/// Discrete Fréchet distance between two polylines (Eiter & Mannila).
+double DiscreteFrechet(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b);
+
+}  // namespace hf

@@ -1,0 +1,130 @@
+// Parameters, tasks and results of the modular control scheme (plain values).
+#pragma once
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "curve/backbone.h"
+#include "model/chain.h"
+#include "model/pose.h"
+
+namespace hf {
+
+constexpr double kDeg = M_PI / 180.0;
+
+/// Why a solver stopped (cf. Drake's DifferentialInverseKinematicsStatus). Never NaN.
+enum class SolveStatus {
+  kConverged,      // every constraint within tolerance
+  kMaxIterations,  // iteration budget spent before tolerance
+  kUnreachable,    // stalled at the best reachable residual within the joint limits
+  kSingular,       // Jacobian lost rank; a damped step was used
+  kNotRun,         // the stage was not part of the method
+  kFailed,         // the module controller threw (see message); previous target kept
+};
+const char* ToString(SolveStatus s);
+
+/// The pipeline variants, all in one code path.
+enum class Method {
+  kModular,  // fit + bounded WLN + null-space shape refinement + downstream repair (default)
+  kPaper,    // the paper as written: fit + clamped WLN, modules in the desired frames
+  kSingle,   // one grid fit over the whole robot along the whole curve, no WLN
+  kFitOnly,  // segmentation + per-module fit, no WLN
+  kWlnOnly,  // segmentation + WLN from the straight pose, no fit
+};
+const char* ToString(Method m);
+/// Parses "modular", "paper", "single", "fit-only", "wln-only"; throws std::invalid_argument.
+Method ParseMethod(const std::string& s);
+
+/// Bracketing and grid fit (Eqs. 2-3).
+struct FitParams {
+  int k = 2;                   // joints fitted at the same time
+  int commit = 0;              // joints committed per window; 0 = k (non-overlapping windows)
+  double q_min = -70 * kDeg;   // grid lower bound (rad), intersected with the joint limits
+  double q_max = 70 * kDeg;    // grid upper bound (rad)
+  double step = 5 * kDeg;      // grid increment (rad)
+  double bracket_scale = 1.0;  // bracket arc length as a multiple of l_k (Eq. 2: 1)
+  bool prune = true;           // branch-and-bound on the partial cost (same argmin, less work)
+};
+
+/// Weighted least-norm position control (Eqs. 4-8).
+struct WlnParams {
+  bool bounded = true;          // damped, limit-respecting active-set step; false: the paper's
+                                // undamped step with clamping
+  bool h_as_written = true;     // Eq. 8 as written, dH/dq_i = (q_i - q_fit)^2; false: the
+                                // gradient of H = 1/2 sum (q_i - q_fit)^2, i.e. q_i - q_fit
+  int max_iterations = 200;     // iteration budget
+  double tol_pos = 1e-9;        // position tolerance (model units)
+  double tol_rot = 1e-9;        // orientation tolerance (rad)
+  double lambda0 = 1e-3;        // initial Levenberg-Marquardt damping (bounded only)
+  double priority_weight = 1e-3;  // orientation weight of the position-first fallback
+                                  // when all six constraints are unreachable (0: none)
+};
+
+/// Gauss-Newton refinement of the shape cost in the null space of the end constraints.
+struct RefineParams {
+  int iterations = 10;      // outer iterations (0: off)
+  double damping = 1e-4;    // Levenberg damping of the shape Hessian
+  int search_window = 60;   // nearest-point search +- this many curve points (0: whole segment)
+  double orientation_weight = 1.0;  // unreachable end frame: weight of its orientation error, in
+                                    // lengths of the module's last link
+};
+
+/// Everything the scheme needs besides the robot and the curve.
+struct SchemeParams {
+  Method method = Method::kModular;
+  int module_joints = 8;    // joints per module
+  double epsilon = 0.05;    // Eq. 1 threshold
+  FitParams fit;
+  WlnParams wln;
+  RefineParams refine;
+  bool repair = true;       // re-solve a module from the frame actually reached upstream
+  int threads = 1;          // module controllers run on this many threads (0: hardware)
+};
+
+/// What a module controller is asked to do.
+enum class ModuleKind {
+  kFull,          // a full segment: fit, then meet the six end constraints
+  kPartial,       // the curve ends inside the module: fit what is covered, no end constraint
+  kUncontrolled,  // beyond the curve: hold the straight pose (q = 0)
+};
+const char* ToString(ModuleKind k);
+
+/// One module's task, expressed in the module's base frame (frame j-1): a plain value.
+struct ModuleTask {
+  int index = 0;              // module number, 0-based
+  int first_joint = 0;        // index of the module's first joint in the full chain
+  ModuleKind kind = ModuleKind::kFull;
+  Chain chain;                // the module's joints as a chain based at frame j-1
+  Backbone segment;           // the segment in frame j-1 (empty if uncontrolled)
+  Pose target;                // desired end frame in frame j-1 (T_{j-1}^j)
+  bool fit = true;            // run the grid fit (else start from q_start)
+  bool wln = true;            // run weighted least norm
+  bool refine = true;         // run the null-space shape refinement
+  FitParams fit_params;
+  WlnParams wln_params;
+  RefineParams refine_params;
+  ModuleVector q_start;       // start when fit is off (default: zeros)
+  bool inject_fault = false;  // testing: the controller throws (fault handling)
+};
+
+/// One module's answer.
+struct ModuleSolution {
+  int index = 0;
+  ModuleVector q_fit;                       // after the grid fit (rad)
+  ModuleVector q;                           // final (rad)
+  SolveStatus status = SolveStatus::kNotRun;  // of the end constraints
+  SolveStatus wln_status = SolveStatus::kNotRun;
+  double fit_cost = 0;                      // sum of squared distances (Eq. 3), all windows
+  long fit_evaluations = 0;                 // link-end positions evaluated by the grid fit
+  int wln_iterations = 0;
+  int refine_iterations = 0;
+  double shape_cost_fit = 0, shape_cost = 0;  // sum of squared distances of link ends to the segment
+  double pos_error = 0;                     // |end - target| (model units)
+  double rot_error = 0;                     // angle between end and target frames (rad)
+  double fit_seconds = 0, wln_seconds = 0, refine_seconds = 0, seconds = 0;
+  bool repaired = false;                    // re-solved from the upstream frame actually reached
+  std::string message;                      // why, when not converged
+};
+
+}  // namespace hf

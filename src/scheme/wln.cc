@@ -1,0 +1,204 @@
+#include "scheme/wln.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+
+namespace hf {
+
+void WlnSolver::Evaluate(const Chain& chain, const Pose& target, TaskMode mode, double rot_weight, const double* q,
+                         bool jacobian) {
+  const int n = chain.joints();
+  ForwardKinematics(chain, Pose(), q, &data_);
+  const Pose& E = data_.frames[n];
+  const Eigen::Vector3d ep = target.p - E.p;
+  pos_err_ = ep.norm();
+  const int rows = mode == TaskMode::kPose ? 6 : mode == TaskMode::kPositionAxis ? 5 : 3;
+  e_.resize(rows);
+  e_.head<3>() = ep;
+  // basis of the plane normal to the desired approach axis (kPositionAxis)
+  const Eigen::Vector3d xd = target.R.col(0);
+  const Eigen::Vector3d b1 = xd.unitOrthogonal(), b2 = xd.cross(b1);
+  if (mode == TaskMode::kPose) {
+    const Eigen::Vector3d eo = OrientationError(target.R, E.R);
+    rot_err_ = RotationAngle(target.R, E.R);
+    e_.tail<3>() = rot_weight * eo;
+  } else if (mode == TaskMode::kPositionAxis) {
+    const Eigen::Vector3d x = E.R.col(0);
+    const Eigen::Vector3d ea = x.cross(xd);  // rotation turning x onto xd (small angles)
+    rot_err_ = std::atan2(ea.norm(), x.dot(xd));
+    e_(3) = rot_weight * b1.dot(ea);
+    e_(4) = rot_weight * b2.dot(ea);
+  } else {
+    rot_err_ = 0.0;
+  }
+  if (!jacobian) return;
+  J6_.resize(6, n);
+  FrameJacobian(chain, data_, n - 1, J6_);
+  J_.resize(rows, n);
+  J_.topRows<3>() = J6_.topRows<3>();
+  if (mode == TaskMode::kPose) {
+    J_.bottomRows<3>() = rot_weight * J6_.bottomRows<3>();
+  } else if (mode == TaskMode::kPositionAxis) {
+    J_.row(3) = rot_weight * b1.transpose() * J6_.bottomRows<3>();
+    J_.row(4) = rot_weight * b2.transpose() * J6_.bottomRows<3>();
+  }
+}
+
+void WlnSolver::Weights(const Chain& chain, const WlnParams& params, const double* q_fit, const double* q) {
+  // Eq. 7 with Eq. 8: w_i = 1 + |dH/dq_i| while |dH/dq_i| grows, else 1
+  const int n = chain.joints();
+  for (int i = 0; i < n; ++i) {
+    const double d = q[i] - q_fit[i];
+    const double dh = params.h_as_written ? d * d : std::abs(d);
+    const double w = (dh - dh_prev_(i) >= 0.0) ? 1.0 + dh : 1.0;
+    winv_(i) = 1.0 / w;
+    dh_prev_(i) = dh;
+  }
+}
+
+WlnResult WlnSolver::Solve(const Chain& chain, const Pose& target, const WlnParams& params, const double* q_fit,
+                           double* q, TaskMode mode) {
+  const int n = chain.joints();
+  winv_.setOnes(n);
+  dh_prev_.setZero(n);
+  dq_.setZero(n);
+  qc_.setZero(n);
+  if (!params.bounded) return Literal(chain, target, params, q_fit, q, mode);
+  WlnResult r = Bounded(chain, target, params, q_fit, q, mode, 1.0);
+  if (r.status == SolveStatus::kUnreachable && mode != TaskMode::kPosition && params.priority_weight > 0 &&
+      r.pos_error > params.tol_pos) {
+    // position first: the junction stays on the curve, orientation as close as it can be
+    dh_prev_.setZero(n);
+    WlnResult p = Bounded(chain, target, params, q_fit, q, mode, params.priority_weight);
+    p.iterations += r.iterations;
+    p.singular = p.singular || r.singular;
+    if (p.status == SolveStatus::kConverged) p.status = SolveStatus::kUnreachable;
+    r = p;
+  }
+  return r;
+}
+
+WlnResult WlnSolver::Bounded(const Chain& chain, const Pose& target, const WlnParams& params, const double* q_fit,
+                             double* q, TaskMode mode, double rot_weight) {
+  const int n = chain.joints();
+  WlnResult res;
+  for (int i = 0; i < n; ++i) q[i] = std::clamp(q[i], chain.lower(i), chain.upper(i));
+  Evaluate(chain, target, mode, rot_weight, q, true);
+  double f = e_.squaredNorm();
+  double lambda2 = params.lambda0;
+  int stall = 0;
+  bool free_joint[kMaxModuleJoints];
+  const double tol_rot = rot_weight < 1.0 ? INFINITY : params.tol_rot;  // position-first pass
+  for (res.iterations = 0; res.iterations < params.max_iterations; ++res.iterations) {
+    if (pos_err_ <= params.tol_pos && rot_err_ <= tol_rot) {
+      res.status = SolveStatus::kConverged;
+      break;
+    }
+    Weights(chain, params, q_fit, q);
+    // active set: joints that would cross a limit go onto it and leave the step
+    std::fill(free_joint, free_joint + n, true);
+    dq_.setZero(n);
+    const int rows = static_cast<int>(e_.size());
+    for (int pass = 0; pass <= n; ++pass) {
+      TaskVector rhs = e_;
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> M(rows, rows);
+      M.setIdentity();
+      M *= lambda2;
+      for (int i = 0; i < n; ++i) {
+        if (free_joint[i]) {
+          M.noalias() += winv_(i) * J_.col(i) * J_.col(i).transpose();
+        } else {
+          rhs.noalias() -= J_.col(i) * dq_(i);
+        }
+      }
+      Eigen::LDLT<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>> ldlt(M);
+      const TaskVector y = ldlt.solve(rhs);
+      if (!y.allFinite()) {
+        res.singular = true;
+        break;
+      }
+      bool changed = false;
+      for (int i = 0; i < n; ++i) {
+        if (!free_joint[i]) continue;
+        dq_(i) = winv_(i) * J_.col(i).dot(y);
+        const double next = q[i] + dq_(i);
+        if (next > chain.upper(i) || next < chain.lower(i)) {
+          free_joint[i] = false;
+          dq_(i) = std::clamp(next, chain.lower(i), chain.upper(i)) - q[i];
+          changed = true;
+        }
+      }
+      if (!changed) break;
+    }
+    for (int i = 0; i < n; ++i) qc_(i) = std::clamp(q[i] + dq_(i), chain.lower(i), chain.upper(i));
+    // accept only an improving step (Levenberg-Marquardt)
+    const double pos_before = pos_err_, rot_before = rot_err_;
+    Evaluate(chain, target, mode, rot_weight, qc_.data(), false);
+    const double f_new = e_.squaredNorm();
+    if (f_new < f) {
+      const double gain = (f - f_new) / std::max(f, 1e-300);
+      std::copy(qc_.data(), qc_.data() + n, q);
+      f = f_new;
+      lambda2 = std::max(lambda2 * 0.1, 1e-14);
+      stall = gain < 1e-9 ? stall + 1 : 0;
+      Evaluate(chain, target, mode, rot_weight, q, true);
+    } else {
+      lambda2 *= 10.0;
+      ++stall;
+      pos_err_ = pos_before;
+      rot_err_ = rot_before;
+      Evaluate(chain, target, mode, rot_weight, q, true);
+    }
+    if (stall >= 12 || lambda2 > 1e10) {
+      res.status = SolveStatus::kUnreachable;
+      ++res.iterations;
+      break;
+    }
+  }
+  if (res.status == SolveStatus::kNotRun) {
+    res.status = (pos_err_ <= params.tol_pos && rot_err_ <= tol_rot) ? SolveStatus::kConverged
+                                                                   : SolveStatus::kMaxIterations;
+  }
+  // report the unweighted errors
+  Evaluate(chain, target, mode, 1.0, q, false);
+  res.pos_error = pos_err_;
+  res.rot_error = rot_err_;
+  return res;
+}
+
+WlnResult WlnSolver::Literal(const Chain& chain, const Pose& target, const WlnParams& params, const double* q_fit,
+                             double* q, TaskMode mode) {
+  const int n = chain.joints();
+  WlnResult res;
+  Evaluate(chain, target, mode, 1.0, q, true);
+  for (res.iterations = 0; res.iterations < params.max_iterations; ++res.iterations) {
+    if (pos_err_ <= params.tol_pos && rot_err_ <= params.tol_rot) {
+      res.status = SolveStatus::kConverged;
+      break;
+    }
+    Weights(chain, params, q_fit, q);
+    // Eq. 5: dq = W^-1 J^T (J W^-1 J^T)^-1 dX, then clamp to the limits
+    const TaskJacobian JW = J_ * winv_.asDiagonal();
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> M = JW * J_.transpose();
+    Eigen::LDLT<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>> ldlt(M);
+    TaskVector y = ldlt.solve(e_);
+    if (ldlt.info() != Eigen::Success || !y.allFinite() || ldlt.rcond() < 1e-14) {
+      res.singular = true;
+      y = M.completeOrthogonalDecomposition().solve(e_);
+      if (!y.allFinite()) break;
+    }
+    dq_ = JW.transpose() * y;
+    for (int i = 0; i < n; ++i) q[i] = std::clamp(q[i] + dq_(i), chain.lower(i), chain.upper(i));
+    Evaluate(chain, target, mode, 1.0, q, true);
+  }
+  res.status = (pos_err_ <= params.tol_pos && rot_err_ <= params.tol_rot) ? SolveStatus::kConverged
+                                                                         : SolveStatus::kMaxIterations;
+  res.pos_error = pos_err_;
+  res.rot_error = rot_err_;
+  return res;
+}
+
+}  // namespace hf
