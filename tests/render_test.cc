@@ -19,6 +19,11 @@
 #include "render/renderer.h"
 #include "render/video.h"
 
+// Mesa's OSMesa keeps a small record (~200 bytes) for each context's buffer for the life of
+// the process (libOSMesa.so.8, Mesa 22): not ours to fix. Read by LeakSanitizer in sanitizer
+// builds; unused otherwise.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+
 namespace hf {
 namespace {
 

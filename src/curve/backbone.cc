@@ -170,15 +170,7 @@ Backbone Backbone::Slice(int first, int last) const {
 Eigen::Vector3d BezierPoint(const std::vector<Eigen::Vector3d>& control, double t) {
   // de Casteljau on a small stack copy for the common degrees
   const int n = static_cast<int>(control.size());
-  std::array<Eigen::Vector3d, 16> buf;
-  std::vector<Eigen::Vector3d> heap;
-  Eigen::Vector3d* b = buf.data();
-  if (n > 16) {
-    heap = control;
-    b = heap.data();
-  } else {
-    for (int i = 0; i < n; ++i) buf[i] = control[i];
-  }
+  std::vector<Eigen::Vector3d> b(control);
   for (int r = 1; r < n; ++r)
     for (int i = 0; i < n - r; ++i) b[i] = (1.0 - t) * b[i] + t * b[i + 1];
   return b[0];

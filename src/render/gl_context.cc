@@ -71,6 +71,9 @@ void GlContext::Destroy() {
     }
     con_made_ = false;
   }
+  if (OSMesaGetCurrentContext() == ctx_) {
+    OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);  // unbind: never leave a dangling current context
+  }
   OSMesaDestroyContext(ctx_);
   ctx_ = nullptr;
 }

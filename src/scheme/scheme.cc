@@ -159,8 +159,8 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
     r.modules[j].kind = seg.tasks[j].kind;
     r.modules[j].solution = std::move(sols[j]);
   }
+  r.seconds = Seconds(t0);  // the metrics below are not part of the controller's work
   Finish(curve, &r);
-  r.seconds = Seconds(t0);
   return r;
 }
 
@@ -255,8 +255,18 @@ ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q,
   if (links > 0) {
     s.rms = std::sqrt(sum2 / links);
     s.mean = sum / links;
-    std::vector<Eigen::Vector3d> target(curve.points().begin(), curve.points().begin() + std::max(last, 1) + 1);
-    s.frechet = DiscreteFrechet(robot, target);
+    // both polylines sampled at about 0.1 link length, so the discrete distance approaches the
+    // continuous Fréchet distance
+    const double h = 0.1 * chain.link_length(0) + 1e-9;
+    std::vector<Eigen::Vector3d> dense{robot[0]}, target;
+    for (size_t i = 1; i < robot.size(); ++i) {
+      const int pieces = std::max(1, static_cast<int>(std::ceil((robot[i] - robot[i - 1]).norm() / h)));
+      for (int k = 1; k <= pieces; ++k) dense.push_back(robot[i - 1] + (robot[i] - robot[i - 1]) * (double(k) / pieces));
+    }
+    const double covered_len = curve.arc(std::max(last, 1));
+    const int pieces = std::max(1, static_cast<int>(std::ceil(covered_len / h)));
+    for (int k = 0; k <= pieces; ++k) target.push_back(curve.PointAt(covered_len * k / pieces));
+    s.frechet = DiscreteFrechet(dense, target);
   }
   return s;
 }

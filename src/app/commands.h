@@ -1,0 +1,51 @@
+// The hyperfit subcommands (thin wrappers over the library; main.cc parses the command line).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "io/scenario.h"
+#include "model/chain.h"
+#include "model/mujoco_util.h"
+#include "scheme/scheme.h"
+
+namespace hf {
+
+/// Exit codes.
+constexpr int kExitOk = 0;
+constexpr int kExitFailed = 1;    // a run that failed or diverged
+constexpr int kExitBadInput = 2;  // bad scenario, model, option or curve
+
+/// An error in the user's input (reported on one line, exit code 2).
+struct BadInput : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Command-line overrides of scenario values.
+struct Overrides {
+  std::string method;             // empty: the scenario's
+  int k = 0;                      // 0: the scenario's
+  int threads = -1;               // -1: the scenario's
+  std::vector<double> tip;        // x,y,z: move the tip after solving (paper 2.4)
+};
+
+/// A loaded, validated problem: scenario, model, chain, curve, base.
+struct Problem {
+  Scenario scenario;
+  MjModelPtr model;
+  Chain chain;
+  Backbone curve;
+  Pose base;
+};
+
+/// Loads everything a scenario names; throws BadInput with a one-line message.
+Problem LoadProblem(const std::string& scenario_path, const Overrides& o);
+
+/// Solves the problem's scheme; throws BadInput for parameters the robot cannot take.
+SchemeResult SolveProblem(Problem& p, Scheme* scheme_out = nullptr);
+
+int SolveCommand(const std::string& scenario, const Overrides& o);
+int RunCommand(const std::string& scenario, const Overrides& o, const std::string& out, bool render);
+int CompareCommand(const std::string& a, const std::string& b, double tol, const std::string& plot);
+
+}  // namespace hf

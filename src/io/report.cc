@@ -1,0 +1,84 @@
+#include "io/report.h"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include <unistd.h>
+
+namespace hf {
+
+Json SolveReport(const SchemeResult& r, const Chain& chain) {
+  Json j;
+  j["method"] = ToString(r.method);
+  j["q"] = r.q;
+  Eigen::Quaterniond qb(r.base.R);
+  j["base"] = {{"pos", {r.base.p.x(), r.base.p.y(), r.base.p.z()}}, {"quat", {qb.w(), qb.x(), qb.y(), qb.z()}}};
+  j["joint_names"] = Json::array();
+  for (int i = 0; i < chain.joints(); ++i) j["joint_names"].push_back(chain.joint_name(i));
+  Json mods = Json::array();
+  for (size_t m = 0; m < r.modules.size(); ++m) {
+    const ModuleReport& mr = r.modules[m];
+    const ModuleSolution& s = mr.solution;
+    Json e;
+    e["module"] = static_cast<int>(m) + 1;
+    e["kind"] = ToString(mr.kind);
+    e["status"] = ToString(s.status);
+    e["fit_cost"] = s.fit_cost;
+    e["fit_evaluations"] = s.fit_evaluations;
+    e["wln_iterations"] = s.wln_iterations;
+    e["refine_iterations"] = s.refine_iterations;
+    e["repaired"] = s.repaired;
+    e["junction_pos_error"] = mr.junction_pos_error;
+    e["junction_rot_error"] = mr.junction_rot_error;
+    e["junction_curve_distance"] = mr.junction_curve_distance;
+    e["segment_length"] = r.segmentation.segment_length[m];
+    e["time"] = {{"fit", s.fit_seconds}, {"wln", s.wln_seconds}, {"refine", s.refine_seconds}, {"total", s.seconds}};
+    if (!s.message.empty()) e["message"] = s.message;
+    mods.push_back(e);
+  }
+  j["modules"] = mods;
+  j["all_constraints_met"] = r.all_met;
+  j["repaired_modules"] = r.repaired;
+  j["escalations"] = r.escalations;
+  j["shape"] = {{"rms", r.shape.rms}, {"mean", r.shape.mean}, {"max", r.shape.max}, {"frechet", r.shape.frechet},
+                {"points", r.shape.points}};
+  j["tip_error"] = r.tip_error;
+  j["tip_angle_error"] = r.tip_angle_error;
+  j["covered_length"] = r.segmentation.covered_length;
+  j["ignored_length"] = r.segmentation.ignored_length;
+  j["controlled_modules"] = r.segmentation.controlled_modules;
+  j["fit_evaluations"] = r.fit_evaluations;
+  j["max_module_evaluations"] = r.max_module_evaluations;
+  j["time"] = {{"total", r.seconds},           {"segment", r.segment_seconds}, {"modules_wall", r.modules_seconds},
+               {"repair", r.repair_seconds},   {"cpu", r.cpu_seconds},         {"max_module", r.max_module_seconds}};
+  return j;
+}
+
+void MakeDirs(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec || !std::filesystem::is_directory(dir)) throw std::runtime_error(dir + ": cannot create output folder: " + ec.message());
+}
+
+void WriteFileAtomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw std::runtime_error(path + ": cannot write: " + std::strerror(errno));
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const bool closed = std::fclose(f) == 0;
+  if (!ok || !closed) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot write: short write");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp.c_str());
+    throw std::runtime_error(path + ": cannot write: " + why);
+  }
+}
+
+}  // namespace hf

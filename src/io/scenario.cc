@@ -1,0 +1,302 @@
+#include "io/scenario.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+namespace hf {
+namespace {
+
+namespace fs = std::filesystem;
+
+// one scenario being read: the file name for messages
+struct Reader {
+  std::string file;
+
+  [[noreturn]] void Fail(const YAML::Node& node, const std::string& key, const std::string& what) const {
+    std::ostringstream o;
+    o << file;
+    const YAML::Mark mark = node.Mark();
+    if (mark.line >= 0) o << ":" << mark.line + 1;
+    o << ": " << key << ": " << what;
+    throw ScenarioError(o.str());
+  }
+
+  void Keys(const YAML::Node& map, const std::string& where, const std::set<std::string>& allowed) const {
+    if (!map.IsMap()) Fail(map, where.empty() ? "(top level)" : where, "expected a mapping of keys");
+    for (const auto& kv : map) {
+      const std::string k = kv.first.as<std::string>();
+      if (!allowed.count(k)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        Fail(kv.first, where.empty() ? k : where + "." + k, "unknown key (expected one of: " + list + ")");
+      }
+    }
+  }
+
+  double Number(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) Fail(n, key, "expected a number");
+    const std::string text = n.Scalar();
+    char* end = nullptr;
+    const double v = std::strtod(text.c_str(), &end);
+    if (text.empty() || end == text.c_str() || *end != '\0') {
+      // YAML spellings of special values
+      if (text == ".nan" || text == ".NaN" || text == ".NAN" || text == ".inf" || text == ".Inf" || text == "-.inf" ||
+          text == "-.Inf")
+        Fail(n, key, "value '" + text + "' is not finite");
+      Fail(n, key, "'" + text + "' is not a number");
+    }
+    if (!std::isfinite(v)) Fail(n, key, "value '" + text + "' is not finite");
+    return v;
+  }
+
+  double Range(const YAML::Node& n, const std::string& key, double lo, double hi, bool lo_open = false) const {
+    const double v = Number(n, key);
+    if (v < lo || v > hi || (lo_open && v == lo)) {
+      std::ostringstream o;
+      o << "value " << v << " out of range " << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
+      Fail(n, key, o.str());
+    }
+    return v;
+  }
+
+  int Int(const YAML::Node& n, const std::string& key, int lo, int hi) const {
+    const double v = Number(n, key);
+    if (v != std::floor(v)) Fail(n, key, "expected an integer, got '" + n.Scalar() + "'");
+    if (v < lo || v > hi)
+      Fail(n, key, "value " + n.Scalar() + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return static_cast<int>(v);
+  }
+
+  bool Bool(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) Fail(n, key, "expected true or false");
+    const std::string t = n.Scalar();
+    if (t == "true" || t == "True" || t == "yes" || t == "on") return true;
+    if (t == "false" || t == "False" || t == "no" || t == "off") return false;
+    Fail(n, key, "expected true or false, got '" + t + "'");
+  }
+
+  std::string String(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) Fail(n, key, "expected a string");
+    return n.Scalar();
+  }
+
+  Eigen::Vector3d Vec3(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsSequence() || n.size() != 3) Fail(n, key, "expected a list of 3 numbers [x, y, z]");
+    return Eigen::Vector3d(Number(n[0], key + "[0]"), Number(n[1], key + "[1]"), Number(n[2], key + "[2]"));
+  }
+
+  std::string Choice(const YAML::Node& n, const std::string& key, const std::vector<std::string>& options) const {
+    const std::string v = String(n, key);
+    for (const auto& o : options)
+      if (v == o) return v;
+    std::string list;
+    for (const auto& o : options) list += (list.empty() ? "" : ", ") + o;
+    Fail(n, key, "'" + v + "' is not one of: " + list);
+  }
+};
+
+std::string Resolve(const std::string& scenario, const std::string& rel) {
+  if (rel.empty() || fs::path(rel).is_absolute()) return rel;
+  return (fs::path(scenario).parent_path() / rel).lexically_normal().string();
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::string& path) {
+  Reader rd{path};
+  {
+    std::ifstream probe(path);
+    if (!probe) throw ScenarioError(path + ": cannot open scenario file");
+  }
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    std::ostringstream o;
+    o << path;
+    if (e.mark.line >= 0) o << ":" << e.mark.line + 1;
+    o << ": YAML syntax error: " << e.msg;
+    throw ScenarioError(o.str());
+  }
+  if (!root || root.IsNull()) throw ScenarioError(path + ": scenario file is empty");
+  Scenario s;
+  s.path = path;
+  s.name = fs::path(path).stem().string();
+  rd.Keys(root, "", {"name", "description", "model", "curve", "base", "scheme", "sim", "render"});
+  if (root["name"]) s.name = rd.String(root["name"], "name");
+  if (root["description"]) s.description = rd.String(root["description"], "description");
+  if (!root["model"]) rd.Fail(root, "model", "missing (the MJCF scene or robot file)");
+  s.model = Resolve(path, rd.String(root["model"], "model"));
+  if (!fs::exists(s.model)) rd.Fail(root["model"], "model", "file '" + s.model + "' does not exist");
+
+  // curve
+  if (!root["curve"]) rd.Fail(root, "curve", "missing");
+  {
+    const YAML::Node c = root["curve"];
+    rd.Keys(c, "curve", {"type", "control_points", "points", "file", "radius", "pitch", "turns", "center", "spacing"});
+    if (!c["type"]) rd.Fail(c, "curve.type", "missing (bezier, polyline or helix)");
+    s.curve.type = rd.Choice(c["type"], "curve.type", {"bezier", "polyline", "helix"});
+    if (c["spacing"]) s.curve.spacing = rd.Range(c["spacing"], "curve.spacing", 0.0, 10.0, true);
+    auto points = [&](const char* key) {
+      const YAML::Node p = c[key];
+      const std::string k = std::string("curve.") + key;
+      if (!p.IsSequence()) rd.Fail(p, k, "expected a list of [x, y, z] points");
+      for (size_t i = 0; i < p.size(); ++i) s.curve.points.push_back(rd.Vec3(p[i], k + "[" + std::to_string(i) + "]"));
+    };
+    if (s.curve.type == "bezier") {
+      if (!c["control_points"]) rd.Fail(c, "curve.control_points", "missing");
+      points("control_points");
+      if (s.curve.points.size() < 2)
+        rd.Fail(c["control_points"], "curve.control_points", "a Bezier curve needs at least 2 control points");
+    } else if (s.curve.type == "polyline") {
+      if (c["points"]) points("points");
+      if (c["file"]) s.curve.file = Resolve(path, rd.String(c["file"], "curve.file"));
+      if (c["points"].IsDefined() == !s.curve.file.empty())
+        rd.Fail(c, "curve", "a polyline needs exactly one of 'points' or 'file'");
+      if (!s.curve.file.empty() && !fs::exists(s.curve.file))
+        rd.Fail(c["file"], "curve.file", "file '" + s.curve.file + "' does not exist");
+    } else {
+      if (c["radius"]) s.curve.radius = rd.Range(c["radius"], "curve.radius", 0.0, 1e6, true);
+      if (c["pitch"]) s.curve.pitch = rd.Range(c["pitch"], "curve.pitch", -1e6, 1e6);
+      if (c["turns"]) s.curve.turns = rd.Range(c["turns"], "curve.turns", 0.0, 1e3, true);
+      if (c["center"]) s.curve.center = rd.Vec3(c["center"], "curve.center");
+    }
+  }
+
+  // base
+  if (const YAML::Node b = root["base"]) {
+    rd.Keys(b, "base", {"align", "pos"});
+    if (b["align"]) s.base.align = rd.Choice(b["align"], "base.align", {"tangent", "x", "model"});
+    if (b["pos"]) {
+      s.base.has_pos = true;
+      s.base.pos = rd.Vec3(b["pos"], "base.pos");
+    }
+  }
+
+  // scheme
+  if (const YAML::Node sc = root["scheme"]) {
+    rd.Keys(sc, "scheme", {"method", "module_joints", "epsilon", "k", "commit", "grid", "threads", "repair", "wln", "refine"});
+    SchemeParams& p = s.scheme;
+    if (sc["method"]) {
+      try {
+        p.method = ParseMethod(rd.String(sc["method"], "scheme.method"));
+      } catch (const std::invalid_argument& e) {
+        rd.Fail(sc["method"], "scheme.method", e.what());
+      }
+    }
+    if (sc["module_joints"]) p.module_joints = rd.Int(sc["module_joints"], "scheme.module_joints", 7, kMaxModuleJoints);
+    if (sc["epsilon"]) p.epsilon = rd.Range(sc["epsilon"], "scheme.epsilon", 0.0, 100.0, true);
+    if (sc["k"]) p.fit.k = rd.Int(sc["k"], "scheme.k", 1, 6);
+    if (sc["commit"]) p.fit.commit = rd.Int(sc["commit"], "scheme.commit", 0, 6);
+    if (sc["threads"]) p.threads = rd.Int(sc["threads"], "scheme.threads", 0, 256);
+    if (sc["repair"]) p.repair = rd.Bool(sc["repair"], "scheme.repair");
+    if (const YAML::Node g = sc["grid"]) {
+      rd.Keys(g, "scheme.grid", {"min_deg", "max_deg", "step_deg", "bracket_scale"});
+      if (g["min_deg"]) p.fit.q_min = rd.Range(g["min_deg"], "scheme.grid.min_deg", -180, 180) * kDeg;
+      if (g["max_deg"]) p.fit.q_max = rd.Range(g["max_deg"], "scheme.grid.max_deg", -180, 180) * kDeg;
+      if (g["step_deg"]) p.fit.step = rd.Range(g["step_deg"], "scheme.grid.step_deg", 0.0, 360, true) * kDeg;
+      if (g["bracket_scale"]) p.fit.bracket_scale = rd.Range(g["bracket_scale"], "scheme.grid.bracket_scale", 0.0, 100, true);
+      if (!(p.fit.q_min < p.fit.q_max))
+        rd.Fail(g, "scheme.grid", "empty or inverted range: min_deg must be below max_deg");
+    }
+    if (const YAML::Node w = sc["wln"]) {
+      rd.Keys(w, "scheme.wln", {"bounded", "h_as_written", "max_iterations", "tol_pos", "tol_rot"});
+      if (w["bounded"]) p.wln.bounded = rd.Bool(w["bounded"], "scheme.wln.bounded");
+      if (w["h_as_written"]) p.wln.h_as_written = rd.Bool(w["h_as_written"], "scheme.wln.h_as_written");
+      if (w["max_iterations"]) p.wln.max_iterations = rd.Int(w["max_iterations"], "scheme.wln.max_iterations", 1, 100000);
+      if (w["tol_pos"]) p.wln.tol_pos = rd.Range(w["tol_pos"], "scheme.wln.tol_pos", 0.0, 1.0, true);
+      if (w["tol_rot"]) p.wln.tol_rot = rd.Range(w["tol_rot"], "scheme.wln.tol_rot", 0.0, 1.0, true);
+    }
+    if (const YAML::Node r = sc["refine"]) {
+      rd.Keys(r, "scheme.refine", {"iterations", "damping", "orientation_weight"});
+      if (r["iterations"]) p.refine.iterations = rd.Int(r["iterations"], "scheme.refine.iterations", 0, 10000);
+      if (r["damping"]) p.refine.damping = rd.Range(r["damping"], "scheme.refine.damping", 0.0, 1e6, true);
+      if (r["orientation_weight"])
+        p.refine.orientation_weight = rd.Range(r["orientation_weight"], "scheme.refine.orientation_weight", 0.0, 1e6, true);
+    }
+    if (p.fit.commit > p.fit.k) rd.Fail(sc["commit"], "scheme.commit", "cannot commit more joints than k");
+    if (p.fit.k > p.module_joints) rd.Fail(sc["k"] ? sc["k"] : sc, "scheme.k", "k larger than a module");
+  }
+
+  // sim
+  if (const YAML::Node sm = root["sim"]) {
+    rd.Keys(sm, "sim", {"duration", "move_time", "gravity", "gravity_compensation", "log_every", "settle_tol", "tip_targets"});
+    SimSpec& m = s.sim;
+    if (sm["duration"]) m.duration = rd.Range(sm["duration"], "sim.duration", 0.0, 3600, true);
+    if (sm["move_time"]) m.move_time = rd.Range(sm["move_time"], "sim.move_time", 0.0, 3600, true);
+    if (sm["gravity"]) m.gravity = rd.Bool(sm["gravity"], "sim.gravity");
+    if (sm["gravity_compensation"]) m.gravity_compensation = rd.Bool(sm["gravity_compensation"], "sim.gravity_compensation");
+    if (sm["log_every"]) m.log_every = rd.Int(sm["log_every"], "sim.log_every", 1, 1000000);
+    if (sm["settle_tol"]) m.settle_tol = rd.Range(sm["settle_tol"], "sim.settle_tol", 0.0, 100, true);
+    if (const YAML::Node tt = sm["tip_targets"]) {
+      if (!tt.IsSequence()) rd.Fail(tt, "sim.tip_targets", "expected a list of {time, pos[, approach]}");
+      double last = 0;
+      for (size_t i = 0; i < tt.size(); ++i) {
+        const std::string k = "sim.tip_targets[" + std::to_string(i) + "]";
+        rd.Keys(tt[i], k, {"time", "pos", "approach"});
+        TipTarget t;
+        if (!tt[i]["time"]) rd.Fail(tt[i], k + ".time", "missing");
+        if (!tt[i]["pos"]) rd.Fail(tt[i], k + ".pos", "missing");
+        t.time = rd.Range(tt[i]["time"], k + ".time", 0.0, 3600);
+        t.pos = rd.Vec3(tt[i]["pos"], k + ".pos");
+        if (tt[i]["approach"]) {
+          t.has_approach = true;
+          t.approach = rd.Vec3(tt[i]["approach"], k + ".approach");
+          if (t.approach.norm() < 1e-9) rd.Fail(tt[i]["approach"], k + ".approach", "zero vector");
+        }
+        if (t.time < last) rd.Fail(tt[i]["time"], k + ".time", "targets must be in time order");
+        last = t.time;
+        m.tip_targets.push_back(t);
+      }
+    }
+    if (m.move_time > m.duration) rd.Fail(sm["move_time"] ? sm["move_time"] : sm, "sim.move_time", "longer than sim.duration");
+  }
+
+  // render
+  if (const YAML::Node r = root["render"]) {
+    rd.Keys(r, "render", {"width", "height", "fps", "camera", "lookat", "distance", "azimuth", "elevation", "video"});
+    RenderSpec& v = s.render;
+    if (r["width"]) v.width = rd.Int(r["width"], "render.width", 16, 4096);
+    if (r["height"]) v.height = rd.Int(r["height"], "render.height", 16, 4096);
+    if (r["fps"]) v.fps = rd.Range(r["fps"], "render.fps", 0.0, 240, true);
+    if (r["camera"]) v.camera = rd.String(r["camera"], "render.camera");
+    if (r["lookat"]) v.lookat = rd.Vec3(r["lookat"], "render.lookat");
+    if (r["distance"]) v.distance = rd.Range(r["distance"], "render.distance", 0.0, 1e5, true);
+    if (r["azimuth"]) v.azimuth = rd.Range(r["azimuth"], "render.azimuth", -360, 360);
+    if (r["elevation"]) v.elevation = rd.Range(r["elevation"], "render.elevation", -90, 90);
+    if (r["video"]) v.video = rd.Bool(r["video"], "render.video");
+  }
+  return s;
+}
+
+Backbone BuildCurve(const Scenario& s) {
+  const CurveSpec& c = s.curve;
+  try {
+    if (c.type == "bezier") return BezierBackbone(c.points, c.spacing);
+    if (c.type == "helix") return HelixBackbone(c.radius, c.pitch, c.turns, c.center, c.spacing);
+    std::vector<Eigen::Vector3d> pts = c.file.empty() ? c.points : ReadPointsCsv(c.file);
+    return Backbone::FromPoints(std::move(pts)).Resampled(c.spacing);
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    // a CSV error already names its file and line
+    if (!c.file.empty() && what.rfind(c.file, 0) == 0) throw ScenarioError(what);
+    throw ScenarioError(s.path + ": curve: " + what);
+  }
+}
+
+Pose BuildBase(const Scenario& s, const Backbone& curve, const Pose& model_base) {
+  if (s.base.align == "model") return model_base;
+  Pose X;
+  X.p = s.base.has_pos ? s.base.pos : curve.point(0);
+  if (s.base.align == "tangent") X.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
+  return X;
+}
+
+}  // namespace hf
