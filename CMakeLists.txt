@@ -14,6 +14,7 @@ option(HYPERFIT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(HYPERFIT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HYPERFIT_BUILD_BENCH "Build the Google Benchmark binary" ON)
 option(HYPERFIT_BUILD_RENDER "Build the OSMesa renderer and the hyperfit app" ON)
+option(HYPERFIT_BUILD_SIM "Build the simulation runner (needs the renderer)" ON)
 option(HYPERFIT_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 
 find_package(mujoco REQUIRED)

@@ -1,1 +1,36 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+# every test gets the source dir, to find models/ and scenarios/
+function(hyperfit_test name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main hyperfit_warnings)
+  target_compile_definitions(${name} PRIVATE HYPERFIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             HYPERFIT_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+hyperfit_test(kinematics_test hyperfit)
+hyperfit_test(generator_test hyperfit)
+hyperfit_test(curve_test hyperfit)
+hyperfit_test(scheme_test hyperfit)
+hyperfit_test(scenario_test hyperfit hyperfit_io)
+if(TARGET hyperfit_render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_test.cc)
+  hyperfit_test(render_test hyperfit_render)
+endif()
+if(TARGET hyperfit_sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim_test.cc)
+  hyperfit_test(sim_test hyperfit_sim)
+endif()
+
+# the bad-input corpus and the command-line contract, run against the real binary
+if(TARGET hyperfit_app)
+  add_test(NAME bad_input_corpus COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs/run_corpus.sh $<TARGET_FILE:hyperfit_app>
+           WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs)
+endif()
+
+# the installed package works for a consumer project
+add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND}
+         -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)

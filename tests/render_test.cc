@@ -35,10 +35,14 @@ bool Exists(const std::string& path) {
 }
 
 std::string ModelsDir() {
+#ifdef HYPERFIT_SOURCE_DIR
+  return std::string(HYPERFIT_SOURCE_DIR) + "/models";
+#else
   std::string f = __FILE__;  // .../tests/render_test.cc
   const size_t slash = f.find_last_of('/');
   f = slash == std::string::npos ? std::string(".") : f.substr(0, slash);
   return f + "/../models";
+#endif
 }
 
 // a few capsules along +x from 0 to 36, like the generated snake, in case models/ is absent

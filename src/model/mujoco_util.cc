@@ -58,7 +58,13 @@ MjModelPtr LoadModel(const std::string& path) {
   } catch (const MujocoError& e) {
     throw std::runtime_error(path + ": " + e.what());
   }
-  if (!m) throw std::runtime_error(path + ": MuJoCo rejected the model: " + error);
+  if (!m) {
+    std::string msg = error;  // one line: MuJoCo's message spans several
+    for (char& c : msg)
+      if (c == '\n') c = ' ';
+    while (!msg.empty() && msg.back() == ' ') msg.pop_back();
+    throw std::runtime_error(path + ": MuJoCo rejected the model: " + msg);
+  }
   return MjModelPtr(m);
 }
 

@@ -53,6 +53,7 @@ struct WlnParams {
                                 // undamped step with clamping
   bool h_as_written = true;     // Eq. 8 as written, dH/dq_i = (q_i - q_fit)^2; false: the
                                 // gradient of H = 1/2 sum (q_i - q_fit)^2, i.e. q_i - q_fit
+  bool weighted = true;         // Eq. 7's weights; false: W = I (a plain pseudo-inverse)
   int max_iterations = 200;     // iteration budget
   double tol_pos = 1e-9;        // position tolerance (model units)
   double tol_rot = 1e-9;        // orientation tolerance (rad)

@@ -53,7 +53,7 @@ void WlnSolver::Weights(const Chain& chain, const WlnParams& params, const doubl
   for (int i = 0; i < n; ++i) {
     const double d = q[i] - q_fit[i];
     const double dh = params.h_as_written ? d * d : std::abs(d);
-    const double w = (dh - dh_prev_(i) >= 0.0) ? 1.0 + dh : 1.0;
+    const double w = !params.weighted ? 1.0 : (dh - dh_prev_(i) >= 0.0) ? 1.0 + dh : 1.0;
     winv_(i) = 1.0 / w;
     dh_prev_(i) = dh;
   }

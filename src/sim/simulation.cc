@@ -1,0 +1,347 @@
+#include "sim/simulation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace hf {
+
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+int BadStateWarnings(const mjData* d) {
+  return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQACC].number;
+}
+
+}  // namespace
+
+double MinimumJerk(double tau) {
+  tau = std::clamp(tau, 0.0, 1.0);
+  return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+}
+
+const char* WarningName(int w) {
+  switch (w) {
+    case mjWARN_INERTIA: return "INERTIA";
+    case mjWARN_CONTACTFULL: return "CONTACTFULL";
+    case mjWARN_CNSTRFULL: return "CNSTRFULL";
+    case mjWARN_VGEOMFULL: return "VGEOMFULL";
+    case mjWARN_BADQPOS: return "BADQPOS";
+    case mjWARN_BADQVEL: return "BADQVEL";
+    case mjWARN_BADQACC: return "BADQACC";
+    case mjWARN_BADCTRL: return "BADCTRL";
+    default: return "UNKNOWN";
+  }
+}
+
+int SimLog::Column(const std::string& name) const {
+  for (size_t i = 0; i < columns.size(); ++i)
+    if (columns[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+std::string SimLog::ToCsv() const {
+  std::string s;
+  for (size_t i = 0; i < columns.size(); ++i) {
+    if (i) s += ',';
+    s += columns[i];
+  }
+  s += '\n';
+  char buf[64];
+  for (const std::vector<double>& r : rows) {
+    for (size_t i = 0; i < r.size(); ++i) {
+      if (i) s += ',';
+      std::snprintf(buf, sizeof buf, "%.10g", r[i]);
+      s += buf;
+    }
+    s += '\n';
+  }
+  return s;
+}
+
+std::vector<std::string> Simulation::Columns(int modules) {
+  std::vector<std::string> c{"time", "tip_error", "tip_goal_error"};
+  for (int j = 1; j <= modules; ++j) {
+    c.push_back("junction" + std::to_string(j) + "_error");
+    c.push_back("junction" + std::to_string(j) + "_goal_error");
+  }
+  for (const char* n : {"shape_rms", "shape_max", "max_joint_error", "max_actuator_force"}) c.push_back(n);
+  return c;
+}
+
+Simulation::Simulation(const mjModel* model, const Chain& chain, const Backbone& curve, const SchemeResult& result,
+                       const SimSpec& sim, int module_joints, Scheme* scheme)
+    : chain_(chain), curve_(curve), result_(result), sim_(sim), scheme_(scheme), nm_(module_joints) {
+  if (!model) throw std::invalid_argument("Simulation: no model");
+  const int n = chain_.joints();
+  if (nm_ < 1 || n % nm_ != 0)
+    throw std::invalid_argument("Simulation: modules of " + std::to_string(nm_) + " joints do not tile " +
+                                std::to_string(n) + " joints");
+  modules_ = n / nm_;
+  if (static_cast<int>(result_.q.size()) != n)
+    throw std::invalid_argument("Simulation: the solution has " + std::to_string(result_.q.size()) +
+                                " joint targets for " + std::to_string(n) + " joints");
+  if (static_cast<int>(result_.segmentation.frames.size()) < modules_ + 1 ||
+      static_cast<int>(result_.segmentation.end_index.size()) < modules_ ||
+      static_cast<int>(result_.modules.size()) < modules_)
+    throw std::invalid_argument("Simulation: the solution's segmentation does not match the modules");
+  if (!sim_.tip_targets.empty() && !scheme_) throw std::invalid_argument("Simulation: tip targets need a scheme");
+  if (!(sim_.duration > 0) || !(sim_.move_time > 0) || sim_.log_every < 1)
+    throw std::invalid_argument("Simulation: duration, move_time and log_every must be positive");
+
+  model_.reset(mj_copyModel(nullptr, model));
+  if (!model_) throw std::runtime_error("Simulation: cannot copy the model");
+  mjModel* m = model_.get();
+  if (chain_.root_body() < 1 || chain_.root_body() >= m->nbody || chain_.tip_site() < 0 ||
+      chain_.tip_site() >= m->nsite)
+    throw std::invalid_argument("Simulation: the chain does not belong to this model");
+
+  // joints and their actuators (found through actuator_trnid, in any order)
+  joint_id_.resize(n);
+  actuator_.assign(n, -1);
+  for (int i = 0; i < n; ++i) {
+    if (chain_.dof_adr(i) < 0 || chain_.dof_adr(i) >= m->nv)
+      throw std::invalid_argument("Simulation: the chain does not belong to this model");
+    joint_id_[i] = m->dof_jntid[chain_.dof_adr(i)];
+  }
+  for (int a = 0; a < m->nu; ++a) {
+    if (m->actuator_trntype[a] != mjTRN_JOINT) continue;
+    const int jid = m->actuator_trnid[2 * a];
+    for (int i = 0; i < n; ++i)
+      if (joint_id_[i] == jid && actuator_[i] < 0) actuator_[i] = a;
+  }
+  for (int i = 0; i < n; ++i)
+    if (actuator_[i] < 0)
+      throw std::invalid_argument("Simulation: joint " + chain_.joint_name(i) + " has no actuator");
+
+  // the root body at the solved base (body_pos/body_quat are relative to the parent body)
+  m->opt.gravity[0] = m->opt.gravity[1] = 0;
+  m->opt.gravity[2] = sim_.gravity ? -9.81 : 0.0;
+  const int root = chain_.root_body();
+  Pose X_PB = result_.base;
+  const int parent = m->body_parentid[root];
+  if (parent > 0) {
+    MjDataPtr d0(mj_makeData(m));
+    mj_kinematics(m, d0.get());
+    const Pose X_WP = Pose::FromPosQuat(d0->xpos + 3 * parent, d0->xquat + 4 * parent);
+    X_PB = X_WP.Inverse() * result_.base;
+  }
+  const Eigen::Quaterniond qb(X_PB.R);
+  for (int k = 0; k < 3; ++k) m->body_pos[3 * root + k] = X_PB.p[k];
+  m->body_quat[4 * root + 0] = qb.w();
+  m->body_quat[4 * root + 1] = qb.x();
+  m->body_quat[4 * root + 2] = qb.y();
+  m->body_quat[4 * root + 3] = qb.z();
+
+  data_.reset(mj_makeData(m));
+  if (!data_) throw std::runtime_error("Simulation: cannot allocate mjData");
+  for (int i = 0; i < n; ++i) data_->qpos[chain_.qpos_adr(i)] = 0.0;
+  mj_forward(m, data_.get());
+
+  // what the log measures against
+  const Segmentation& seg = result_.segmentation;
+  for (int j = 0; j < modules_; ++j) {
+    const ModuleKind kind = result_.modules[j].kind;
+    if (kind == ModuleKind::kUncontrolled) continue;
+    links_ = (j + 1) * nm_;
+    if (kind == ModuleKind::kFull) last_full_ = j;
+  }
+  if (last_full_ >= 0 && seg.end_index[last_full_] >= 0 && seg.end_index[last_full_] < curve_.size())
+    goal_point_ = curve_.point(seg.end_index[last_full_]);
+  else
+    goal_point_ = curve_.point(curve_.size() - 1);
+  const int last = std::min(curve_.size() - 1, curve_.IndexAtArc(seg.covered_length + 1e-12));
+  shape_last_ = std::max(last, 1);
+
+  blend_.t0 = 0;
+  blend_.duration = sim_.move_time;
+  blend_.q0.assign(n, 0.0);
+  blend_.q1 = result_.q;
+  SetKinematicTargets(result_.q);
+}
+
+void Simulation::SetKinematicTargets(const std::vector<double>& q) {
+  q_final_ = q;
+  ChainData cd(chain_);
+  ForwardKinematics(chain_, result_.base, q.data(), &cd);
+  kin_junction_.resize(modules_);
+  for (int j = 1; j <= modules_; ++j) kin_junction_[j - 1] = cd.frames[j * nm_].p;
+}
+
+std::vector<double> Simulation::Command(double t) const {
+  const double s = MinimumJerk((t - blend_.t0) / blend_.duration);
+  std::vector<double> q(blend_.q0.size());
+  for (size_t i = 0; i < q.size(); ++i) q[i] = blend_.q0[i] + (blend_.q1[i] - blend_.q0[i]) * s;
+  return q;
+}
+
+Eigen::Vector3d Simulation::TipPosition() const {
+  const double* p = data_->site_xpos + 3 * chain_.tip_site();
+  return Eigen::Vector3d(p[0], p[1], p[2]);
+}
+
+Eigen::Vector3d Simulation::JointAnchor(int i) const {
+  const double* p = data_->xanchor + 3 * joint_id_[i];
+  return Eigen::Vector3d(p[0], p[1], p[2]);
+}
+
+Eigen::Vector3d Simulation::JointAxis(int i) const {
+  const double* p = data_->xaxis + 3 * joint_id_[i];
+  return Eigen::Vector3d(p[0], p[1], p[2]);
+}
+
+Eigen::Vector3d Simulation::JunctionPosition(int j) const {
+  // the end of module j is the base frame of joint j*nm, whose origin is that joint's anchor
+  return j >= modules_ ? TipPosition() : JointAnchor(j * nm_);
+}
+
+std::vector<double> Simulation::Row() const {
+  const mjData* d = data_.get();
+  std::vector<double> r;
+  r.reserve(3 + 2 * modules_ + 4);
+  r.push_back(std::round(d->time * 1e9) * 1e-9);  // no accumulated round-off in the log
+  const Eigen::Vector3d tip = TipPosition();
+  r.push_back((tip - kin_junction_.back()).norm());
+  if (has_tip_target_)
+    r.push_back((tip - tip_target_).norm());
+  else if (last_full_ >= 0)
+    r.push_back((JunctionPosition(last_full_ + 1) - goal_point_).norm());
+  else
+    r.push_back((tip - goal_point_).norm());
+  const Segmentation& seg = result_.segmentation;
+  for (int j = 1; j <= modules_; ++j) {
+    const Eigen::Vector3d p = JunctionPosition(j);
+    r.push_back((p - kin_junction_[j - 1]).norm());
+    r.push_back((p - seg.frames[j].p).norm());
+  }
+  double sum2 = 0, mx = 0;
+  const int n = chain_.joints();
+  for (int c = 0; c < links_; ++c) {
+    const Eigen::Vector3d p = c + 1 < n ? JointAnchor(c + 1) : tip;
+    const double dist = curve_.Nearest(p, 0, shape_last_).distance;
+    sum2 += dist * dist;
+    mx = std::max(mx, dist);
+  }
+  r.push_back(links_ > 0 ? std::sqrt(sum2 / links_) : 0.0);
+  r.push_back(mx);
+  double qerr = 0;
+  for (int i = 0; i < n; ++i) qerr = std::max(qerr, std::abs(d->qpos[chain_.qpos_adr(i)] - q_final_[i]));
+  r.push_back(qerr);
+  double f = 0;
+  for (int a = 0; a < model_->nu; ++a) f = std::max(f, std::abs(d->actuator_force[a]));
+  r.push_back(f);
+  return r;
+}
+
+void Simulation::StartTipMove(size_t k) {
+  const TipTarget& tt = sim_.tip_targets[k];
+  const double t = data_->time;
+  const double dt = model_->opt.timestep;
+  std::vector<double> q_start = Command(t);
+  const TipMoveResult mv = scheme_->MoveTip(q_final_, result_.base, tt.pos, tt.has_approach ? &tt.approach : nullptr);
+  double duration = sim_.move_time;
+  if (k + 1 < sim_.tip_targets.size()) duration = std::min(duration, sim_.tip_targets[k + 1].time - t);
+  duration = std::max(duration, dt);
+  blend_.t0 = t;
+  blend_.duration = duration;
+  blend_.q0 = std::move(q_start);
+  blend_.q1 = mv.q;
+  SetKinematicTargets(mv.q);
+  has_tip_target_ = true;
+  tip_target_ = tt.pos;
+  TipMoveRecord rec;
+  rec.time = t;
+  rec.target = tt.pos;
+  rec.move_time = duration;
+  rec.status = ToString(mv.wln.status);
+  rec.kinematic_tip_error = mv.tip_error;
+  rec.config_change = mv.config_change;
+  tip_moves_.push_back(rec);
+}
+
+SimLog Simulation::Run(const FrameCallback& on_frame, double frame_dt, const RowCallback& on_row) {
+  if (ran_) throw std::logic_error("Simulation::Run: may be called once");
+  ran_ = true;
+  using Clock = std::chrono::steady_clock;
+  mjModel* m = model_.get();
+  mjData* d = data_.get();
+  const int n = chain_.joints();
+  const double dt = m->opt.timestep;
+  SimLog log;
+  log.columns = Columns(modules_);
+  double callback_seconds = 0;
+  const Clock::time_point start = Clock::now();
+
+  auto emit_row = [&] {
+    log.rows.push_back(Row());
+    if (on_row) {
+      const Clock::time_point a = Clock::now();
+      on_row(*this, log.rows.back());
+      callback_seconds += Seconds(a, Clock::now());
+    }
+  };
+  const bool frames = on_frame && frame_dt > 0;
+  int frame = 0;
+  auto emit_frame = [&] {
+    const Clock::time_point a = Clock::now();
+    on_frame(*this, d->time);
+    callback_seconds += Seconds(a, Clock::now());
+    ++frame;
+  };
+
+  mj_forward(m, d);
+  emit_row();
+  if (frames) emit_frame();
+  size_t next_tip = 0;
+  bool logged_last = true;
+  while (d->time < sim_.duration - 0.5 * dt) {
+    while (next_tip < sim_.tip_targets.size() && d->time >= sim_.tip_targets[next_tip].time - 0.5 * dt)
+      StartTipMove(next_tip++);
+    const std::vector<double> u = Command(d->time);
+    for (int i = 0; i < n; ++i) d->ctrl[actuator_[i]] = u[i];
+    const int bad_before = BadStateWarnings(d);
+    const double t_step = d->time;
+    mj_step1(m, d);
+    if (sim_.gravity_compensation) mju_copy(d->qfrc_applied, d->qfrc_bias, m->nv);
+    mj_step2(m, d);
+    ++log.steps;
+    bool finite = std::isfinite(d->time);
+    for (int k = 0; k < m->nq && finite; ++k) finite = std::isfinite(d->qpos[k]);
+    for (int k = 0; k < m->nv && finite; ++k) finite = std::isfinite(d->qvel[k]);
+    if (!finite || BadStateWarnings(d) > bad_before) {
+      log.diverged = true;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s at t = %.6g s (step %ld)",
+                    !finite ? "non-finite state"
+                    : d->warning[mjWARN_BADQACC].number > 0 ? "MuJoCo warning BADQACC (bad acceleration)"
+                                                             : "MuJoCo warning BADQPOS/BADQVEL",
+                    t_step + dt, log.steps);
+      log.divergence = buf;
+      log.sim_time = t_step + dt;  // MuJoCo may have reset the state (and the time)
+      logged_last = true;
+      break;
+    }
+    const bool row = log.steps % sim_.log_every == 0;
+    const bool frame_due = frames && d->time >= frame * frame_dt - 0.5 * dt;
+    logged_last = row;
+    if (row || frame_due) mj_forward(m, d);
+    if (row) emit_row();
+    if (frame_due) emit_frame();
+  }
+  if (!logged_last) {
+    mj_forward(m, d);
+    emit_row();
+  }
+  log.step_seconds = Seconds(start, Clock::now()) - callback_seconds;
+  if (!log.diverged) log.sim_time = d->time;
+  for (int w = 0; w < mjNWARNING; ++w) log.warnings[w] = d->warning[w].number;
+  log.tip_moves = tip_moves_;
+  return log;
+}
+
+}  // namespace hf

@@ -1,0 +1,3 @@
+model: ../../../models/scene.xml
+curve:
+  type: spline

@@ -1,0 +1,1 @@
+<mujoco><worldbody><body><geom type="nonsense"/></body></worldbody></mujoco>

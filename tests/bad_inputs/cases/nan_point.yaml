@@ -1,0 +1,4 @@
+model: ../../../models/scene.xml
+curve:
+  type: bezier
+  control_points: [[0, 0, 0], [.nan, 6, 0], [12, 0, 0]]

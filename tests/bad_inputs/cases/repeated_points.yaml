@@ -1,0 +1,4 @@
+model: ../../../models/scene.xml
+curve:
+  type: polyline
+  points: [[0, 0, 0], [10, 0, 0], [10, 0, 0], [20, 0, 0]]

@@ -1,0 +1,2 @@
+model: ../../../models/scene.xml
+curve: [unclosed

@@ -1,0 +1,4 @@
+model: ../../../models/scene.xml
+curve:
+  type: bezier
+  control_points: [[1, 1, 1], [1, 1, 1], [1, 1, 1]]

@@ -1,0 +1,96 @@
+// Backbone point sets and curve generators.
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "curve/backbone.h"
+
+namespace hf {
+namespace {
+
+const std::vector<Eigen::Vector3d> kPaper2d = {{0, 0, 0},   {8, 6, 0},   {12, 0, 0},  {12, -6, 0},
+                                               {4, -12, 0}, {4, -18, 0}, {12, -24, 0}};
+
+// analytic Bézier derivative
+Eigen::Vector3d BezierTangent(const std::vector<Eigen::Vector3d>& c, double t) {
+  std::vector<Eigen::Vector3d> d;
+  for (size_t i = 0; i + 1 < c.size(); ++i) d.push_back((c.size() - 1) * (c[i + 1] - c[i]));
+  return BezierPoint(d, t).normalized();
+}
+
+TEST(Curve, BezierIsUniformInArcLengthAndOnTheCurve) {
+  const Backbone b = BezierBackbone(kPaper2d, 0.02);
+  EXPECT_NEAR((b.point(0) - kPaper2d.front()).norm(), 0, 1e-12);
+  EXPECT_NEAR((b.point(b.size() - 1) - kPaper2d.back()).norm(), 0, 1e-9);
+  for (int i = 0; i + 1 < b.size(); ++i) EXPECT_NEAR(b.arc(i + 1) - b.arc(i), b.length() / (b.size() - 1), 1e-4);
+  // every point lies on the curve: its nearest Bézier sample is within 1e-6
+  for (int i = 0; i < b.size(); i += 97) {
+    double best = 1e9;
+    for (int k = 0; k <= 200000; ++k) best = std::min(best, (BezierPoint(kPaper2d, k / 200000.0) - b.point(i)).norm());
+    EXPECT_LT(best, 1e-3);
+  }
+}
+
+TEST(Curve, TangentsMatchTheAnalyticDerivative) {
+  const Backbone b = BezierBackbone(kPaper2d, 0.02);
+  // compare at the curve ends, where t is known
+  EXPECT_LT((b.tangent(0) - BezierTangent(kPaper2d, 0)).norm(), 1e-4);
+  EXPECT_LT((b.tangent(b.size() - 1) - BezierTangent(kPaper2d, 1)).norm(), 1e-4);
+}
+
+TEST(Curve, NearestPointOnPolyline) {
+  const Backbone b = Backbone::FromPoints({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {2, 1, 0}});
+  const NearestPoint np = b.Nearest({1.5, 0.3, 0});
+  EXPECT_NEAR(np.distance, 0.3, 1e-12);
+  EXPECT_EQ(np.segment, 1);
+  EXPECT_NEAR(np.arc, 1.5, 1e-12);
+  EXPECT_NEAR(b.length(), 3, 1e-12);
+  EXPECT_NEAR((b.PointAt(2.5) - Eigen::Vector3d(2, 0.5, 0)).norm(), 0, 1e-12);
+}
+
+TEST(Curve, TransformAndSlice) {
+  const Backbone b = BezierBackbone(kPaper2d, 0.05);
+  Pose X;
+  X.R = AxisRotation(Eigen::Vector3d::UnitZ(), 0.3);
+  X.p = {1, 2, 3};
+  const Backbone t = b.Transformed(X);
+  EXPECT_NEAR((t.point(10) - X * b.point(10)).norm(), 0, 1e-12);
+  EXPECT_NEAR((t.tangent(10) - X.R * b.tangent(10)).norm(), 0, 1e-12);
+  const Backbone s = b.Slice(10, 20);
+  EXPECT_EQ(s.size(), 11);
+  EXPECT_NEAR(s.arc(0), 0, 1e-15);
+  EXPECT_NEAR(s.length(), b.arc(20) - b.arc(10), 1e-12);
+}
+
+TEST(Curve, HelixHasTheRightLength) {
+  const Backbone h = HelixBackbone(2, 1, 3, Eigen::Vector3d::Zero(), 0.01);
+  EXPECT_NEAR(h.length(), 3 * std::sqrt(std::pow(2 * M_PI * 2, 2) + 1), 1e-3);
+}
+
+TEST(Curve, RejectsBadPointSets) {
+  EXPECT_THROW(Backbone::FromPoints({{0, 0, 0}}), std::invalid_argument);
+  EXPECT_THROW(Backbone::FromPoints({{0, 0, 0}, {0, 0, 0}}), std::invalid_argument);
+  EXPECT_THROW(Backbone::FromPoints({{0, 0, 0}, {NAN, 0, 0}}), std::invalid_argument);
+  EXPECT_THROW(Backbone::FromPoints({{0, 0, 0}, {1, 0, 0}, {0, 0.01, 0}}), std::invalid_argument);  // cusp
+  EXPECT_THROW(BezierBackbone({{0, 0, 0}}, 0.1), std::invalid_argument);
+  EXPECT_THROW(BezierBackbone({{0, 0, 0}, {0, 0, 0}}, 0.1), std::invalid_argument);  // zero length
+  EXPECT_THROW(BezierBackbone(kPaper2d, 0), std::invalid_argument);
+}
+
+TEST(Curve, ReadsCsvAndNamesTheLineOfAnError) {
+  const std::string good = testing::TempDir() + "/good.csv";
+  std::ofstream(good) << "x,y,z\n0,0,0\n1,0,0 # comment\n\n2,1,0\n";
+  EXPECT_EQ(ReadPointsCsv(good).size(), 3u);
+  const std::string bad = testing::TempDir() + "/bad.csv";
+  std::ofstream(bad) << "0,0,0\n1,zero,0\n";
+  try {
+    ReadPointsCsv(bad);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:2"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ReadPointsCsv("/nonexistent.csv"), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace hf

@@ -1,0 +1,48 @@
+// The committed models are the generator's output, byte for byte.
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "test_util.h"
+
+namespace hf {
+namespace {
+
+std::string Read(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+TEST(Generator, ReproducesCommittedSnake24) {
+  const SnakeSpec spec;  // the defaults are the paper's robot
+  EXPECT_EQ(SnakeXml(spec), Read(test::Source("models/snake24.xml")));
+  EXPECT_EQ(SceneXml(spec, "snake24.xml"), Read(test::Source("models/scene.xml")));
+}
+
+TEST(Generator, EveryPatternCompilesWithOneActuatorPerJoint) {
+  for (const std::string p : {"yaw-pitch", "pitch-yaw", "planar", "universal", "yaw-pitch-roll"}) {
+    for (int joints : {8, 24, 48}) {
+      MjModelPtr m = test::Snake(p, joints);
+      EXPECT_EQ(m->njnt, joints) << p;
+      EXPECT_EQ(m->nu, joints) << p;
+      for (int a = 0; a < m->nu; ++a) EXPECT_EQ(m->actuator_trnid[2 * a], a);
+      EXPECT_GE(mj_name2id(m.get(), mjOBJ_SITE, "tip"), 0);
+    }
+  }
+  EXPECT_THROW(PatternFor("zigzag"), std::invalid_argument);
+}
+
+TEST(Generator, ServosHoldStillAndTrackAStep) {
+  // the servo gains keep the straight snake still and settle a small step within a second
+  MjModelPtr m = LoadModel(test::Source("models/snake24.xml"));
+  MjDataPtr d(mj_makeData(m.get()));
+  for (int i = 0; i < m->nu; ++i) d->ctrl[i] = 0.1 * ((i % 3) - 1);
+  for (int s = 0; s < 3000; ++s) mj_step(m.get(), d.get());
+  for (int i = 0; i < m->nu; ++i) EXPECT_NEAR(d->qpos[i], d->ctrl[i], 1e-4) << "joint " << i;
+}
+
+}  // namespace
+}  // namespace hf

@@ -1,0 +1,233 @@
+// The modular control scheme: fit recovery, constraint satisfaction, WLN, determinism.
+#include <gtest/gtest.h>
+
+#include "scheme/scheme.h"
+#include "test_util.h"
+
+namespace hf {
+namespace {
+
+const std::vector<Eigen::Vector3d> kPaper2d = {{0, 0, 0},   {8, 6, 0},   {12, 0, 0},  {12, -6, 0},
+                                               {4, -12, 0}, {4, -18, 0}, {12, -24, 0}};
+const std::vector<Eigen::Vector3d> kPaper3d = {{0, 0, 0},  {12, -6, 0},  {16, -12, 0}, {8, -18, 2},
+                                               {8, -24, 2}, {12, -18, 4}, {22, -12, 6}};
+
+Chain Snake24() {
+  static MjModelPtr m = LoadModel(test::Source("models/snake24.xml"));
+  return Chain::FromModel(m.get(), "snake24.xml");
+}
+
+Pose TangentBase(const Backbone& b) {
+  Pose X;
+  X.p = b.point(0);
+  X.R = MinimalRotation(Eigen::Vector3d::UnitX(), b.tangent(0));
+  return X;
+}
+
+// the robot's own link-end polyline at q, resampled
+Backbone Traced(const Chain& c, const std::vector<double>& q, double spacing = 0.01) {
+  ChainData d(c);
+  ForwardKinematics(c, Pose(), q.data(), &d);
+  std::vector<Eigen::Vector3d> pts;
+  for (const Pose& f : d.frames) pts.push_back(f.p);
+  return Backbone::FromPoints(pts, M_PI).Resampled(spacing);
+}
+
+TEST(Fit, RecoversACurveTracedAtGridAngles) {
+  const Chain module = Snake24().Sub(0, 8);
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> step(-6, 6);
+  for (int trial = 0; trial < 5; ++trial) {
+    std::vector<double> q(8);
+    for (double& v : q) v = 5 * kDeg * step(rng);
+    const Backbone curve = Traced(module, q, 0.005);
+    for (int k : {1, 2}) {
+      FitParams fp;
+      fp.k = k;
+      GridFitter fitter;
+      std::vector<double> qf(8);
+      const FitStats s = fitter.Fit(module, curve, fp, qf.data());
+      EXPECT_LT(s.cost, 1e-10) << "trial " << trial << " k " << k;
+      for (int i = 0; i < 8; ++i) EXPECT_NEAR(qf[i], q[i], 1e-9) << "trial " << trial << " k " << k;
+    }
+  }
+}
+
+TEST(Fit, PruningKeepsTheArgmin) {
+  const Chain module = Snake24().Sub(0, 8);
+  const Backbone curve = BezierBackbone(kPaper2d, 0.02).Slice(0, 600);
+  for (int k : {1, 2, 3}) {
+    FitParams a, b;
+    a.k = b.k = k;
+    b.prune = false;
+    GridFitter fa, fb;
+    std::vector<double> qa(8), qb(8);
+    const FitStats sa = fa.Fit(module, curve, a, qa.data());
+    const FitStats sb = fb.Fit(module, curve, b, qb.data());
+    EXPECT_EQ(qa, qb) << "k " << k;
+    EXPECT_DOUBLE_EQ(sa.cost, sb.cost);
+    if (k > 1) {
+      EXPECT_LT(sa.evaluations, sb.evaluations);  // k = 1 has nothing to prune below
+    }
+    EXPECT_LE(sa.evaluations, sb.evaluations);
+  }
+}
+
+TEST(Scheme, MeetsEveryJunctionOnReachableCurves) {
+  const Chain chain = Snake24();
+  std::mt19937 rng(21);
+  SchemeParams p;
+  p.threads = 2;
+  Scheme scheme(chain, p);
+  int met = 0;
+  const int trials = 8;
+  for (int trial = 0; trial < trials; ++trial) {
+    const std::vector<double> q = test::RandomQ(chain, rng, 0.25);
+    const Backbone curve = Traced(chain, q, 0.01);
+    const SchemeResult r = scheme.Solve(curve, Pose());
+    for (int i = 0; i < chain.joints(); ++i) {
+      EXPECT_GE(r.q[i], chain.lower(i));
+      EXPECT_LE(r.q[i], chain.upper(i));
+    }
+    if (!r.all_met) continue;
+    ++met;
+    ChainData d(chain);
+    ForwardKinematics(chain, Pose(), r.q.data(), &d);
+    for (int j = 0; j < 3; ++j) {
+      const int e = r.segmentation.end_index[j];
+      const Pose& E = d.frames[8 * (j + 1)];
+      EXPECT_LT((E.p - curve.point(e)).norm(), 1e-6);
+      EXPECT_LT(std::acos(std::min(1.0, E.R.col(0).dot(curve.tangent(e)))), 1e-6);
+    }
+  }
+  EXPECT_GE(met, trials - 1) << "reachable curves whose junctions were not all met";
+}
+
+struct PaperCase {
+  const std::vector<Eigen::Vector3d>* control;
+  double rms_limit;
+};
+
+TEST(Scheme, PaperCurvesMeetTheAcceptanceFigures) {
+  const Chain chain = Snake24();
+  for (const PaperCase pc : {PaperCase{&kPaper2d, 0.35}, PaperCase{&kPaper3d, 0.65}}) {
+    const Backbone curve = BezierBackbone(*pc.control, 0.02);
+    Scheme scheme(chain, SchemeParams());
+    const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
+    EXPECT_LT(r.tip_error, 1e-4);
+    EXPECT_LT(r.tip_angle_error, 1e-3);
+    for (const ModuleReport& m : r.modules) EXPECT_LT(m.junction_curve_distance, 0.05);
+    EXPECT_LE(r.shape.rms, pc.rms_limit);
+    // module 1's end frame is out of reach on both paper curves: reported, not hidden
+    EXPECT_EQ(r.modules[0].solution.status, SolveStatus::kUnreachable);
+    EXPECT_FALSE(r.all_met);
+  }
+}
+
+TEST(Scheme, PaperMethodAsWrittenMissesTheTip) {
+  const Chain chain = Snake24();
+  const Backbone curve = BezierBackbone(kPaper2d, 0.02);
+  SchemeParams p;
+  p.method = Method::kPaper;
+  const SchemeResult r = Scheme(chain, p).Solve(curve, TangentBase(curve));
+  EXPECT_GT(r.tip_error, 1.0);
+  EXPECT_NE(r.modules[0].solution.status, SolveStatus::kConverged);
+}
+
+TEST(Scheme, ParallelEqualsSerialBitForBit) {
+  const Chain chain = Snake24();
+  const Backbone curve = BezierBackbone(kPaper3d, 0.02);
+  SchemeParams serial, parallel;
+  serial.threads = 1;
+  parallel.threads = 3;
+  Scheme s1(chain, serial), s3(chain, parallel);
+  const SchemeResult a = s1.Solve(curve, TangentBase(curve));
+  const SchemeResult b = s3.Solve(curve, TangentBase(curve));
+  const SchemeResult c = s3.Solve(curve, TangentBase(curve));
+  EXPECT_EQ(a.q, b.q);
+  EXPECT_EQ(b.q, c.q);
+}
+
+TEST(Wln, ConvergesToTightToleranceAndNeverReturnsNaN) {
+  const Chain module = Snake24().Sub(0, 8);
+  std::mt19937 rng(4);
+  for (int trial = 0; trial < 20; ++trial) {
+    const std::vector<double> q_true = test::RandomQ(module, rng, 0.5);
+    ChainData d(module);
+    ForwardKinematics(module, Pose(), q_true.data(), &d);
+    std::vector<double> q(8, 0.0), q_fit(8, 0.0);
+    WlnSolver s(module);
+    const WlnResult r = s.Solve(module, d.frames[8], WlnParams(), q_fit.data(), q.data());
+    for (double v : q) EXPECT_TRUE(std::isfinite(v));
+    if (r.status == SolveStatus::kConverged) {
+      EXPECT_LE(r.pos_error, 1e-9);
+      EXPECT_LE(r.rot_error, 1e-9);
+    }
+  }
+  // an unreachable target: a status, the best configuration within the limits, no NaN
+  Pose far;
+  far.p = {100, 0, 0};
+  std::vector<double> q(8, 0.0), q_fit(8, 0.0);
+  WlnSolver s(module);
+  const WlnResult r = s.Solve(module, far, WlnParams(), q_fit.data(), q.data());
+  EXPECT_EQ(r.status, SolveStatus::kUnreachable);
+  EXPECT_NEAR(r.pos_error, 88, 1e-6);
+  for (double v : q) EXPECT_TRUE(std::isfinite(v));
+}
+
+TEST(Scheme, ShortAndLongCurves) {
+  const Chain chain = Snake24();
+  // shorter than the robot: module 3 is beyond the curve and held straight
+  const Backbone shortc = BezierBackbone({{0, 0, 0}, {10, 4, 0}, {20, 0, 0}}, 0.02);
+  ASSERT_LT(shortc.length(), 24.5);
+  const SchemeResult s = Scheme(chain, SchemeParams()).Solve(shortc, TangentBase(shortc));
+  EXPECT_EQ(s.modules[0].kind, ModuleKind::kFull);
+  EXPECT_EQ(s.modules[2].kind, ModuleKind::kUncontrolled);
+  for (int i = 16; i < 24; ++i) EXPECT_EQ(s.q[i], 0.0);
+  EXPECT_NEAR(s.segmentation.ignored_length, 0, 1e-12);
+  // longer: the rest is ignored and reported
+  const Backbone longc = BezierBackbone({{0, 0, 0}, {20, 10, 0}, {40, -10, 0}, {60, 0, 0}}, 0.02);
+  const SchemeResult l = Scheme(chain, SchemeParams()).Solve(longc, TangentBase(longc));
+  EXPECT_EQ(l.segmentation.controlled_modules, 3);
+  EXPECT_GT(l.segmentation.ignored_length, longc.length() - 36 - 1e-9);
+  for (double len : l.segmentation.segment_length) {
+    EXPECT_LE(len, 12 + 1e-12);
+    EXPECT_GE(len, 12 - 0.05);
+  }
+}
+
+TEST(Scheme, AFailedModuleKeepsItsPreviousTarget) {
+  const Chain chain = Snake24();
+  const Backbone curve = BezierBackbone(kPaper2d, 0.02);
+  Scheme scheme(chain, SchemeParams());
+  const std::vector<double> previous(24, 0.1);
+  const SchemeResult r = scheme.Solve(curve, TangentBase(curve), &previous, 1);
+  EXPECT_EQ(r.modules[1].solution.status, SolveStatus::kFailed);
+  EXPECT_NE(r.modules[1].solution.message.find("injected"), std::string::npos);
+  for (int i = 8; i < 16; ++i) EXPECT_EQ(r.q[i], 0.1);
+}
+
+TEST(Scheme, MoveTipChangesOnlyTheLastModule) {
+  const Chain chain = Snake24();
+  const Backbone curve = BezierBackbone(kPaper2d, 0.02);
+  Scheme scheme(chain, SchemeParams());
+  const Pose base = TangentBase(curve);
+  const SchemeResult r = scheme.Solve(curve, base);
+  const Eigen::Vector3d goal = curve.point(curve.size() - 1) + Eigen::Vector3d(-1, 0.5, 0.5);
+  const TipMoveResult t = scheme.MoveTip(r.q, base, goal);
+  EXPECT_EQ(t.wln.status, SolveStatus::kConverged);
+  EXPECT_LT(t.tip_error, 1e-8);
+  for (int i = 0; i < 16; ++i) EXPECT_EQ(t.q[i], r.q[i]);
+  EXPECT_EQ(t.max_body_motion, 0.0);
+  EXPECT_GT(t.config_change, 0.0);
+}
+
+TEST(Shape, FrechetOfIdenticalPolylinesIsZero) {
+  const std::vector<Eigen::Vector3d> a = {{0, 0, 0}, {1, 0, 0}, {2, 1, 0}};
+  EXPECT_DOUBLE_EQ(DiscreteFrechet(a, a), 0.0);
+  const std::vector<Eigen::Vector3d> b = {{0, 1, 0}, {1, 1, 0}, {2, 2, 0}};
+  EXPECT_DOUBLE_EQ(DiscreteFrechet(a, b), 1.0);
+}
+
+}  // namespace
+}  // namespace hf
