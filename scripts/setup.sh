@@ -23,5 +23,9 @@ build=${HYPERFIT_BUILD_DIR:-build}
 if [ ! -f "$build/CMakeCache.txt" ]; then
   cmake -S . -B "$build" -DCMAKE_BUILD_TYPE=Release ${HYPERFIT_CMAKE_ARGS:-} >/dev/null
 fi
-cmake --build "$build" -j"$(nproc)" 2>&1 | grep -E "error|warning|Error" || true
-test -x "$build/hyperfit" || { echo "setup: build failed" >&2; exit 1; }
+if ! cmake --build "$build" -j"$(nproc)" > "$build/build.log" 2>&1; then
+  grep -E "error|Error" "$build/build.log" | head -n 40 >&2
+  echo "setup: build failed (see $build/build.log)" >&2
+  exit 1
+fi
+grep -E "warning:" "$build/build.log" | head -n 20 || true

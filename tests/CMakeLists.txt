@@ -34,3 +34,18 @@ add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND}
          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+
+# the paper's acceptance figures, checked by an independent program (its own XML parse and FK)
+find_program(PYTHON3 python3)
+if(TARGET hyperfit_app AND PYTHON3)
+  foreach(curve 2d 3d)
+    if(curve STREQUAL "2d")
+      set(rms 0.35)
+    else()
+      set(rms 0.65)
+    endif()
+    add_test(NAME independent_check_paper_${curve}
+             COMMAND sh -c "$<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_${curve}.yaml > solve_paper_${curve}.json && ${PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_solution.py ${PROJECT_SOURCE_DIR}/models/snake24.xml solve_paper_${curve}.json paper_${curve} --rms ${rms}"
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  endforeach()
+endif()
