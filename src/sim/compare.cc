@@ -152,8 +152,15 @@ int CompareLogs(const std::string& pa, const std::string& pb, const CsvTable& a,
   return ok ? 0 : 1;
 }
 
-// Numeric (and boolean, and null) leaves by JSON path, skipping timing subtrees.
-void Flatten(const nlohmann::ordered_json& j, const std::string& path, std::map<std::string, double>* out,
+// A JSON leaf: numbers and booleans compare by value, null stands for a missing number
+// (e.g. a settling time never reached); other leaves (strings) are not compared.
+struct Leaf {
+  enum Kind { kNumber, kNull, kOther } kind = kOther;
+  double value = NAN;
+};
+
+// Leaves by JSON path, skipping timing subtrees.
+void Flatten(const nlohmann::ordered_json& j, const std::string& path, std::map<std::string, Leaf>* out,
              std::vector<std::string>* order) {
   if (j.is_object()) {
     for (auto it = j.begin(); it != j.end(); ++it) {
@@ -162,11 +169,18 @@ void Flatten(const nlohmann::ordered_json& j, const std::string& path, std::map<
     }
   } else if (j.is_array()) {
     for (size_t i = 0; i < j.size(); ++i) Flatten(j[i], path + "/" + std::to_string(i), out, order);
-  } else if (j.is_number() || j.is_boolean() || j.is_null()) {
-    double v = NAN;
-    if (j.is_boolean()) v = j.get<bool>() ? 1.0 : 0.0;
-    else if (j.is_number()) v = j.get<double>();
-    if (out->emplace(path, v).second) order->push_back(path);
+  } else {
+    Leaf leaf;
+    if (j.is_boolean()) {
+      leaf.kind = Leaf::kNumber;
+      leaf.value = j.get<bool>() ? 1.0 : 0.0;
+    } else if (j.is_number()) {
+      leaf.kind = Leaf::kNumber;
+      leaf.value = j.get<double>();
+    } else if (j.is_null()) {
+      leaf.kind = Leaf::kNull;
+    }
+    if (out->emplace(path, leaf).second) order->push_back(path);
   }
 }
 
@@ -180,27 +194,43 @@ nlohmann::ordered_json ParseJson(const std::string& path, const std::string& tex
 
 int CompareSummaries(const std::string& pa, const std::string& pb, const nlohmann::ordered_json& ja, const nlohmann::ordered_json& jb,
                      double tol, std::ostream& out) {
-  std::map<std::string, double> a, b;
+  std::map<std::string, Leaf> a, b;
   std::vector<std::string> order_a, order_b;
   Flatten(ja, "", &a, &order_a);
   Flatten(jb, "", &b, &order_b);
   for (const std::string& p : order_a)
-    if (!b.count(p)) throw CompareInputError(pb + ": has no value " + p + " (present in " + pa + ")");
+    if (a[p].kind == Leaf::kNumber && !b.count(p))
+      throw CompareInputError(pb + ": has no value " + p + " (present in " + pa + ")");
   for (const std::string& p : order_b)
-    if (!a.count(p)) throw CompareInputError(pa + ": has no value " + p + " (present in " + pb + ")");
+    if (b[p].kind == Leaf::kNumber && !a.count(p))
+      throw CompareInputError(pa + ": has no value " + p + " (present in " + pb + ")");
+  std::vector<std::string> paths;
+  for (const std::string& p : order_a) {
+    auto it = b.find(p);
+    if (it == b.end()) continue;
+    const Leaf &la = a[p], &lb = it->second;
+    if (la.kind == Leaf::kOther || lb.kind == Leaf::kOther) {
+      if (la.kind == Leaf::kNumber || lb.kind == Leaf::kNumber)
+        throw CompareInputError(p + ": a number in " + (la.kind == Leaf::kNumber ? pa : pb) + " but not in " +
+                                (la.kind == Leaf::kNumber ? pb : pa));
+      continue;
+    }
+    if (la.kind == Leaf::kNull && lb.kind == Leaf::kNull) continue;
+    paths.push_back(p);
+  }
   size_t w = 6;
-  for (const std::string& p : order_a) w = std::max(w, p.size() + 2);
+  for (const std::string& p : paths) w = std::max(w, p.size() + 2);
   out << Pad("path", w) << Pad("a", 15) << Pad("b", 15) << "abs_diff\n";
   int bad = 0;
-  for (const std::string& p : order_a) {
-    const double va = a[p], vb = b[p];
+  for (const std::string& p : paths) {
+    const double va = a[p].value, vb = b[p].value;
     const double d = AbsDiff(va, vb);
     const bool over = d > tol;
     bad += over;
     out << Pad(p, w) << Pad(std::isnan(va) ? "null" : Fmt(va), 15) << Pad(std::isnan(vb) ? "null" : Fmt(vb), 15)
         << Fmt(d) << (over ? "  > tol" : "") << "\n";
   }
-  out << order_a.size() << " values compared, " << bad << " " << (bad == 0 ? "within" : "NOT within")
+  out << paths.size() << " values compared, " << bad << " " << (bad == 0 ? "within" : "NOT within")
       << " tolerance " << Fmt(tol) << "\n";
   return bad == 0 ? 0 : 1;
 }

@@ -1,0 +1,319 @@
+// Tests of hyperfit_sim: simulation, tracking logs, summaries, renders, comparison of runs.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "io/report.h"
+#include "io/scenario.h"
+#include "model/mujoco_util.h"
+#include "scheme/scheme.h"
+#include "sim/compare.h"
+#include "sim/run.h"
+#include "sim/simulation.h"
+#ifdef HYPERFIT_SIM_HAVE_RENDER
+#include "render/image.h"
+#endif
+
+#ifndef HYPERFIT_SOURCE_DIR
+#error "HYPERFIT_SOURCE_DIR must name the source tree (models/, scenarios/)"
+#endif
+
+// Mesa's OSMesa keeps a small record per context for the life of the process: not ours.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+
+namespace hf {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kSource = HYPERFIT_SOURCE_DIR;
+
+std::string ReadText(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream f(path);
+  f << text;
+  ASSERT_TRUE(f.good()) << path;
+}
+
+// A fresh temporary folder, removed at the end of the test.
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/hyperfit_sim_test_XXXXXX";
+    const char* d = mkdtemp(tmpl);
+    if (!d) throw std::runtime_error("mkdtemp failed");
+    path_ = d;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+// The paper's 2-D curve on the generated 24-joint snake; `sim` and `render` YAML blocks vary.
+std::string ScenarioYaml(const std::string& name, const std::string& model, const std::string& sim,
+                         const std::string& render) {
+  return "name: " + name + "\nmodel: " + model +
+         "\ncurve:\n  type: bezier\n"
+         "  control_points: [[0, 0, 0], [8, 6, 0], [12, 0, 0], [12, -6, 0], [4, -12, 0], [4, -18, 0], [12, -24, 0]]\n"
+         "  spacing: 0.02\n"
+         "base:\n  align: tangent\n"
+         "scheme:\n  method: modular\n  module_joints: 8\n  epsilon: 0.05\n  k: 2\n"
+         "  grid: {min_deg: -70, max_deg: 70, step_deg: 5}\n  threads: 1\n"
+         "sim:\n" + sim + "render:\n" + render;
+}
+
+const char* kSmallRender =
+    "  width: 160\n  height: 120\n  fps: 2\n  lookat: [8, -11, 0]\n  distance: 40\n  azimuth: 90\n"
+    "  elevation: -89.9\n  video: false\n";
+
+// What `hyperfit run` does before simulating (cf. LoadProblem / SolveProblem in app/).
+struct Solved {
+  Scenario s;
+  MjModelPtr model;
+  Chain chain;
+  Backbone curve;
+  std::unique_ptr<Scheme> scheme;
+  SchemeResult result;
+};
+
+Solved LoadAndSolve(const std::string& scenario_path) {
+  Solved p;
+  p.s = LoadScenario(scenario_path);
+  p.model = LoadModel(p.s.model);
+  p.chain = Chain::FromModel(p.model.get(), p.s.model);
+  p.curve = BuildCurve(p.s);
+  const Pose base = BuildBase(p.s, p.curve, p.chain.model_base());
+  p.scheme = std::make_unique<Scheme>(p.chain, p.s.scheme);
+  p.result = p.scheme->Solve(p.curve, base);
+  return p;
+}
+
+RunOutcome RunIt(Solved& p, const std::string& out, bool render) {
+  RunOptions o;
+  o.out_dir = out;
+  o.render = render;
+  return RunScenario(p.s, p.model.get(), p.chain, p.curve, p.result, p.scheme.get(), o);
+}
+
+double Final(const RunOutcome& r, const std::string& col) { return r.summary["final"][col].get<double>(); }
+
+TEST(SimulationTest, ColumnsAreAsDocumented) {
+  const std::vector<std::string> want{"time",
+                                      "tip_error",
+                                      "tip_goal_error",
+                                      "junction1_error",
+                                      "junction1_goal_error",
+                                      "junction2_error",
+                                      "junction2_goal_error",
+                                      "shape_rms",
+                                      "shape_max",
+                                      "max_joint_error",
+                                      "max_actuator_force"};
+  EXPECT_EQ(Simulation::Columns(2), want);
+}
+
+TEST(SimulationTest, MinimumJerkIsSmoothAndClamped) {
+  EXPECT_DOUBLE_EQ(MinimumJerk(-1), 0);
+  EXPECT_DOUBLE_EQ(MinimumJerk(0), 0);
+  EXPECT_DOUBLE_EQ(MinimumJerk(0.5), 0.5);
+  EXPECT_DOUBLE_EQ(MinimumJerk(1), 1);
+  EXPECT_DOUBLE_EQ(MinimumJerk(2), 1);
+  const double h = 1e-6;  // zero slope at both ends
+  EXPECT_NEAR((MinimumJerk(h) - MinimumJerk(0)) / h, 0, 1e-6);
+  EXPECT_NEAR((MinimumJerk(1) - MinimumJerk(1 - h)) / h, 0, 1e-6);
+}
+
+// A short paper-2D run end to end: log, summary, renders, and compare.
+TEST(RunTest, Paper2dEndToEnd) {
+  TempDir tmp;
+  // The generated servos leave a lightly damped whole-body mode: ~3 s after the move the tip
+  // is well within 1e-3 of the kinematic solution.
+  WriteText(tmp / "short.yaml",
+            ScenarioYaml("short", kSource + "/models/scene.xml", "  duration: 4.5\n  move_time: 1.5\n", kSmallRender));
+  Solved p = LoadAndSolve(tmp / "short.yaml");
+  const std::string out = tmp / "out";
+  const RunOutcome r = RunIt(p, out, true);
+  ASSERT_FALSE(r.diverged) << r.log.divergence;
+  EXPECT_EQ(r.summary["status"], "ok");
+
+  // log.csv: exactly the documented columns
+  std::ifstream log(out + "/log.csv");
+  std::string header;
+  std::getline(log, header);
+  EXPECT_EQ(header,
+            "time,tip_error,tip_goal_error,junction1_error,junction1_goal_error,junction2_error,"
+            "junction2_goal_error,junction3_error,junction3_goal_error,shape_rms,shape_max,max_joint_error,"
+            "max_actuator_force");
+  const CsvTable t = ReadCsvTable(out + "/log.csv");
+  ASSERT_GT(t.rows.size(), 10u);
+  EXPECT_NEAR(t.rows.back()[0], 4.5, 1e-9);
+
+  EXPECT_LE(Final(r, "tip_error"), 1e-3);
+  EXPECT_NEAR(Final(r, "tip_goal_error"), p.result.tip_error, 1e-3);
+  for (int j = 1; j <= 3; ++j) EXPECT_LE(Final(r, "junction" + std::to_string(j) + "_error"), 1e-3) << j;
+  EXPECT_LE(Final(r, "max_joint_error"), 1e-3);
+  EXPECT_TRUE(r.summary["settling_time"].is_number());
+  EXPECT_EQ(r.summary["warnings"]["BADQACC"], 0);
+  EXPECT_FALSE(fs::exists(out + "/summary.json.tmp"));
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+
+  if (RenderAvailable()) {
+#ifdef HYPERFIT_SIM_HAVE_RENDER
+    ASSERT_TRUE(fs::exists(out + "/final.png"));
+    const Image img = ReadPng(out + "/final.png");
+    EXPECT_EQ(img.width, 160);
+    EXPECT_EQ(img.height, 120);
+    EXPECT_GT(img.Variance(), 20.0);
+    EXPECT_TRUE(fs::exists(out + "/errors.png"));
+    EXPECT_EQ(r.frames, 10);  // t = 0, 0.5, ..., 4.5
+    EXPECT_TRUE(fs::exists(out + "/frames/frame_00000.png"));
+    EXPECT_TRUE(fs::exists(out + "/frames/frame_00009.png"));
+    EXPECT_FALSE(fs::exists(out + "/video.mp4"));  // render.video: false
+#endif
+  }
+
+  // compare: a summary and a log with themselves pass, a perturbed copy fails
+  std::ostringstream sink;
+  EXPECT_EQ(CompareFiles(out + "/summary.json", out + "/summary.json", 1e-9, "", sink), 0);
+  EXPECT_EQ(CompareFiles(out + "/log.csv", out + "/log.csv", 0, "", sink), 0);
+  Json j = Json::parse(ReadText(out + "/summary.json"));
+  j["timings"]["simulate_seconds"] = 1e6;  // timings are ignored
+  WriteText(tmp / "timing.json", j.dump(2));
+  EXPECT_EQ(CompareFiles(out + "/summary.json", tmp / "timing.json", 1e-9, "", sink), 0);
+  j["final"]["tip_error"] = j["final"]["tip_error"].get<double>() + 1e-3;
+  WriteText(tmp / "perturbed.json", j.dump(2));
+  EXPECT_EQ(CompareFiles(out + "/summary.json", tmp / "perturbed.json", 1e-6, "", sink), 1);
+  EXPECT_EQ(CompareFiles(out + "/summary.json", tmp / "perturbed.json", 1e-2, "", sink), 0);
+  std::string csv = ReadText(out + "/log.csv");
+  csv.replace(csv.rfind(',') + 1, std::string::npos, "12345\n");  // last max_actuator_force
+  WriteText(tmp / "perturbed.csv", csv);
+  std::ostringstream table;
+  EXPECT_EQ(CompareFiles(out + "/log.csv", tmp / "perturbed.csv", 1e-6, "", table), 1);
+  EXPECT_NE(table.str().find("max_actuator_force"), std::string::npos);
+  EXPECT_THROW(CompareFiles(out + "/log.csv", out + "/summary.json", 1e-6, "", sink), CompareInputError);
+  EXPECT_THROW(CompareFiles(out + "/log.csv", tmp / "missing.csv", 1e-6, "", sink), CompareInputError);
+  if (RenderAvailable()) {
+    EXPECT_EQ(CompareFiles(out + "/log.csv", tmp / "perturbed.csv", 1e-6, tmp / "cmp.png", sink), 1);
+    EXPECT_TRUE(fs::exists(tmp / "cmp.png"));
+  }
+
+  // a second run without rendering replaces the folder's outputs (no stale frames)
+  const RunOutcome r2 = RunIt(p, out, false);
+  EXPECT_FALSE(fs::exists(out + "/frames"));
+  EXPECT_FALSE(fs::exists(out + "/final.png"));
+  EXPECT_EQ(CompareFiles(out + "/log.csv", tmp / "perturbed.csv", 1e-6, "", sink), 1);
+  EXPECT_DOUBLE_EQ(Final(r2, "tip_error"), Final(r, "tip_error"));  // rendering does not disturb the run
+}
+
+TEST(RunTest, GravityCompensationHelps) {
+  TempDir tmp;
+  double tip[2];
+  for (int comp = 0; comp < 2; ++comp) {
+    const std::string sim = std::string("  duration: 3.0\n  move_time: 1.5\n  gravity: true\n") +
+                            "  gravity_compensation: " + (comp ? "true" : "false") + "\n";
+    const std::string path = tmp / ("g" + std::to_string(comp) + ".yaml");
+    WriteText(path, ScenarioYaml("g", kSource + "/models/scene.xml", sim, kSmallRender));
+    Solved p = LoadAndSolve(path);
+    const RunOutcome r = RunIt(p, tmp / ("out" + std::to_string(comp)), false);
+    ASSERT_FALSE(r.diverged);
+    tip[comp] = Final(r, "tip_error");
+  }
+  EXPECT_GT(tip[0], 2 * tip[1]) << "without " << tip[0] << " with " << tip[1];
+}
+
+TEST(RunTest, TipTargetIsReached) {
+  TempDir tmp;
+  WriteText(tmp / "a.yaml", ScenarioYaml("a", kSource + "/models/scene.xml", "  duration: 1.0\n  move_time: 0.5\n", kSmallRender));
+  Solved p0 = LoadAndSolve(tmp / "a.yaml");
+  ChainData cd(p0.chain);
+  ForwardKinematics(p0.chain, p0.result.base, p0.result.q.data(), &cd);
+  const Eigen::Vector3d target = cd.frames.back().p + Eigen::Vector3d(-0.4, 0.3, 0.0);
+  char sim[256];
+  std::snprintf(sim, sizeof sim,
+                "  duration: 6.0\n  move_time: 1.5\n  tip_targets:\n    - {time: 2.0, pos: [%.9g, %.9g, %.9g]}\n",
+                target.x(), target.y(), target.z());
+  WriteText(tmp / "b.yaml", ScenarioYaml("b", kSource + "/models/scene.xml", sim, kSmallRender));
+  Solved p = LoadAndSolve(tmp / "b.yaml");
+  const RunOutcome r = RunIt(p, tmp / "out", false);
+  ASSERT_FALSE(r.diverged);
+  ASSERT_EQ(r.log.tip_moves.size(), 1u);
+  EXPECT_NEAR(r.log.tip_moves[0].time, 2.0, 1e-9);
+  EXPECT_LT(r.log.tip_moves[0].kinematic_tip_error, 1e-6);
+  EXPECT_LE(Final(r, "tip_goal_error"), 1e-2);
+  EXPECT_EQ(r.summary["tip_moves"].size(), 1u);
+}
+
+// A model whose servos are far too stiff for its explicit time step blows up.
+TEST(RunTest, DivergenceIsReported) {
+  TempDir tmp;
+  std::string xml = ReadText(kSource + "/models/snake24.xml");
+  ASSERT_FALSE(xml.empty());
+  xml = std::regex_replace(xml, std::regex("<option[^>]*/>"), "<option timestep=\"0.05\" integrator=\"Euler\"/>");
+  WriteText(tmp / "stiff.xml", xml);
+  WriteText(tmp / "d.yaml", ScenarioYaml("d", tmp / "stiff.xml", "  duration: 2.0\n  move_time: 1.0\n  log_every: 1\n", kSmallRender));
+  Solved p = LoadAndSolve(tmp / "d.yaml");
+  const RunOutcome r = RunIt(p, tmp / "out", false);
+  EXPECT_TRUE(r.diverged);
+  EXPECT_FALSE(r.log.divergence.empty());
+  EXPECT_LT(r.log.sim_time, 2.0);
+  const Json s = Json::parse(ReadText(tmp / "out/summary.json"));
+  EXPECT_EQ(s["status"], "diverged");
+  EXPECT_TRUE(s["settling_time"].is_null());
+  const CsvTable t = ReadCsvTable(tmp / "out/log.csv");  // the log so far is kept
+  EXPECT_GE(t.rows.size(), 1u);
+  for (const auto& row : t.rows)
+    for (double v : row) EXPECT_TRUE(std::isfinite(v));
+}
+
+TEST(RunTest, UnwritableOutputIsAClearErrorAndLeavesNothing) {
+  TempDir tmp;
+  WriteText(tmp / "s.yaml", ScenarioYaml("s", kSource + "/models/scene.xml", "  duration: 0.5\n  move_time: 0.2\n", kSmallRender));
+  Solved p = LoadAndSolve(tmp / "s.yaml");
+  WriteText(tmp / "file", "x");
+  const std::string out = tmp / "file/out";  // below a regular file: cannot be created
+  try {
+    RunIt(p, out, false);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(out), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(ReadText(tmp / "file"), "x");
+
+  // a failure after the folder was made (a frame larger than the model's offscreen buffer)
+  // leaves the folder as it was: empty
+  if (RenderAvailable()) {
+    p.s.render.width = 4096;
+    p.s.render.height = 4096;
+    const std::string out2 = tmp / "out2";
+    EXPECT_THROW(RunIt(p, out2, true), std::runtime_error);
+    ASSERT_TRUE(fs::is_directory(out2));
+    EXPECT_TRUE(fs::is_empty(out2));
+  }
+}
+
+}  // namespace
+}  // namespace hf
