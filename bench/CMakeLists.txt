@@ -1,1 +1,2 @@
-
+# Google Benchmark binaries (the benchmark suite itself is issue "Benchmarks": not written yet).
+find_package(benchmark REQUIRED)

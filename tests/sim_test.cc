@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -272,7 +271,10 @@ TEST(RunTest, DivergenceIsReported) {
   TempDir tmp;
   std::string xml = ReadText(kSource + "/models/snake24.xml");
   ASSERT_FALSE(xml.empty());
-  xml = std::regex_replace(xml, std::regex("<option[^>]*/>"), "<option timestep=\"0.05\" integrator=\"Euler\"/>");
+  const size_t a = xml.find("<option"), b = xml.find("/>", a);
+  ASSERT_NE(a, std::string::npos);
+  ASSERT_NE(b, std::string::npos);
+  xml.replace(a, b + 2 - a, "<option timestep=\"0.05\" integrator=\"Euler\"/>");
   WriteText(tmp / "stiff.xml", xml);
   WriteText(tmp / "d.yaml", ScenarioYaml("d", tmp / "stiff.xml", "  duration: 2.0\n  move_time: 1.0\n  log_every: 1\n", kSmallRender));
   Solved p = LoadAndSolve(tmp / "d.yaml");
