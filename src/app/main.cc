@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   run->add_option("scenario", scenario, "scenario file (YAML)")->required();
   run->add_option("--out", out, "output folder (default renders/<scenario>)");
   run->add_flag("--no-render", no_render, "logs and summary only");
+  run->add_option("--tip", tip, "X,Y,Z: after the shape, move the tip there with the last module");
   add_overrides(run);
 
   CLI::App* compare = app.add_subcommand("compare", "compare two log.csv or two summary.json files");

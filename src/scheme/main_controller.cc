@@ -36,7 +36,7 @@ Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB
       ended = true;
       seg.end_index.push_back(-1);
       seg.segment_length.push_back(0);
-      seg.frames.push_back(F);  // placeholder, never a target
+      seg.frames.push_back(F);  // uncontrolled: frame j repeats frame j-1 and is never a target
       seg.tasks.push_back(std::move(t));
       continue;
     }
