@@ -8,7 +8,11 @@ the module length, within epsilon), the last link along the curve tangent within
 every junction within 0.05 of the curve, no joint beyond its limit, shape RMS over the link
 ends below the limit. Prints the figures and exits 1 if any check fails.
 
-usage: check_solution.py MODEL.xml SOLVE.json paper_2d|paper_3d [--rms LIMIT]
+With --junctions TOL (the feasibility-aware segmentation of issue 7), every module end (after
+joints 8, 16, ...) must lie on the curve within TOL with its last link along the curve tangent
+within TOL rad (the frame's roll about the tangent is the main controller's choice).
+
+usage: check_solution.py MODEL.xml SOLVE.json paper_2d|paper_3d [--rms LIMIT] [--junctions TOL]
 """
 import json
 import math
@@ -58,6 +62,7 @@ def axis_rot(u, a):
 def main():
     model, solve, curve_name = sys.argv[1], sys.argv[2], sys.argv[3]
     rms_limit = float(sys.argv[sys.argv.index("--rms") + 1]) if "--rms" in sys.argv else None
+    junction_tol = float(sys.argv[sys.argv.index("--junctions") + 1]) if "--junctions" in sys.argv else None
     sol = json.load(open(solve))
     q = sol["q"]
     root = ET.parse(model).getroot()
@@ -99,7 +104,7 @@ def main():
             c = [a[k] + t * d[k] for k in range(3)]
             dist = norm(sub(x, c))
             if dist < best[0]:
-                best = (dist, arc[i] + t * (arc[i + 1] - arc[i]), i / N)
+                best = (dist, arc[i] + t * (arc[i + 1] - arc[i]), (i + t) / N)
         return best
 
     failures = []
@@ -116,13 +121,20 @@ def main():
     module_len = 12.0
     print(f"tip distance to curve {d_tip:.3e} at arc {s_tip:.4f} (3 modules: {3 * module_len} - eps..{3 * module_len})")
     print(f"last link vs tangent {tip_angle:.3e} rad")
-    if d_tip > 1e-4: failures.append(f"tip {d_tip} off the curve")
+    if d_tip > (junction_tol if junction_tol is not None else 1e-4): failures.append(f"tip {d_tip} off the curve")
+    if junction_tol is not None and tip_angle > junction_tol: failures.append(f"last link {tip_angle} rad off the tangent")
     if not (3 * module_len - 3 * 0.05 - 1e-6 <= s_tip <= 3 * module_len + 1e-6): failures.append(f"tip at arc {s_tip}")
     if tip_angle > 1e-3: failures.append(f"last link {tip_angle} rad off the tangent")
     for j in (8, 16):
-        dj = nearest(ends[j])[0]
-        print(f"junction after joint {j}: {dj:.3e} from the curve")
+        dj, _, tj = nearest(ends[j])
+        tangent = bezier_d(ctrl, tj)
+        tangent = [v / norm(tangent) for v in tangent]
+        link = [frames[j - 1][1][k][0] for k in range(3)]
+        aj = math.acos(max(-1.0, min(1.0, dot(link, tangent))))
+        print(f"junction after joint {j}: {dj:.3e} from the curve, last link {aj:.3e} rad off its tangent")
         if dj > 0.05: failures.append(f"junction {j} {dj} from the curve")
+        if junction_tol is not None and (dj > junction_tol or aj > junction_tol):
+            failures.append(f"junction {j}: {dj} from the curve, {aj} rad off the tangent (tolerance {junction_tol})")
     ds = [nearest(e)[0] for e in ends[1:]]
     rms = math.sqrt(sum(d * d for d in ds) / len(ds))
     print(f"shape rms over {len(ds)} link ends {rms:.4f}, max {max(ds):.4f}")

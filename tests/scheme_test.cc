@@ -92,7 +92,7 @@ TEST(Scheme, MeetsEveryJunctionOnReachableCurves) {
     if (!r.all_met) continue;
     ++met;
     ChainData d(chain);
-    ForwardKinematics(chain, Pose(), r.q.data(), &d);
+    ForwardKinematics(chain, r.base, r.q.data(), &d);  // the planner may roll the base
     for (int j = 0; j < 3; ++j) {
       const int e = r.segmentation.end_index[j];
       const Pose& E = d.frames[8 * (j + 1)];
@@ -114,13 +114,28 @@ TEST(Scheme, PaperCurvesMeetTheAcceptanceFigures) {
     const Backbone curve = BezierBackbone(*pc.control, 0.02);
     Scheme scheme(chain, SchemeParams());
     const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
-    EXPECT_LT(r.tip_error, 1e-4);
-    EXPECT_LT(r.tip_angle_error, 1e-3);
-    for (const ModuleReport& m : r.modules) EXPECT_LT(m.junction_curve_distance, 0.05);
+    EXPECT_LT(r.tip_error, 1e-6);
+    EXPECT_LT(r.tip_angle_error, 1e-6);
+    for (const ModuleReport& m : r.modules) {
+      EXPECT_EQ(m.solution.status, SolveStatus::kConverged);
+      EXPECT_LT(m.junction_pos_error, 1e-6);
+      EXPECT_LT(m.junction_rot_error, 1e-6);
+      EXPECT_LT(m.junction_curve_distance, 1e-6);
+    }
+    EXPECT_TRUE(r.all_met);
+    EXPECT_TRUE(r.plan.planned);
+    EXPECT_EQ(r.plan.unreached, 0);
     EXPECT_LE(r.shape.rms, pc.rms_limit);
-    // module 1's end frame is out of reach on both paper curves: reported, not hidden
-    EXPECT_EQ(r.modules[0].solution.status, SolveStatus::kUnreachable);
-    EXPECT_FALSE(r.all_met);
+    // Eq. 1's own junctions: module 1's end frame is out of reach on both paper curves,
+    // reported, not hidden
+    SchemeParams paper_junctions;
+    paper_junctions.junctions.feasible = false;
+    Scheme plain(chain, paper_junctions);
+    const SchemeResult rp = plain.Solve(curve, TangentBase(curve));
+    EXPECT_FALSE(rp.plan.planned);
+    EXPECT_EQ(rp.modules[0].solution.status, SolveStatus::kUnreachable);
+    EXPECT_FALSE(rp.all_met);
+    EXPECT_LT(rp.tip_error, 1e-4);
   }
 }
 
@@ -211,8 +226,8 @@ TEST(Scheme, MoveTipChangesOnlyTheLastModule) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper2d, 0.02);
   Scheme scheme(chain, SchemeParams());
-  const Pose base = TangentBase(curve);
-  const SchemeResult r = scheme.Solve(curve, base);
+  const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
+  const Pose base = r.base;
   const Eigen::Vector3d goal = curve.point(curve.size() - 1) + Eigen::Vector3d(-1, 0.5, 0.5);
   const TipMoveResult t = scheme.MoveTip(r.q, base, goal);
   EXPECT_EQ(t.wln.status, SolveStatus::kConverged);

@@ -19,7 +19,7 @@ std::string Vec(const Eigen::Vector3d& v) {
 // samples a parametric curve densely, then picks points at uniform arc-length spacing,
 // re-evaluating the curve at the interpolated parameter so that every point is on it
 template <typename F>
-std::vector<Eigen::Vector3d> UniformArc(F&& f, double spacing, int dense) {
+std::vector<Eigen::Vector3d> UniformArc(F&& f, double spacing, int dense, std::vector<double>* params = nullptr) {
   std::vector<double> t(dense + 1), s(dense + 1);
   Eigen::Vector3d prev = f(0.0);
   s[0] = 0.0;
@@ -42,7 +42,9 @@ std::vector<Eigen::Vector3d> UniformArc(F&& f, double spacing, int dense) {
     while (j + 1 < dense && s[j + 1] < target) ++j;
     const double ds = s[j + 1] - s[j];
     const double a = ds > 0 ? std::clamp((target - s[j]) / ds, 0.0, 1.0) : 0.0;
-    out.push_back(f(t[j] + a * (t[j + 1] - t[j])));
+    const double tt = t[j] + a * (t[j + 1] - t[j]);
+    out.push_back(f(tt));
+    if (params) params->push_back(tt);
   }
   return out;
 }
@@ -139,6 +141,18 @@ Eigen::Vector3d Backbone::TangentAt(double s) const {
   return ((1 - a) * tangent_[i] + a * tangent_[i + 1]).normalized();
 }
 
+void Backbone::SetTangents(std::vector<Eigen::Vector3d> tangents) {
+  if (static_cast<int>(tangents.size()) != size())
+    throw std::invalid_argument("curve: " + std::to_string(tangents.size()) + " tangents for " + std::to_string(size()) + " points");
+  for (size_t i = 0; i < tangents.size(); ++i) {
+    const double l = tangents[i].norm();
+    if (!(l > 1e-12) || !std::isfinite(l))
+      throw std::invalid_argument("curve: tangent " + std::to_string(i) + " is zero or not finite (a cusp of the parametrization)");
+    tangents[i] /= l;
+  }
+  tangent_ = std::move(tangents);
+}
+
 Backbone Backbone::Resampled(double spacing) const {
   if (!(spacing > 0) || !std::isfinite(spacing)) throw std::invalid_argument("spacing must be > 0");
   const int n = std::max(1, static_cast<int>(std::ceil(length() / spacing - 1e-9)));
@@ -181,7 +195,15 @@ Backbone BezierBackbone(const std::vector<Eigen::Vector3d>& control, double spac
   for (size_t i = 0; i < control.size(); ++i)
     if (!control[i].allFinite()) throw std::invalid_argument("control point " + std::to_string(i) + " is not finite");
   if (!(spacing > 0) || !std::isfinite(spacing)) throw std::invalid_argument("spacing must be > 0");
-  return Backbone::FromPoints(UniformArc([&](double t) { return BezierPoint(control, t); }, spacing, 20000));
+  std::vector<double> t;
+  Backbone b = Backbone::FromPoints(UniformArc([&](double u) { return BezierPoint(control, u); }, spacing, 20000, &t));
+  // exact tangents from the derivative (a Bezier curve of the control point differences)
+  std::vector<Eigen::Vector3d> diff;
+  for (size_t i = 0; i + 1 < control.size(); ++i) diff.push_back(control[i + 1] - control[i]);
+  std::vector<Eigen::Vector3d> tangents(t.size());
+  for (size_t i = 0; i < t.size(); ++i) tangents[i] = BezierPoint(diff, t[i]);
+  b.SetTangents(std::move(tangents));
+  return b;
 }
 
 Backbone HelixBackbone(double radius, double pitch, double turns, const Eigen::Vector3d& center, double spacing) {
@@ -193,7 +215,15 @@ Backbone HelixBackbone(double radius, double pitch, double turns, const Eigen::V
     const double a = 2 * M_PI * turns * t;
     return Eigen::Vector3d(center.x() + radius * std::cos(a), center.y() + radius * std::sin(a), center.z() + pitch * turns * t);
   };
-  return Backbone::FromPoints(UniformArc(f, spacing, 20000));
+  std::vector<double> t;
+  Backbone b = Backbone::FromPoints(UniformArc(f, spacing, 20000, &t));
+  std::vector<Eigen::Vector3d> tangents(t.size());
+  for (size_t i = 0; i < t.size(); ++i) {
+    const double a = 2 * M_PI * turns * t[i];
+    tangents[i] = Eigen::Vector3d(-2 * M_PI * turns * radius * std::sin(a), 2 * M_PI * turns * radius * std::cos(a), pitch * turns);
+  }
+  b.SetTangents(std::move(tangents));
+  return b;
 }
 
 std::vector<Eigen::Vector3d> ReadPointsCsv(const std::string& path) {

@@ -27,6 +27,10 @@ class Backbone {
   /// Validates and wraps `points`. Throws std::invalid_argument naming the first bad point.
   static Backbone FromPoints(std::vector<Eigen::Vector3d> points, double max_turn_rad = 2.0);
 
+  /// Replaces the central-difference tangents by exact ones (one per point, normalized here);
+  /// throws std::invalid_argument on a size mismatch or a zero or non-finite tangent.
+  void SetTangents(std::vector<Eigen::Vector3d> tangents);
+
   int size() const { return static_cast<int>(points_.size()); }
   const Eigen::Vector3d& point(int i) const { return points_[i]; }
   const std::vector<Eigen::Vector3d>& points() const { return points_; }

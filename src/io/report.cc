@@ -41,6 +41,12 @@ Json SolveReport(const SchemeResult& r, const Chain& chain) {
     mods.push_back(e);
   }
   j["modules"] = mods;
+  if (r.plan.planned) {
+    nlohmann::json shifts = nlohmann::json::array();
+    for (double x : r.plan.shifts) shifts.push_back(x);
+    j["junctions"] = {{"roll_deg", r.plan.roll / kDeg}, {"shifts", shifts},       {"tests", r.plan.tests},
+                      {"unreached", r.plan.unreached},  {"seconds", r.plan.seconds}};
+  }
   j["all_constraints_met"] = r.all_met;
   j["repaired_modules"] = r.repaired;
   j["escalations"] = r.escalations;

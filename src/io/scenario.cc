@@ -170,17 +170,25 @@ Scenario LoadScenario(const std::string& path) {
 
   // base
   if (const YAML::Node b = root["base"]) {
-    rd.Keys(b, "base", {"align", "pos"});
+    rd.Keys(b, "base", {"align", "pos", "roll_deg"});
     if (b["align"]) s.base.align = rd.Choice(b["align"], "base.align", {"tangent", "x", "model"});
     if (b["pos"]) {
       s.base.has_pos = true;
       s.base.pos = rd.Vec3(b["pos"], "base.pos");
     }
+    if (b["roll_deg"]) {
+      if (b["roll_deg"].IsScalar() && b["roll_deg"].Scalar() == "auto") {
+        s.base.roll_auto = true;
+      } else {
+        s.base.roll_auto = false;
+        s.base.roll = rd.Range(b["roll_deg"], "base.roll_deg", -180, 180) * kDeg;
+      }
+    }
   }
 
   // scheme
   if (const YAML::Node sc = root["scheme"]) {
-    rd.Keys(sc, "scheme", {"method", "module_joints", "epsilon", "k", "commit", "grid", "threads", "repair", "wln", "refine"});
+    rd.Keys(sc, "scheme", {"method", "module_joints", "epsilon", "k", "commit", "grid", "threads", "repair", "wln", "refine", "junctions"});
     SchemeParams& p = s.scheme;
     if (sc["method"]) {
       try {
@@ -218,6 +226,18 @@ Scenario LoadScenario(const std::string& path) {
       if (r["damping"]) p.refine.damping = rd.Range(r["damping"], "scheme.refine.damping", 0.0, 1e6, true);
       if (r["orientation_weight"])
         p.refine.orientation_weight = rd.Range(r["orientation_weight"], "scheme.refine.orientation_weight", 0.0, 1e6, true);
+    }
+    if (const YAML::Node jn = sc["junctions"]) {
+      rd.Keys(jn, "scheme.junctions", {"feasible", "rolls", "shift_max", "shift_step", "beam", "lookahead", "test_k", "test_iterations"});
+      JunctionParams& q = p.junctions;
+      if (jn["feasible"]) q.feasible = rd.Bool(jn["feasible"], "scheme.junctions.feasible");
+      if (jn["rolls"]) q.rolls = rd.Int(jn["rolls"], "scheme.junctions.rolls", 1, 360);
+      if (jn["shift_max"]) q.shift_max = rd.Range(jn["shift_max"], "scheme.junctions.shift_max", 0.0, 1e3);
+      if (jn["shift_step"]) q.shift_step = rd.Range(jn["shift_step"], "scheme.junctions.shift_step", 0.0, 1e3, true);
+      if (jn["beam"]) q.beam = rd.Int(jn["beam"], "scheme.junctions.beam", 1, 1000);
+      if (jn["lookahead"]) q.lookahead = rd.Bool(jn["lookahead"], "scheme.junctions.lookahead");
+      if (jn["test_k"]) q.test_k = rd.Int(jn["test_k"], "scheme.junctions.test_k", 1, 6);
+      if (jn["test_iterations"]) q.test_iterations = rd.Int(jn["test_iterations"], "scheme.junctions.test_iterations", 1, 100000);
     }
     if (p.fit.commit > p.fit.k) rd.Fail(sc["commit"], "scheme.commit", "cannot commit more joints than k");
     if (p.fit.k > p.module_joints) rd.Fail(sc["k"] ? sc["k"] : sc, "scheme.k", "k larger than a module");
@@ -271,6 +291,8 @@ Scenario LoadScenario(const std::string& path) {
     if (r["elevation"]) v.elevation = rd.Range(r["elevation"], "render.elevation", -90, 90);
     if (r["video"]) v.video = rd.Bool(r["video"], "render.video");
   }
+  // the base roll is the main controller's choice only when the scenario leaves it open
+  s.scheme.junctions.base_roll = s.base.align == "tangent" && s.base.roll_auto;
   return s;
 }
 
@@ -296,6 +318,7 @@ Pose BuildBase(const Scenario& s, const Backbone& curve, const Pose& model_base)
   Pose X;
   X.p = s.base.has_pos ? s.base.pos : curve.point(0);
   if (s.base.align == "tangent") X.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
+  X.R = X.R * AxisRotation(Eigen::Vector3d::UnitX(), s.base.roll);
   return X;
 }
 

@@ -35,6 +35,9 @@ struct BaseSpec {
                                   // rotation from world x); x: world axes; model: as in the MJCF
   bool has_pos = false;           // false: the curve's first point
   Eigen::Vector3d pos = Eigen::Vector3d::Zero();
+  double roll = 0;                // roll about the base x axis (rad) after the alignment
+  bool roll_auto = true;          // roll_deg: auto (default) - with align: tangent, the main
+                                  // controller chooses the roll (scheme.junctions)
 };
 
 /// A tip target of the end-effector move (paper 2.4).

@@ -48,10 +48,7 @@ Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB
     const double seg_len = curve.arc(end) - curve.arc(start);
     t.kind = (lm - seg_len <= params.epsilon) ? ModuleKind::kFull : ModuleKind::kPartial;
     // frame j: minimal rotation of frame j-1 taking its x axis onto the end tangent
-    const Eigen::Vector3d& tangent = curve.tangent(end);
-    Pose Fj;
-    Fj.R = MinimalRotation(F.R.col(0), tangent) * F.R;
-    Fj.p = curve.point(end);
+    const Pose Fj = NextFrame(curve, F, end);
     const Pose X_base = F.Inverse();
     t.segment = curve.Slice(start, end).Transformed(X_base);
     t.target = X_base * Fj;
@@ -67,6 +64,38 @@ Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB
   }
   seg.ignored_length = curve.length() - seg.covered_length;
   return seg;
+}
+
+Pose NextFrame(const Backbone& curve, const Pose& prev, int index) {
+  Pose F;
+  F.R = MinimalRotation(prev.R.col(0), curve.tangent(index)) * prev.R;
+  F.p = curve.point(index);
+  return F;
+}
+
+void SetJunctions(const Backbone& curve, const std::vector<int>& end_index, const std::vector<Pose>& frames,
+                  Segmentation* seg) {
+  int start = 0;
+  for (size_t j = 0; j < seg->tasks.size(); ++j) {
+    ModuleTask& t = seg->tasks[j];
+    if (t.kind == ModuleKind::kUncontrolled) {
+      seg->frames[j + 1] = seg->frames[j];  // never a target
+      continue;
+    }
+    seg->frames[j] = frames[j];
+    const Pose X_base = frames[j].Inverse();
+    if (t.kind == ModuleKind::kFull) {
+      seg->end_index[j] = end_index[j];
+      seg->frames[j + 1] = frames[j + 1];
+    } else {  // partial: same end point, its base may have moved
+      seg->frames[j + 1] = NextFrame(curve, frames[j], seg->end_index[j]);
+    }
+    const int end = seg->end_index[j];
+    seg->segment_length[j] = curve.arc(end) - curve.arc(start);
+    t.segment = curve.Slice(start, end).Transformed(X_base);
+    t.target = X_base * seg->frames[j + 1];
+    start = end;
+  }
 }
 
 void RebaseTask(const Backbone& curve, const Segmentation& seg, const Pose& X_W_base, ModuleTask* task) {

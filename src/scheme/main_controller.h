@@ -18,6 +18,15 @@ struct Segmentation {
   int controlled_modules = 0;            // modules with a full segment
 };
 
+/// Moves the segment ends of `seg` to curve points `end_index` (one per full module) with
+/// desired frames `frames` (0..m, world) and re-expresses every full module's task.
+void SetJunctions(const Backbone& curve, const std::vector<int>& end_index, const std::vector<Pose>& frames,
+                  Segmentation* seg);
+
+/// Frame at curve point `index` turned from `prev` by the minimal rotation taking its x axis
+/// onto the curve tangent there (Eq. 1's frame construction).
+Pose NextFrame(const Backbone& curve, const Pose& prev, int index);
+
 /// Splits `curve` (world) into one segment per module of `chain`, each at most the module's
 /// length and within epsilon of it (Eq. 1), starting at the curve's first point. Frame j sits
 /// at the end of segment j, turned from frame j-1 by the minimal rotation that takes its x

@@ -82,7 +82,16 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   {
     const auto tw = std::chrono::steady_clock::now();
     WlnSolver wln(chain);
-    const WlnResult r = wln.Solve(chain, task.target, task.wln_params, sol.q_fit.data(), sol.q.data());
+    WlnResult r = wln.Solve(chain, task.target, task.wln_params, sol.q_fit.data(), sol.q.data());
+    if (r.status != SolveStatus::kConverged && task.q_seed.size() == n) {
+      // the planner reached this end from another start: try from there
+      ModuleVector q = task.q_seed;
+      const WlnResult s = wln.Solve(chain, task.target, task.wln_params, sol.q_fit.data(), q.data());
+      if (s.status == SolveStatus::kConverged) {
+        r = s;
+        sol.q = q;
+      }
+    }
     sol.wln_status = r.status;
     sol.wln_iterations = r.iterations;
     sol.pos_error = r.pos_error;

@@ -33,6 +33,10 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   r.base = X_WB;
   r.segmentation = Segment(chain_, curve, X_WB, params_);
   Segmentation& seg = r.segmentation;
+  if (params_.method == Method::kModular && params_.junctions.feasible) {
+    r.plan = PlanJunctions(chain_, curve, params_, pool_.get(), &controllers_, &seg);
+    r.base = seg.frames[0] * chain_.root_offset().Inverse();  // the base roll may have turned
+  }
   r.segment_seconds = Seconds(t0);
   const int n = chain_.joints();
   const int m = static_cast<int>(seg.tasks.size());
@@ -110,7 +114,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
       ChainData data(chain_);
       auto resolve = [&](int j, double weight) {
         ModuleTask& t = seg.tasks[j];
-        ForwardKinematics(chain_, X_WB, r.q.data(), &data);
+        ForwardKinematics(chain_, r.base, r.q.data(), &data);
         RebaseTask(curve, seg, data.frames[t.first_joint], &t);
         t.refine_params.orientation_weight = weight;
         sols[j] = solve_one(controllers_[0], t);
@@ -118,7 +122,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
         for (int i = 0; i < t.chain.joints(); ++i) r.q[t.first_joint + i] = sols[j].q(i);
       };
       auto drifted = [&](int j) {
-        ForwardKinematics(chain_, X_WB, r.q.data(), &data);
+        ForwardKinematics(chain_, r.base, r.q.data(), &data);
         const Pose& reached = data.frames[seg.tasks[j].first_joint];
         return (reached.p - seg.frames[j].p).norm() > 10 * params_.wln.tol_pos ||
                RotationAngle(reached.R, seg.frames[j].R) > 10 * params_.wln.tol_rot;
@@ -257,7 +261,7 @@ ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q,
     s.mean = sum / links;
     // both polylines sampled at about 0.1 link length, so the discrete distance approaches the
     // continuous Fréchet distance
-    const double h = 0.1 * chain.link_length(0) + 1e-9;
+    const double h = 0.1 * chain.length() / std::max(1, chain.joints()) + 1e-9;  // mean link (some are 0 long)
     std::vector<Eigen::Vector3d> dense{robot[0]}, target;
     for (size_t i = 1; i < robot.size(); ++i) {
       const int pieces = std::max(1, static_cast<int>(std::ceil((robot[i] - robot[i - 1]).norm() / h)));

@@ -4,6 +4,7 @@
 #include <memory>
 #include <vector>
 
+#include "scheme/junction_planner.h"
 #include "scheme/main_controller.h"
 #include "scheme/module_controller.h"
 #include "scheme/thread_pool.h"
@@ -33,11 +34,12 @@ struct SchemeResult {
   std::vector<double> q;           // all joints, rad, chain order (= MJCF joint order)
   Pose base;                       // X_WB: world pose of the chain's root body
   Segmentation segmentation;
+  JunctionPlan plan;               // feasibility-aware segmentation (modular method)
   std::vector<ModuleReport> modules;
   ShapeMetrics shape;
   double tip_error = 0;            // tip vs the end of the last segment
   double tip_angle_error = 0;      // last link's x axis vs the curve tangent there (rad)
-  double segment_seconds = 0;      // main controller
+  double segment_seconds = 0;      // main controller (segmentation and junction planning)
   double modules_seconds = 0;      // wall time of the module controllers (parallel section)
   double repair_seconds = 0;       // wall time of downstream repairs
   double seconds = 0;              // whole solve, wall

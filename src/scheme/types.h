@@ -71,6 +71,22 @@ struct RefineParams {
                                     // lengths of the module's last link
 };
 
+/// Feasibility-aware segmentation (beyond the paper): where the junctions sit and how their
+/// frames are rolled about the curve tangent, decided by the main controller before any module
+/// runs so that every module's end frame is reachable.
+struct JunctionParams {
+  bool feasible = true;      // plan the junctions; false: Eq. 1's frames exactly as the paper
+  int rolls = 4;             // roll offsets of the frames tried, evenly over [0, 180) degrees
+  bool base_roll = true;     // the base frame's roll is free (the robot's base pose follows it)
+  double shift_max = 0.32;   // an interior junction moves along the curve by at most this
+  double shift_step = 0.04;  // ... in steps of this (model units, rounded to curve points)
+  int beam = 8;              // junction candidates kept per junction (beam search)
+  bool lookahead = false;    // rank candidates by a test of the next module too
+  int test_k = 1;            // grid fit k of the reachability test
+  int test_iterations = 20;  // WLN iterations of the reachability test
+  double test_tol = 1e-6;    // a test reaches its end frame within this (position and rad)
+};
+
 /// Everything the scheme needs besides the robot and the curve.
 struct SchemeParams {
   Method method = Method::kModular;
@@ -79,6 +95,7 @@ struct SchemeParams {
   FitParams fit;
   WlnParams wln;
   RefineParams refine;
+  JunctionParams junctions;
   bool repair = true;       // re-solve a module from the frame actually reached upstream
   int threads = 1;          // module controllers run on this many threads (0: hardware)
 };
@@ -106,6 +123,8 @@ struct ModuleTask {
   WlnParams wln_params;
   RefineParams refine_params;
   ModuleVector q_start;       // start when fit is off (default: zeros)
+  ModuleVector q_seed;        // optional: a configuration known to reach the target (from the
+                              // junction planner); WLN restarts from it if the fit's start fails
   bool inject_fault = false;  // testing: the controller throws (fault handling)
 };
 
