@@ -105,8 +105,8 @@ Marker Sphere(const Eigen::Vector3d& p, double r, std::array<float, 4> rgba) {
 }
 
 // Markers that do not move: the desired curve (about 300 small spheres) and the desired
-// segment end frames (large translucent green spheres).
-std::vector<Marker> StaticMarkers(const Simulation& sim, double L) {
+// segment end frames (large translucent green spheres), the tip targets.
+std::vector<Marker> StaticMarkers(const Simulation& sim, const std::vector<TipTarget>& tips, double L) {
   std::vector<Marker> out;
   const Backbone& c = sim.curve();
   const int stride = std::max(1, c.size() / 300);
@@ -118,6 +118,8 @@ std::vector<Marker> StaticMarkers(const Simulation& sim, double L) {
     if (!has_end) continue;
     out.push_back(Sphere(seg.frames[j].p, 0.3 * L, {0.1f, 0.75f, 0.2f, 0.45f}));
   }
+  // every tip target, small and translucent (the active one is drawn by MovingMarkers)
+  for (const TipTarget& t : tips) out.push_back(Sphere(t.pos, 0.15 * L, {0.1f, 0.8f, 0.9f, 0.5f}));
   return out;
 }
 
@@ -208,7 +210,7 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
   if (render) {
     const Clock::time_point a = Clock::now();
     renderer = std::make_unique<OffscreenRenderer>(sim.model(), s.render.width, s.render.height, 4000);
-    static_markers = StaticMarkers(sim, L);
+    static_markers = StaticMarkers(sim, s.sim.tip_targets, L);
     fs::create_directory(staging.path("frames"));
     render_seconds += Seconds(a, Clock::now());
     on_frame = [&](const Simulation& sm, double t) {
@@ -334,7 +336,12 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
                     {"move_time", t.move_time},
                     {"status", t.status},
                     {"kinematic_tip_error", t.kinematic_tip_error},
-                    {"config_change", t.config_change}});
+                    {"config_change", t.config_change},
+                    {"kinematic_body_motion", t.kinematic_body_motion},
+                    {"end", t.end_time},
+                    {"tip_error", t.tip_error},
+                    {"tip_goal_error", t.tip_goal_error},
+                    {"body_motion", t.body_motion}});
     j["tip_moves"] = tm;
   }
   Json w;

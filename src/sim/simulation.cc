@@ -238,7 +238,30 @@ std::vector<double> Simulation::Row() const {
   return r;
 }
 
+std::vector<Eigen::Vector3d> Simulation::BodyPoints() const {
+  // the link ends outside the last module: the anchors of joints 1 .. n - nm (the last one is
+  // the last module's base)
+  std::vector<Eigen::Vector3d> p;
+  for (int i = 1; i <= chain_.joints() - nm_; ++i) p.push_back(JointAnchor(i));
+  return p;
+}
+
+void Simulation::TrackTipMove() {
+  if (tip_moves_.empty()) return;
+  TipMoveRecord& rec = tip_moves_.back();
+  const std::vector<Eigen::Vector3d> body = BodyPoints();
+  for (size_t i = 0; i < body.size() && i < body_start_.size(); ++i)
+    rec.body_motion = std::max(rec.body_motion, (body[i] - body_start_[i]).norm());
+  const Eigen::Vector3d tip = TipPosition();
+  rec.end_time = std::round(data_->time * 1e9) * 1e-9;
+  rec.tip_error = (tip - kin_junction_.back()).norm();
+  rec.tip_goal_error = (tip - tip_target_).norm();
+}
+
 void Simulation::StartTipMove(size_t k) {
+  mj_forward(model_.get(), data_.get());  // positions of the current state
+  TrackTipMove();                          // closes the previous move's window
+  body_start_ = BodyPoints();
   const TipTarget& tt = sim_.tip_targets[k];
   const double t = data_->time;
   const double dt = model_->opt.timestep;
@@ -255,13 +278,15 @@ void Simulation::StartTipMove(size_t k) {
   has_tip_target_ = true;
   tip_target_ = tt.pos;
   TipMoveRecord rec;
-  rec.time = t;
+  rec.time = std::round(t * 1e9) * 1e-9;
   rec.target = tt.pos;
   rec.move_time = duration;
   rec.status = ToString(mv.wln.status);
   rec.kinematic_tip_error = mv.tip_error;
   rec.config_change = mv.config_change;
+  rec.kinematic_body_motion = mv.max_body_motion;
   tip_moves_.push_back(rec);
+  TrackTipMove();
 }
 
 SimLog Simulation::Run(const FrameCallback& on_frame, double frame_dt, const RowCallback& on_row) {
@@ -279,6 +304,7 @@ SimLog Simulation::Run(const FrameCallback& on_frame, double frame_dt, const Row
 
   auto emit_row = [&] {
     log.rows.push_back(Row());
+    TrackTipMove();
     if (on_row) {
       const Clock::time_point a = Clock::now();
       on_row(*this, log.rows.back());

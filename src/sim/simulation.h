@@ -30,6 +30,13 @@ struct TipMoveRecord {
   std::string status;              // WLN status of Scheme::MoveTip
   double kinematic_tip_error = 0;  // MoveTip's reached tip vs the target (kinematic)
   double config_change = 0;        // |q_new - q_old| (rad)
+  double kinematic_body_motion = 0;  // MoveTip's largest move of a link end outside the last module
+  // simulated, over this move's window (until the next move starts or the run ends)
+  double end_time = 0;             // when the window ended
+  double tip_error = 0;            // at the window's end: simulated tip vs the kinematic one
+  double tip_goal_error = 0;       // at the window's end: simulated tip vs the target
+  double body_motion = 0;          // largest displacement of a link end outside the last module
+                                   // from where it was when the move started
 };
 
 /// The tracking log of one simulation, kept in memory.
@@ -112,6 +119,8 @@ class Simulation {
   std::vector<double> Command(double t) const;
   std::vector<double> Row() const;
   void StartTipMove(size_t k);
+  void TrackTipMove();
+  std::vector<Eigen::Vector3d> BodyPoints() const;
 
   MjModelPtr model_;
   MjDataPtr data_;
@@ -129,6 +138,7 @@ class Simulation {
   Eigen::Vector3d tip_target_ = Eigen::Vector3d::Zero();
   Blend blend_;
   std::vector<TipMoveRecord> tip_moves_;
+  std::vector<Eigen::Vector3d> body_start_;  // BodyPoints() when the current tip move started
   int last_full_ = -1, links_ = 0, shape_last_ = 1;
   bool ran_ = false;
 };
