@@ -22,6 +22,20 @@ TEST(Generator, ReproducesCommittedSnake24) {
   EXPECT_EQ(SceneXml(spec, "snake24.xml"), Read(test::Source("models/scene.xml")));
 }
 
+// the longer robot and the planar robot of the shipped scenarios (see their comments)
+TEST(Generator, ReproducesCommittedSnake48AndPlanar24) {
+  SnakeSpec snake48;
+  snake48.name = "snake48";
+  snake48.joints = 48;
+  EXPECT_EQ(SnakeXml(snake48), Read(test::Source("models/snake48.xml")));
+  EXPECT_EQ(SceneXml(snake48, "snake48.xml"), Read(test::Source("models/scene48.xml")));
+  SnakeSpec planar;
+  planar.name = "planar24";
+  planar.pattern = "planar";
+  EXPECT_EQ(SnakeXml(planar), Read(test::Source("models/planar24.xml")));
+  EXPECT_EQ(SceneXml(planar, "planar24.xml"), Read(test::Source("models/scene_planar24.xml")));
+}
+
 TEST(Generator, EveryPatternCompilesWithOneActuatorPerJoint) {
   for (const std::string p : {"yaw-pitch", "pitch-yaw", "planar", "universal", "yaw-pitch-roll"}) {
     for (int joints : {8, 24, 48}) {
