@@ -18,7 +18,7 @@ scheme:
   grid: {min_deg: -70, max_deg: 70, step_deg: 5}
   threads: 0
 sim:
-  duration: 6.0
+  duration: 8.0
   move_time: 2.0
 render:
   width: 640

@@ -14,4 +14,5 @@ for s in "$@"; do
   echo "== $s"
   if ! "$build/hyperfit" run "$s"; then status=1; fi
 done
+echo "README tables from the new summaries: scripts/scenario_table.py"
 exit $status

@@ -28,6 +28,14 @@ if(TARGET hyperfit_app)
            WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs)
 endif()
 
+# `hyperfit run` on a shipped scenario exits 0 and `hyperfit compare` finds its summary equal to
+# the committed one (scripts/run.sh regenerates renders/)
+if(TARGET hyperfit_app AND TARGET hyperfit_sim)
+  add_test(NAME cli_run_compare_paper_2d
+           COMMAND sh -c "rm -rf run_paper_2d && $<TARGET_FILE:hyperfit_app> run ${PROJECT_SOURCE_DIR}/scenarios/paper_2d.yaml --no-render --out run_paper_2d && $<TARGET_FILE:hyperfit_app> compare ${PROJECT_SOURCE_DIR}/renders/paper_2d/summary.json run_paper_2d/summary.json --tol 1e-6"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()
+
 # the installed package works for a consumer project
 add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND}
          -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}

@@ -2,6 +2,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -315,6 +316,123 @@ TEST(RunTest, UnwritableOutputIsAClearErrorAndLeavesNothing) {
     ASSERT_TRUE(fs::is_directory(out2));
     EXPECT_TRUE(fs::is_empty(out2));
   }
+}
+
+
+// ---- the shipped scenarios (scenarios/*.yaml) and their committed renders/<name>/ ----
+
+std::vector<std::string> ShippedScenarios() {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(kSource + "/scenarios"))
+    if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+std::string ShippedPath(const std::string& name) { return kSource + "/scenarios/" + name + ".yaml"; }
+
+class ShippedScenario : public ::testing::TestWithParam<std::string> {};
+
+// Each shipped scenario runs (without rendering) to a log with the documented columns, its
+// actuators track the kinematic solution, and its summary matches the committed one.
+TEST_P(ShippedScenario, RunsTracksAndMatchesItsCommittedSummary) {
+  const std::string name = GetParam();
+  TempDir tmp;
+  Solved p = LoadAndSolve(ShippedPath(name));
+  EXPECT_EQ(p.s.name, name);
+  const RunOutcome r = RunIt(p, tmp / "out", false);
+  ASSERT_FALSE(r.diverged) << r.log.divergence;
+  const CsvTable t = ReadCsvTable(tmp / "out/log.csv");
+  EXPECT_EQ(t.columns, Simulation::Columns(p.chain.joints() / p.s.scheme.module_joints));
+  ASSERT_FALSE(t.rows.empty());
+  EXPECT_NEAR(t.rows.back()[0], p.s.sim.duration, 1e-9);
+
+  const bool sags = p.s.sim.gravity && !p.s.sim.gravity_compensation;
+  if (!sags) {
+    EXPECT_LE(Final(r, "tip_error"), 1e-3);
+    for (int j = 1; j <= p.chain.joints() / p.s.scheme.module_joints; ++j)
+      EXPECT_LE(Final(r, "junction" + std::to_string(j) + "_error"), 1e-3) << "junction " << j;
+    EXPECT_TRUE(r.summary["settling_time"].is_number());
+    // the task: the simulated tip is as far from the desired end point as the solver's tip
+    if (p.s.sim.tip_targets.empty()) {
+      EXPECT_NEAR(Final(r, "tip_goal_error"), p.result.tip_error, 1e-3);
+    }
+  }
+
+  // the committed stills and summary (scripts/run.sh regenerates them)
+  const std::string committed = kSource + "/renders/" + name;
+  ASSERT_TRUE(fs::exists(committed + "/summary.json")) << "run scripts/run.sh " << name;
+  std::ostringstream table;
+  EXPECT_EQ(CompareFiles(committed + "/summary.json", tmp / "out/summary.json", 1e-6, "", table), 0)
+      << "the committed summary is out of date (scripts/run.sh " << name << "):\n" << table.str();
+#ifdef HYPERFIT_SIM_HAVE_RENDER
+  for (const char* png : {"final.png", "errors.png"}) {
+    ASSERT_TRUE(fs::exists(committed + "/" + png)) << png;
+    EXPECT_GT(ReadPng(committed + "/" + png).Variance(), 20.0) << png;
+  }
+  const Image still = ReadPng(committed + "/final.png");
+  EXPECT_EQ(still.width, p.s.render.width);
+  EXPECT_EQ(still.height, p.s.render.height);
+#endif
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, ShippedScenario, ::testing::ValuesIn(ShippedScenarios()),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
+
+// The shipped gravity pair: without compensation the servos sag (a tip error far above the
+// settling tolerance that never settles), with it they track as without gravity.
+TEST(ShippedGravity, CompensationTracksFarBetter) {
+  TempDir tmp;
+  Solved off = LoadAndSolve(ShippedPath("gravity_uncompensated"));
+  Solved on = LoadAndSolve(ShippedPath("gravity_compensated"));
+  ASSERT_TRUE(off.s.sim.gravity && !off.s.sim.gravity_compensation);
+  ASSERT_TRUE(on.s.sim.gravity && on.s.sim.gravity_compensation);
+  const RunOutcome a = RunIt(off, tmp / "off", false), b = RunIt(on, tmp / "on", false);
+  ASSERT_FALSE(a.diverged);
+  ASSERT_FALSE(b.diverged);
+  EXPECT_GT(Final(a, "tip_error"), 0.02);  // a sag of more than 1 % of a link
+  EXPECT_TRUE(a.summary["settling_time"].is_null());
+  EXPECT_GT(Final(a, "max_joint_error"), 1e-3);
+  EXPECT_LE(Final(b, "tip_error"), 1e-3);
+  EXPECT_GT(Final(a, "tip_error"), 100 * Final(b, "tip_error"));
+  EXPECT_GT(Final(a, "shape_rms"), Final(b, "shape_rms"));
+  EXPECT_TRUE(b.summary["settling_time"].is_number());
+}
+
+// The shipped end-effector move (paper 2.4): each target is reached by the last module alone;
+// the rest of the body keeps its joint targets (kinematically it does not move at all) and in
+// simulation moves only by the servos' small dynamic give.
+TEST(ShippedTipMove, OnlyTheLastModuleMoves) {
+  TempDir tmp;
+  Solved p = LoadAndSolve(ShippedPath("tip_move"));
+  const RunOutcome r = RunIt(p, tmp / "out", false);
+  ASSERT_FALSE(r.diverged);
+  ASSERT_EQ(r.log.tip_moves.size(), p.s.sim.tip_targets.size());
+  ASSERT_GE(r.log.tip_moves.size(), 2u);
+  const double link = p.chain.length() / p.chain.joints();
+  Eigen::Vector3d from = p.curve.point(p.curve.size() - 1);
+  for (size_t k = 0; k < r.log.tip_moves.size(); ++k) {
+    const TipMoveRecord& m = r.log.tip_moves[k];
+    SCOPED_TRACE("tip move " + std::to_string(k));
+    EXPECT_NEAR(m.time, p.s.sim.tip_targets[k].time, 1e-9);
+    EXPECT_EQ(m.status, "converged");
+    EXPECT_LT(m.kinematic_tip_error, 1e-6);
+    EXPECT_LT(m.kinematic_body_motion, 1e-9);      // held joints: the body's FK is unchanged
+    EXPECT_LT(m.body_motion, 0.1 * link);           // dynamic give of the held servos only
+    EXPECT_GT((m.target - from).norm(), 20 * m.body_motion);  // the tip travels much farther
+    EXPECT_LE(m.tip_goal_error, 2e-3);              // reached by the end of its window
+    EXPECT_NEAR(m.tip_goal_error, m.tip_error, m.kinematic_tip_error + 1e-9);
+    from = m.target;
+  }
+  EXPECT_LE(Final(r, "tip_goal_error"), 1e-3);
+  EXPECT_LE(Final(r, "tip_error"), 1e-3);
+  // the body's junctions end where the shape solve put them
+  const int modules = p.chain.joints() / p.s.scheme.module_joints;
+  for (int j = 1; j < modules; ++j) EXPECT_LE(Final(r, "junction" + std::to_string(j) + "_error"), 1e-3) << j;
+  const Json& moves = r.summary["tip_moves"];
+  ASSERT_EQ(moves.size(), r.log.tip_moves.size());
+  for (const char* key : {"tip_error", "tip_goal_error", "body_motion", "kinematic_body_motion", "end"})
+    EXPECT_TRUE(moves[0][key].is_number()) << key;
 }
 
 }  // namespace

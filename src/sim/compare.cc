@@ -159,12 +159,13 @@ struct Leaf {
   double value = NAN;
 };
 
-// Leaves by JSON path, skipping timing subtrees.
+// Leaves by JSON path, skipping timing subtrees and the top-level "outputs" (which files a run
+// wrote, e.g. frame counts: a run without rendering tracks the same as one with).
 void Flatten(const nlohmann::ordered_json& j, const std::string& path, std::map<std::string, Leaf>* out,
              std::vector<std::string>* order) {
   if (j.is_object()) {
     for (auto it = j.begin(); it != j.end(); ++it) {
-      if (IsTimingKey(it.key())) continue;
+      if (IsTimingKey(it.key()) || (path.empty() && it.key() == "outputs")) continue;
       Flatten(it.value(), path + "/" + it.key(), out, order);
     }
   } else if (j.is_array()) {

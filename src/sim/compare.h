@@ -1,5 +1,5 @@
 // Comparison of two runs: two log.csv files column by column, or two summary.json files leaf by
-// leaf (timings ignored).
+// leaf (timings and the list of written outputs ignored).
 #pragma once
 
 #include <ostream>
@@ -29,7 +29,8 @@ CsvTable ReadCsvTable(const std::string& path);
 /// containing "seconds", and "steps_per_second".
 bool IsTimingKey(const std::string& key);
 
-/// Compares files `a` and `b` (both .csv logs or both .json summaries, told apart by content)
+/// Compares files `a` and `b` (both .csv logs or both .json summaries, told apart by content;
+/// summaries without their timings and their top-level "outputs")
 /// with absolute tolerance `tol`, printing a table to `out`. `plot` (logs only, may be empty):
 /// a PNG overlaying both runs' tip, junction and shape errors. Returns 0 if every compared value
 /// is within tol, 1 otherwise. Throws CompareInputError for unreadable, different-kind or

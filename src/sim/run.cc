@@ -271,7 +271,7 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
     for (int j = 1; j <= sim.modules(); ++j) add("junction" + std::to_string(j) + "_error", 2 + j);
     add("shape_rms", 2);
     PlotSpec ps;
-    ps.title = s.name + ": tracking errors";
+    ps.title = s.name;  // short: a long title runs into the y label
     ps.xlabel = "time (s)";
     ps.ylabel = "error (model units)";
     ps.log_y = true;
