@@ -1,5 +1,6 @@
 #include "app/commands.h"
 
+#include <cmath>
 #include <iostream>
 
 #include "io/report.h"
@@ -26,6 +27,13 @@ Problem LoadProblem(const std::string& scenario_path, const Overrides& o) {
     s.scheme.fit.k = o.k;
   }
   if (o.threads >= 0) s.scheme.threads = o.threads;
+  if (!o.junctions.empty()) {
+    if (o.junctions != "paper" && o.junctions != "feasible")
+      throw BadInput("--junctions: '" + o.junctions + "' is not one of paper, feasible");
+    s.scheme.junctions.feasible = o.junctions == "feasible";
+  }
+  if (o.beam > 0) s.scheme.junctions.beam = o.beam;
+  if (o.rolls > 0) s.scheme.junctions.rolls = o.rolls;
   if (s.scheme.fit.k > s.scheme.module_joints)
     throw BadInput(s.path + ": scheme.k: k = " + std::to_string(s.scheme.fit.k) + " is larger than a module (" +
                    std::to_string(s.scheme.module_joints) + " joints)");
@@ -74,6 +82,24 @@ int SolveCommand(const std::string& scenario, const Overrides& o) {
   j["k"] = p.scenario.scheme.fit.k;
   j["threads"] = p.scenario.scheme.threads;
   j.update(SolveReport(r, p.chain));
+  if (o.bound > 0) {
+    const ShapeBound b = BoundShape(scheme, p.curve, r, o.bound);
+    auto finite_or_null = [](const std::vector<double>& v) {
+      Json a = Json::array();
+      for (double x : v) a.push_back(std::isfinite(x) ? Json(x) : Json(nullptr));
+      return a;
+    };
+    j["bound"] = {{"starts", b.starts},
+                  {"modules", b.modules},
+                  {"modules_met", b.modules_met},
+                  {"rms", b.shape.rms},
+                  {"max", b.shape.max},
+                  {"frechet", b.shape.frechet},
+                  {"random_rms", b.random_shape.rms},
+                  {"module_cost", finite_or_null(b.module_cost)},
+                  {"method_cost", b.method_cost},
+                  {"rms_over_bound", b.shape.rms > 0 ? r.shape.rms / b.shape.rms : 1.0}};
+  }
   if (!o.tip.empty()) {
     const Eigen::Vector3d tip(o.tip[0], o.tip[1], o.tip[2]);
     if (!tip.allFinite()) throw BadInput("--tip: values must be finite");

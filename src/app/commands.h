@@ -27,6 +27,9 @@ struct Overrides {
   int k = 0;                      // 0: the scenario's
   int threads = -1;               // -1: the scenario's
   std::vector<double> tip;        // x,y,z: move the tip after solving (paper 2.4)
+  std::string junctions;          // paper | feasible; empty: the scenario's
+  int beam = 0, rolls = 0;        // junction planner overrides (0: the scenario's)
+  int bound = 0;                  // > 0: also measure the shape bound with this many random starts
 };
 
 /// A loaded, validated problem: scenario, model, chain, curve, base.

@@ -19,11 +19,16 @@ int main(int argc, char** argv) {
     c->add_option("--method", o.method, "modular | paper | single | fit-only | wln-only");
     c->add_option("--k", o.k, "joints fitted at the same time (1..6)");
     c->add_option("--threads", o.threads, "module-controller threads (0: all cores)");
+    c->add_option("--junctions", o.junctions, "paper (Eq. 1 as written) | feasible (planned, default)");
+    c->add_option("--beam", o.beam, "junction planner: candidates kept per junction")->check(CLI::Range(1, 1000));
+    c->add_option("--rolls", o.rolls, "junction planner: frame rolls tried over [0, 180) deg")->check(CLI::Range(1, 360));
   };
   CLI::App* solve = app.add_subcommand("solve", "solve a scenario's scheme and print the JSON report");
   solve->add_option("scenario", scenario, "scenario file (YAML)")->required();
   add_overrides(solve);
   solve->add_option("--tip", tip, "X,Y,Z: then move the tip there with the last module (paper 2.4)");
+  solve->add_option("--bound", o.bound, "also measure the shape bound: N random starts per module, same junctions")
+      ->check(CLI::Range(0, 100000));
 
   CLI::App* run = app.add_subcommand("run", "solve, simulate in MuJoCo, log and render a scenario");
   run->add_option("scenario", scenario, "scenario file (YAML)")->required();

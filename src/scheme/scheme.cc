@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <random>
 #include <stdexcept>
 
 namespace hf {
@@ -238,6 +239,63 @@ TipMoveResult Scheme::MoveTip(const std::vector<double>& q, const Pose& X_WB, co
   for (int c = 0; c <= first; ++c)
     out.max_body_motion = std::max(out.max_body_motion, (data.frames[c].p - before[c].p).norm());
   return out;
+}
+
+ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeResult& r, int starts, unsigned seed) {
+  ShapeBound b;
+  b.starts = starts;
+  b.q = r.q;
+  std::vector<double> q_random = r.q;
+  const Segmentation& seg = r.segmentation;
+  ModuleController mc;
+  std::mt19937 rng(seed);
+  int links = 0;
+  for (size_t j = 0; j < seg.tasks.size(); ++j) {
+    ModuleTask t = seg.tasks[j];
+    if (t.kind == ModuleKind::kUncontrolled) continue;
+    const int n = t.chain.joints();
+    links = t.first_joint + n;
+    if (t.kind != ModuleKind::kFull) continue;
+    ++b.modules;
+    t.fit_params = scheme.params().fit;
+    t.wln_params = scheme.params().wln;
+    t.refine_params = scheme.params().refine;
+    t.fit = false;
+    t.wln = t.refine = true;
+    t.inject_fault = false;
+    t.q_seed.resize(0);
+    ChainData data(t.chain);
+    ModuleVector own(n);
+    for (int i = 0; i < n; ++i) own(i) = r.q[t.first_joint + i];
+    const double own_cost = ShapeCost(t.chain, t.segment, own.data(), &data);
+    b.method_cost.push_back(own_cost);
+    double best = INFINITY;
+    ModuleVector best_q = own;
+    t.q_start.resize(n);
+    for (int s = 0; s < starts; ++s) {
+      // half the starts anywhere in the limits, half near the straight pose
+      const double scale = s % 2 ? 1.0 : 0.3;
+      for (int i = 0; i < n; ++i) {
+        std::uniform_real_distribution<double> u(t.chain.lower(i), t.chain.upper(i));
+        t.q_start(i) = scale * u(rng);
+      }
+      const ModuleSolution sol = mc.Solve(t);
+      if (sol.status == SolveStatus::kConverged && sol.shape_cost < best) {
+        best = sol.shape_cost;
+        best_q = sol.q;
+      }
+    }
+    b.module_cost.push_back(best);
+    if (std::isfinite(best)) {
+      ++b.modules_met;
+      for (int i = 0; i < n; ++i) q_random[t.first_joint + i] = best_q(i);
+      if (best < own_cost)
+        for (int i = 0; i < n; ++i) b.q[t.first_joint + i] = best_q(i);
+    }
+  }
+  b.shape = MeasureShape(scheme.chain(), r.base, b.q.data(), curve, seg.covered_length, links);
+  b.random_shape = MeasureShape(scheme.chain(), r.base, q_random.data(), curve, seg.covered_length, links);
+  return b;
 }
 
 ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve, double covered,

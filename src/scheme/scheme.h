@@ -86,6 +86,25 @@ class Scheme {
   std::vector<ModuleController> controllers_;
 };
 
+/// A measured reference for the shape with the junctions of a solve (issue 7's lower bound):
+/// every controlled module restarted from `starts` random in-limit configurations (fixed
+/// seed; WLN and null-space refinement, no fit), the best start that meets the module's end
+/// constraints kept, and the modules assembled (their base frames are met, so they compose).
+struct ShapeBound {
+  int starts = 0;
+  int modules = 0;                         // controlled modules
+  int modules_met = 0;                     // ... with at least one start meeting the constraints
+  std::vector<double> q;                   // assembled best-known configuration
+  ShapeMetrics shape;                      // of q (best of the random starts and the method's own)
+  ShapeMetrics random_shape;               // of the random starts alone (method's own where none met)
+  std::vector<double> module_cost;         // best random-start shape cost per module (inf: none met)
+  std::vector<double> method_cost;         // the method's own shape cost per module
+};
+
+/// Computes the ShapeBound of `r` (a solve of `curve` by `scheme`).
+ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeResult& r, int starts,
+                      unsigned seed = 1);
+
 /// Shape metrics of link ends [0, links) of the full chain against `curve` up to arc length
 /// `covered` (world).
 ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve,
