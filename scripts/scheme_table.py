@@ -6,8 +6,10 @@ Every row is one command, printed in the table's last column. Times are wall tim
 solve on this machine (noisy; the benchmark states ratios).
 """
 import json
+import os
 import subprocess
 import sys
+import tempfile
 
 build = sys.argv[1] if len(sys.argv) > 1 else "build"
 ROWS = []
@@ -23,11 +25,27 @@ for curve in ("2d", "3d"):
         for k in (1, 2, 3):
             ROWS.append((curve, f"--method {method} --k {k}"))
 
+# other joint layouts from the generator, on the same curves (no code change)
+tmp = tempfile.mkdtemp(prefix="hyperfit_layouts_")
+for pattern in ("pitch-yaw", "universal"):
+    scene = os.path.join(tmp, f"scene_{pattern}.xml")
+    subprocess.run([f"{build}/src/hyperfit_gen", "--joints", "24", "--module", "8", "--pattern", pattern,
+                    "--out", os.path.join(tmp, f"snake_{pattern}.xml"), "--scene", scene], check=True)
+    for curve in ("2d", "3d"):
+        text = open(f"scenarios/paper_{curve}.yaml").read().replace("../models/scene.xml", scene)
+        path = os.path.join(tmp, f"{pattern}_{curve}.yaml")
+        open(path, "w").write(text)
+        for opts in ("--k 2 --bound 50", "--k 2 --junctions paper", "--method single --k 2"):
+            ROWS.append((curve, opts, path, pattern))
+
 print("| curve | options | RMS | max | Fréchet | junction pos / rot (max) | tip | all met | bound RMS (ratio) "
       "| largest module ms | total ms | largest module evals |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-for curve, opts in ROWS:
-    cmd = [f"{build}/hyperfit", "solve", f"scenarios/paper_{curve}.yaml", "--threads", "1"] + opts.split()
+for row in ROWS:
+    curve, opts = row[0], row[1]
+    scenario = row[2] if len(row) > 2 else f"scenarios/paper_{curve}.yaml"
+    label = opts.replace(" --bound 50", "") + (f" ({row[3]} robot)" if len(row) > 3 else "")
+    cmd = [f"{build}/hyperfit", "solve", scenario, "--threads", "1"] + opts.split()
     d = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     mods = [m for m in d["modules"] if m["kind"] == "full"]
     jp = max(m["junction_pos_error"] for m in mods)
@@ -36,7 +54,7 @@ for curve, opts in ROWS:
     if "bound" in d:
         bound = f"{d['bound']['rms']:.4f} ({d['bound']['rms_over_bound']:.3f})"
     t = d["time"]
-    print(f"| {curve} | `{opts.replace(' --bound 50', '')}` | {d['shape']['rms']:.4f} | {d['shape']['max']:.3f} "
+    print(f"| {curve} | `{label}` | {d['shape']['rms']:.4f} | {d['shape']['max']:.3f} "
           f"| {d['shape']['frechet']:.3f} | {jp:.1e} / {jr:.1e} | {d['tip_error']:.1e} "
           f"| {'yes' if d['all_constraints_met'] else 'no'} | {bound} | {t['max_module'] * 1e3:.2f} "
           f"| {t['total'] * 1e3:.1f} | {d['max_module_evaluations']} |")

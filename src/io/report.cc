@@ -41,10 +41,10 @@ Json SolveReport(const SchemeResult& r, const Chain& chain) {
     mods.push_back(e);
   }
   j["modules"] = mods;
-  if (r.plan.planned) {
+  if (r.plan.tests > 0) {
     nlohmann::json shifts = nlohmann::json::array();
     for (double x : r.plan.shifts) shifts.push_back(x);
-    j["junctions"] = {{"roll_deg", r.plan.roll / kDeg}, {"shifts", shifts},       {"tests", r.plan.tests},
+    j["junctions"] = {{"planned", r.plan.planned}, {"roll_deg", r.plan.roll / kDeg}, {"shifts", shifts},       {"tests", r.plan.tests},
                       {"unreached", r.plan.unreached},  {"seconds", r.plan.seconds}};
   }
   j["all_constraints_met"] = r.all_met;

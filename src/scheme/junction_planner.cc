@@ -153,6 +153,13 @@ JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const 
   }
   if (best < 0) return plan;  // no candidate at all: keep Eq. 1's junctions
   const Plan& P = plans[best];
+  plan.unreached = P.layers[full][0].unreached;
+  if (plan.unreached > 0) {
+    // no plan reaches every module: Eq. 1's junctions and the downstream repair do better
+    // (measured on the universal-joint robot), so keep them and say so
+    plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return plan;
+  }
   std::vector<int> end_index(full);
   std::vector<Pose> frames(full + 1);
   int node = 0;

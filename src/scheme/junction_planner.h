@@ -13,7 +13,8 @@ namespace hf {
 
 /// What the planner chose and what it cost.
 struct JunctionPlan {
-  bool planned = false;        // false: Eq. 1's junctions were kept (planning off or not needed)
+  bool planned = false;        // false: Eq. 1's junctions were kept (planning off, or no plan
+                               // reached every module: then `unreached` says how many failed)
   double roll = 0;             // roll offset of every junction frame about the tangent (rad)
   std::vector<double> shifts;  // arc-length shift of each junction 1..m-1 from Eq. 1's place
   int tests = 0;               // reachability tests run (all candidates)
@@ -28,7 +29,7 @@ struct JunctionPlan {
 /// from Eq. 1's point (within shift_max) for which module j and, looking one ahead, module
 /// j+1 pass a reachability test (a coarse grid fit plus a short bounded WLN solve). The roll
 /// with the fewest unreachable modules, then the lowest test shape cost, wins, and `seg` is
-/// rewritten in place. The candidates run in parallel on `pool` with one controller per worker.
+/// rewritten in place - only if it reaches every module; otherwise Eq. 1's junctions stay. The candidates run in parallel on `pool` with one controller per worker.
 JunctionPlan PlanJunctions(const Chain& chain, const Backbone& curve, const SchemeParams& params, ThreadPool* pool,
                            std::vector<ModuleController>* controllers, Segmentation* seg);
 
