@@ -1,6 +1,7 @@
 // The modular control scheme: fit recovery, constraint satisfaction, WLN, determinism.
 #include <gtest/gtest.h>
 
+#include "model/snake_generator.h"
 #include "scheme/scheme.h"
 #include "test_util.h"
 
@@ -136,6 +137,44 @@ TEST(Scheme, PaperCurvesMeetTheAcceptanceFigures) {
     EXPECT_EQ(rp.modules[0].solution.status, SolveStatus::kUnreachable);
     EXPECT_FALSE(rp.all_met);
     EXPECT_LT(rp.tip_error, 1e-4);
+  }
+}
+
+TEST(Scheme, PlannerKeepsEquationOneJunctionsWhenNoPlanReachesEveryModule) {
+  // the universal-joint robot (yaw and pitch at one point, 1.5 links): no roll or shift
+  // reaches every module on the paper's 2-D curve, so the plan is reported and not applied
+  SnakeSpec spec;
+  spec.pattern = "universal";
+  const MjModelPtr m = LoadModelFromString(SnakeXml(spec));
+  const Chain chain = Chain::FromModel(m.get(), "universal");
+  const Backbone curve = BezierBackbone(kPaper2d, 0.02);
+  const SchemeResult r = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
+  EXPECT_FALSE(r.plan.planned);
+  EXPECT_GT(r.plan.unreached, 0);
+  EXPECT_GT(r.plan.tests, 0);
+  SchemeParams paper;
+  paper.junctions.feasible = false;
+  const SchemeResult rp = Scheme(chain, paper).Solve(curve, TangentBase(curve));
+  EXPECT_EQ(r.q, rp.q);
+  EXPECT_EQ(r.segmentation.end_index, rp.segmentation.end_index);
+}
+
+TEST(Scheme, PlannedJunctionsStayOnTheCurveNearEquationOne) {
+  const Chain chain = Snake24();
+  for (const auto* control : {&kPaper2d, &kPaper3d}) {
+    const Backbone curve = BezierBackbone(*control, 0.02);
+    SchemeParams p;
+    const SchemeResult r = Scheme(chain, p).Solve(curve, TangentBase(curve));
+    ASSERT_TRUE(r.plan.planned);
+    ASSERT_EQ(r.plan.shifts.size(), 2u);
+    for (double s : r.plan.shifts) EXPECT_LE(std::abs(s), p.junctions.shift_max + 0.02);
+    // the tip stays at Eq. 1's segmentation end
+    p.junctions.feasible = false;
+    const SchemeResult rp = Scheme(chain, p).Solve(curve, TangentBase(curve));
+    EXPECT_EQ(r.segmentation.end_index.back(), rp.segmentation.end_index.back());
+    // the base keeps its position; only its roll about the tangent may change
+    EXPECT_LT((r.base.p - rp.base.p).norm(), 1e-12);
+    EXPECT_LT((r.base.R.col(0) - rp.base.R.col(0)).norm(), 1e-12);
   }
 }
 
