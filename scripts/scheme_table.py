@@ -38,13 +38,24 @@ for pattern in ("pitch-yaw", "universal"):
         for opts in ("--k 2 --bound 50", "--k 2 --junctions paper", "--method single --k 2"):
             ROWS.append((curve, opts, path, pattern))
 
+# Chan & Dubey's joint-limit criterion in place of Eq. 8 (scheme.wln.criterion)
+for curve in ("2d", "3d"):
+    text = open(f"scenarios/paper_{curve}.yaml").read().replace("../models/", os.path.abspath("models") + "/")
+    text = text.replace("  threads: 0", "  threads: 0\n  wln: {criterion: chan-dubey}")
+    path = os.path.join(tmp, f"chan_dubey_{curve}.yaml")
+    open(path, "w").write(text)
+    for opts in ("--k 2", "--k 2 --junctions paper"):
+        ROWS.append((curve, opts, path, "wln.criterion chan-dubey"))
+
 print("| curve | options | RMS | max | Fréchet | junction pos / rot (max) | tip | all met | bound RMS (ratio) "
       "| largest module ms | total ms | largest module evals |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
 for row in ROWS:
     curve, opts = row[0], row[1]
     scenario = row[2] if len(row) > 2 else f"scenarios/paper_{curve}.yaml"
-    label = opts.replace(" --bound 50", "") + (f" ({row[3]} robot)" if len(row) > 3 else "")
+    label = opts.replace(" --bound 50", "")
+    if len(row) > 3:
+        label += f" ({row[3]} robot)" if "criterion" not in row[3] else f" ({row[3]})"
     cmd = [f"{build}/hyperfit", "solve", scenario, "--threads", "1"] + opts.split()
     d = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     mods = [m for m in d["modules"] if m["kind"] == "full"]

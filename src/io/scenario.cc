@@ -214,7 +214,9 @@ Scenario LoadScenario(const std::string& path) {
         rd.Fail(g, "scheme.grid", "empty or inverted range: min_deg must be below max_deg");
     }
     if (const YAML::Node w = sc["wln"]) {
-      rd.Keys(w, "scheme.wln", {"bounded", "h_as_written", "max_iterations", "tol_pos", "tol_rot"});
+      rd.Keys(w, "scheme.wln", {"bounded", "h_as_written", "criterion", "max_iterations", "tol_pos", "tol_rot"});
+      if (w["criterion"])
+        p.wln.chan_dubey = rd.Choice(w["criterion"], "scheme.wln.criterion", {"paper", "chan-dubey"}) == "chan-dubey";
       if (w["bounded"]) p.wln.bounded = rd.Bool(w["bounded"], "scheme.wln.bounded");
       if (w["h_as_written"]) p.wln.h_as_written = rd.Bool(w["h_as_written"], "scheme.wln.h_as_written");
       if (w["max_iterations"]) p.wln.max_iterations = rd.Int(w["max_iterations"], "scheme.wln.max_iterations", 1, 100000);

@@ -54,6 +54,8 @@ struct WlnParams {
   bool h_as_written = true;     // Eq. 8 as written, dH/dq_i = (q_i - q_fit)^2; false: the
                                 // gradient of H = 1/2 sum (q_i - q_fit)^2, i.e. q_i - q_fit
   bool weighted = true;         // Eq. 7's weights; false: W = I (a plain pseudo-inverse)
+  bool chan_dubey = false;      // H = Chan & Dubey's joint-limit criterion, sum (q_max - q_min)^2 /
+                                // (4 (q_max - q)(q - q_min)), instead of Eq. 8's distance to the fit
   int max_iterations = 200;     // iteration budget
   double tol_pos = 1e-9;        // position tolerance (model units)
   double tol_rot = 1e-9;        // orientation tolerance (rad)

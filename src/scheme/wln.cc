@@ -48,11 +48,19 @@ void WlnSolver::Evaluate(const Chain& chain, const Pose& target, TaskMode mode, 
 }
 
 void WlnSolver::Weights(const Chain& chain, const WlnParams& params, const double* q_fit, const double* q) {
-  // Eq. 7 with Eq. 8: w_i = 1 + |dH/dq_i| while |dH/dq_i| grows, else 1
+  // Eq. 7 with Eq. 8 (or Chan & Dubey's H): w_i = 1 + |dH/dq_i| while |dH/dq_i| grows, else 1
   const int n = chain.joints();
   for (int i = 0; i < n; ++i) {
-    const double d = q[i] - q_fit[i];
-    const double dh = params.h_as_written ? d * d : std::abs(d);
+    double dh;
+    if (params.chan_dubey) {
+      // |dH/dq_i| of Chan & Dubey (1995): grows without bound at the limits
+      const double lo = chain.lower(i), hi = chain.upper(i), r = hi - lo;
+      const double den = 4 * (hi - q[i]) * (hi - q[i]) * (q[i] - lo) * (q[i] - lo);
+      dh = den > 0 ? std::min(std::abs(r * r * (2 * q[i] - hi - lo)) / den, 1e12) : 1e12;
+    } else {
+      const double d = q[i] - q_fit[i];
+      dh = params.h_as_written ? d * d : std::abs(d);
+    }
     const double w = !params.weighted ? 1.0 : (dh - dh_prev_(i) >= 0.0) ? 1.0 + dh : 1.0;
     winv_(i) = 1.0 / w;
     dh_prev_(i) = dh;
