@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -94,6 +95,29 @@ void Backbone::Finish() {
     const double norm = t.norm();
     tangent_[i] = norm > 0 ? Eigen::Vector3d(t / norm) : (points_[std::min(i + 1, n - 1)] - points_[std::max(i - 1, 0)]).normalized();
   }
+  Balls();
+}
+
+double BoundingBall(const Eigen::Vector3d* points, int count, Eigen::Vector3d* center) {
+  Eigen::Vector3d lo = points[0], hi = points[0];
+  for (int i = 1; i < count; ++i) {
+    lo = lo.cwiseMin(points[i]);
+    hi = hi.cwiseMax(points[i]);
+  }
+  *center = 0.5 * (lo + hi);
+  double r2 = 0;
+  for (int i = 0; i < count; ++i) r2 = std::max(r2, (points[i] - *center).squaredNorm());
+  return std::sqrt(r2) * (1 + 1e-9) + 1e-9;
+}
+
+void Backbone::Balls() {
+  const int segs = size() - 1;
+  const int nb = segs > 0 ? (segs + kBall - 1) / kBall : 0;
+  balls_.resize(nb);
+  for (int c = 0; c < nb; ++c) {
+    const int a = c * kBall, b = std::min(segs, a + kBall);  // points a..b
+    balls_[c].radius = BoundingBall(&points_[a], b - a + 1, &balls_[c].center);
+  }
 }
 
 NearestPoint Backbone::Nearest(const Eigen::Vector3d& p, int first, int last) const {
@@ -105,7 +129,8 @@ NearestPoint Backbone::Nearest(const Eigen::Vector3d& p, int first, int last) co
   best.arc = arc_[first];
   best.point = points_[first];
   double best2 = best.distance * best.distance;
-  for (int i = first; i < last; ++i) {
+  // segment i, with the first strictly nearer point winning (ties: the lowest index)
+  auto visit = [&](int i) {
     const Eigen::Vector3d d = points_[i + 1] - points_[i];
     const double len2 = d.squaredNorm();
     const double a = std::clamp((p - points_[i]).dot(d) / len2, 0.0, 1.0);
@@ -116,6 +141,38 @@ NearestPoint Backbone::Nearest(const Eigen::Vector3d& p, int first, int last) co
       best.segment = i;
       best.arc = arc_[i] + a * (arc_[i + 1] - arc_[i]);
       best.point = q;
+    }
+    return dist2;
+  };
+  if (last - first <= 2 * kBall || balls_.empty()) {
+    for (int i = first; i < last; ++i) visit(i);
+  } else {
+    // Same answer as the plain scan (the first segment attaining the minimum), visiting only
+    // the runs whose ball comes within the best distance known: first an upper bound from the
+    // run with the nearest ball centre, then every run in index order.
+    const int c0 = first / kBall, c1 = (last - 1) / kBall;
+    int cn = c0;
+    double dmin = std::numeric_limits<double>::infinity();
+    for (int c = c0; c <= c1; ++c) {
+      const double d2 = (p - balls_[c].center).squaredNorm();
+      if (d2 < dmin) {
+        dmin = d2;
+        cn = c;
+      }
+    }
+    double upper = best2;
+    {
+      const NearestPoint keep = best;
+      const double keep2 = best2;
+      for (int i = std::max(first, cn * kBall); i < std::min(last, (cn + 1) * kBall); ++i)
+        upper = std::min(upper, visit(i));
+      best = keep;  // the in-order pass below decides the winner
+      best2 = keep2;
+    }
+    for (int c = c0; c <= c1; ++c) {
+      const double reach = balls_[c].radius + std::sqrt(std::min(best2, upper));
+      if ((p - balls_[c].center).squaredNorm() > reach * reach * (1 + 1e-10)) continue;  // all farther
+      for (int i = std::max(first, c * kBall); i < std::min(last, (c + 1) * kBall); ++i) visit(i);
     }
   }
   best.distance = std::sqrt(best2);
@@ -169,6 +226,8 @@ Backbone Backbone::Transformed(const Pose& X) const {
   b.arc_ = arc_;
   b.tangent_.reserve(tangent_.size());
   for (const auto& t : tangent_) b.tangent_.push_back(X.R * t);
+  b.balls_.reserve(balls_.size());
+  for (const Ball& c : balls_) b.balls_.push_back(Ball{X * c.center, c.radius});  // rigid: radii kept
   return b;
 }
 
@@ -178,6 +237,7 @@ Backbone Backbone::Slice(int first, int last) const {
   b.tangent_.assign(tangent_.begin() + first, tangent_.begin() + last + 1);
   b.arc_.assign(arc_.begin() + first, arc_.begin() + last + 1);
   for (double& s : b.arc_) s -= arc_[first];
+  b.Balls();
   return b;
 }
 

@@ -58,9 +58,22 @@ class Backbone {
 
  private:
   void Finish();  // computes arc length and tangents
+  void Balls();   // bounding balls of runs of kBall segments (Nearest skips far runs)
+  /// A ball holding points [c * kBall, (c + 1) * kBall] (so segments of run c).
+  struct Ball {
+    Eigen::Vector3d center;
+    double radius;
+  };
+  static constexpr int kBall = 16;
   std::vector<Eigen::Vector3d> points_, tangent_;
   std::vector<double> arc_;
+  std::vector<Ball> balls_;
 };
+
+/// A ball holding points[0 .. count) (centre of their bounding box): returns the radius,
+/// inflated (relative and absolute 1e-9) so that rounding, here or in a rigid transform of the
+/// ball, never puts a point outside it. For nearest-point searches that skip far runs.
+double BoundingBall(const Eigen::Vector3d* points, int count, Eigen::Vector3d* center);
 
 /// Bézier curve of any degree (Eq. 9 of the paper, generalised), sampled at uniform arc-length
 /// spacing with every sample exactly on the curve. Throws std::invalid_argument on < 2 control

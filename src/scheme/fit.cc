@@ -5,17 +5,64 @@
 
 namespace hf {
 
-double GridFitter::Dist2(const Eigen::Vector3d& p) const {
-  // squared distance to the bracket polyline
+namespace {
+
+// squared distance from p to bracket segment i (the paper's objective term)
+inline double SegmentDist2(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& d,
+                           double len2) {
+  const Eigen::Vector3d w = p - a;
+  const double t = std::clamp(w.dot(d) / len2, 0.0, 1.0);
+  return (w - t * d).squaredNorm();
+}
+
+}  // namespace
+
+void GridFitter::Chunks() {
+  const int segs = static_cast<int>(seg_dir_.size());
+  const int nc = (segs + kChunk - 1) / kChunk;
+  chunk_center_.resize(nc);
+  chunk_radius_.resize(nc);
+  chunk_d2_.resize(nc);
+  for (int c = 0; c < nc; ++c) {
+    const int a = c * kChunk, b = std::min(segs, a + kChunk);  // points a..b
+    // the ball holds the chunk's segments (the convex hull of its points)
+    chunk_radius_[c] = BoundingBall(&bracket_[a], b - a + 1, &chunk_center_[c]);
+  }
+}
+
+double GridFitter::Dist2(const Eigen::Vector3d& p, double bound) {
+  // exact minimum over the bracket's segments, visiting the chunk with the nearest centre
+  // first and skipping every chunk whose ball is farther than min(best so far, bound)
   double best = (p - bracket_[0]).squaredNorm();
   const int segs = static_cast<int>(seg_dir_.size());
-  for (int i = 0; i < segs; ++i) {
-    const Eigen::Vector3d w = p - bracket_[i];
-    const double t = std::clamp(w.dot(seg_dir_[i]) / seg_len2_[i], 0.0, 1.0);
-    const double d2 = (w - t * seg_dir_[i]).squaredNorm();
-    best = std::min(best, d2);
+  const int nc = static_cast<int>(chunk_center_.size());
+  int first = 0;
+  double dmin = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < nc; ++c) {
+    const double d2 = (p - chunk_center_[c]).squaredNorm();
+    chunk_d2_[c] = d2;
+    if (d2 < dmin) {
+      dmin = d2;
+      first = c;
+    }
   }
-  return best;
+  bound_tests_ += nc;
+  auto scan = [&](int c) {
+    const int a = c * kChunk, b = std::min(segs, a + kChunk);
+    for (int i = a; i < b; ++i) best = std::min(best, SegmentDist2(p, bracket_[i], seg_dir_[i], seg_len2_[i]));
+    distance_tests_ += b - a;
+  };
+  if (nc > 0) scan(first);
+  double reach = std::sqrt(std::min(best, bound));
+  for (int c = 0; c < nc; ++c) {
+    if (c == first) continue;
+    const double r = chunk_radius_[c] + reach;
+    if (chunk_d2_[c] >= r * r * (1 + 1e-10)) continue;  // no point of the chunk is that near
+    const double before = best;
+    scan(c);
+    if (best < before) reach = std::sqrt(std::min(best, bound));
+  }
+  return best < bound ? best : std::numeric_limits<double>::infinity();
 }
 
 double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double partial) {
@@ -24,7 +71,12 @@ double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vect
   for (int c = 0; c < static_cast<int>(cands.size()); ++c) {
     const Eigen::Vector3d pc = p + R * cands[c].p;
     ++evaluations_;
-    const double cost = partial + Dist2(pc);
+    // a candidate whose distance makes partial + d2 >= best_ is pruned: Dist2 may stop early
+    // (the margin keeps the decision identical to comparing the exact sum)
+    const double bound = prune_ && best_ < std::numeric_limits<double>::infinity()
+                             ? (best_ - partial) + 1e-12 * best_
+                             : std::numeric_limits<double>::infinity();
+    const double cost = partial + Dist2(pc, bound);
     if (prune_ && cost >= best_) continue;  // costs only grow deeper: exact pruning
     choice_[depth] = c;
     if (last) {
@@ -84,13 +136,16 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, const FitPar
       seg_dir_[s] = bracket_[s + 1] - bracket_[s];
       seg_len2_[s] = std::max(seg_dir_[s].squaredNorm(), 1e-300);
     }
+    Chunks();
     // grid search (Eq. 3), depth first with pruning
     depth_ = kk;
     best_ = std::numeric_limits<double>::infinity();
-    evaluations_ = 0;
+    evaluations_ = distance_tests_ = bound_tests_ = 0;
     std::fill(best_choice_, best_choice_ + kk, 0);
     Search(0, F.R, F.p, 0.0);
     stats.evaluations += evaluations_;
+    stats.distance_tests += distance_tests_;
+    stats.bound_tests += bound_tests_;
     stats.cost += best_;
     ++stats.windows;
     // commit the first joints of the window (all of them in the last window)

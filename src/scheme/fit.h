@@ -11,6 +11,8 @@ namespace hf {
 struct FitStats {
   double cost = 0;        // sum over windows of the best window cost
   long evaluations = 0;   // link-end positions evaluated
+  long distance_tests = 0;  // point-to-segment distance tests run (the kernel's inner loop)
+  long bound_tests = 0;     // bounding-sphere tests of bracket chunks (skip whole chunks)
   int windows = 0;        // windows fitted
 };
 
@@ -33,12 +35,20 @@ class GridFitter {
     double value;       // joint angle
   };
   double Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double partial);
-  double Dist2(const Eigen::Vector3d& p) const;
+  // squared distance to the bracket polyline, exact when below `bound`; +inf when it is
+  // proven to be >= bound (the caller discards such a candidate)
+  double Dist2(const Eigen::Vector3d& p, double bound);
+  void Chunks();  // bounding spheres of runs of kChunk bracket segments
 
+  static constexpr int kChunk = 8;
   std::vector<std::vector<Candidate>> table_;  // per joint of the window: grid candidates
   std::vector<Eigen::Vector3d> bracket_;       // bracket polyline points
   std::vector<Eigen::Vector3d> seg_dir_;       // bracket segment vectors
   std::vector<double> seg_len2_;               // their squared lengths
+  std::vector<Eigen::Vector3d> chunk_center_;  // chunk c: segments [c * kChunk, (c + 1) * kChunk)
+  std::vector<double> chunk_radius_;           // radius of a ball holding the chunk's points
+  std::vector<double> chunk_d2_;               // per query: squared distance to the centres
+  long distance_tests_ = 0, bound_tests_ = 0;
   int depth_ = 0;                              // joints in the current window
   double best_ = 0;
   long evaluations_ = 0;

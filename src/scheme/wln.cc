@@ -34,7 +34,15 @@ void WlnSolver::Evaluate(const Chain& chain, const Pose& target, TaskMode mode, 
   } else {
     rot_err_ = 0.0;
   }
-  if (!jacobian) return;
+  if (jacobian) Jacobian(chain, target, mode, rot_weight);
+}
+
+void WlnSolver::Jacobian(const Chain& chain, const Pose& target, TaskMode mode, double rot_weight) {
+  // task Jacobian at the configuration of the last forward kinematics (data_)
+  const int n = chain.joints();
+  const int rows = mode == TaskMode::kPose ? 6 : mode == TaskMode::kPositionAxis ? 5 : 3;
+  const Eigen::Vector3d xd = target.R.col(0);
+  const Eigen::Vector3d b1 = xd.unitOrthogonal(), b2 = xd.cross(b1);
   J6_.resize(6, n);
   FrameJacobian(chain, data_, n - 1, J6_);
   J_.resize(rows, n);
@@ -144,6 +152,7 @@ WlnResult WlnSolver::Bounded(const Chain& chain, const Pose& target, const WlnPa
     for (int i = 0; i < n; ++i) qc_(i) = std::clamp(q[i] + dq_(i), chain.lower(i), chain.upper(i));
     // accept only an improving step (Levenberg-Marquardt)
     const double pos_before = pos_err_, rot_before = rot_err_;
+    const TaskVector e_before = e_;  // J_ is kept: a rejected step restores both for free
     Evaluate(chain, target, mode, rot_weight, qc_.data(), false);
     const double f_new = e_.squaredNorm();
     if (f_new < f) {
@@ -152,13 +161,13 @@ WlnResult WlnSolver::Bounded(const Chain& chain, const Pose& target, const WlnPa
       f = f_new;
       lambda2 = std::max(lambda2 * 0.1, 1e-14);
       stall = gain < 1e-9 ? stall + 1 : 0;
-      Evaluate(chain, target, mode, rot_weight, q, true);
+      Jacobian(chain, target, mode, rot_weight);  // data_ holds the kinematics of q = qc_
     } else {
       lambda2 *= 10.0;
       ++stall;
       pos_err_ = pos_before;
       rot_err_ = rot_before;
-      Evaluate(chain, target, mode, rot_weight, q, true);
+      e_ = e_before;
     }
     if (stall >= 12 || lambda2 > 1e10) {
       res.status = SolveStatus::kUnreachable;

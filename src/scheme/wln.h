@@ -42,6 +42,8 @@ class WlnSolver {
   // error and Jacobian rows of the task at q (orientation rows scaled by rot_weight)
   void Evaluate(const Chain& chain, const Pose& target, TaskMode mode, double rot_weight, const double* q,
                 bool jacobian);
+  // the task Jacobian rows at the configuration of the last Evaluate
+  void Jacobian(const Chain& chain, const Pose& target, TaskMode mode, double rot_weight);
   WlnResult Bounded(const Chain& chain, const Pose& target, const WlnParams& params, const double* q_fit, double* q,
                     TaskMode mode, double rot_weight);
   WlnResult Literal(const Chain& chain, const Pose& target, const WlnParams& params, const double* q_fit, double* q,

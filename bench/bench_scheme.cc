@@ -1,0 +1,167 @@
+// The grid fit (Eqs. 2-3) and the whole scheme (Scheme::Solve), on the paper curves and on
+// generated snakes of 24..384 joints.
+#include <benchmark/benchmark.h>
+
+#include <string>
+#include <vector>
+
+#include "common.h"
+#include "scheme/fit.h"
+#include "scheme/main_controller.h"
+
+namespace hf::bench {
+namespace {
+
+using benchmark::Counter;
+
+// the compared variants of the scheme
+struct Variant {
+  const char* name;
+  Method method;
+  int threads;
+};
+std::vector<Variant> Variants() {
+  return {Variant{"modular_serial", Method::kModular, 1}, Variant{"modular_parallel", Method::kModular, Cores()},
+          Variant{"single", Method::kSingle, 1}};
+}
+
+// --- fit of one module ---------------------------------------------------------------------
+// module 1 of the paper's 2-D curve (its segment in its own base frame), k joints at a time,
+// grid step in tenths of a degree; prune = 0: every grid combination (Eq. 13's count)
+void FitModule(benchmark::State& state, int k, int step_tenths, bool prune) {
+  const Problem& p = Paper(2);
+  const SchemeParams sp = PaperParams(Method::kModular, k, 1);
+  const Segmentation seg = Segment(p.chain, p.curve, p.base, sp);
+  const ModuleTask& task = seg.tasks[0];
+  FitParams fp = sp.fit;
+  fp.step = step_tenths * 0.1 * kDeg;
+  fp.prune = prune;
+  GridFitter fitter;
+  ModuleVector q(task.chain.joints());
+  FitStats fs = fitter.Fit(task.chain, task.segment, fp, q.data());
+  double evals = 0, tests = 0, bounds = 0;
+  for (auto _ : state) {
+    fs = fitter.Fit(task.chain, task.segment, fp, q.data());
+    benchmark::DoNotOptimize(q.data());
+    evals += static_cast<double>(fs.evaluations);
+    tests += static_cast<double>(fs.distance_tests);
+    bounds += static_cast<double>(fs.bound_tests);
+  }
+  const int nq = static_cast<int>(std::floor((fp.q_max - fp.q_min) / fp.step + 1e-9)) + 1;
+  state.counters["k"] = k;
+  state.counters["n_q"] = nq;
+  state.counters["prune"] = prune;
+  state.counters["windows"] = fs.windows;
+  state.counters["evals_per_fit"] = Counter(evals, Counter::kAvgIterations);
+  state.counters["evals_per_s"] = Counter(evals, Counter::kIsRate);
+  state.counters["dist_tests_per_fit"] = Counter(tests, Counter::kAvgIterations);
+  // flops actually executed by the kernel: 18 per link-end transform (3x3 * 3 + 3),
+  // 20 per point-segment distance test, 8 per chunk bounding-ball test (see GridFitter::Dist2)
+  state.counters["bound_tests_per_fit"] = Counter(bounds, Counter::kAvgIterations);
+  state.counters["kernel_flops_per_s"] = Counter(18 * evals + 20 * tests + 8 * bounds, Counter::kIsRate);
+  state.counters["cost"] = fs.cost;
+}
+
+// --- the whole scheme ----------------------------------------------------------------------
+void SolveScheme(benchmark::State& state, const Problem& p, const SchemeParams& params) {
+  Scheme scheme(p.chain, params);
+  SchemeResult r = scheme.Solve(p.curve, p.base);  // warm-up: workspaces grow once
+  double max_module = 0, cpu = 0, modules = 0, repair = 0, segment = 0, evals = 0, max_evals = 0;
+  double fit = 0, wln = 0, refine = 0;
+  for (auto _ : state) {
+    r = scheme.Solve(p.curve, p.base);
+    benchmark::DoNotOptimize(r.q.data());
+    for (const ModuleReport& m : r.modules) {
+      fit += m.solution.fit_seconds;
+      wln += m.solution.wln_seconds;
+      refine += m.solution.refine_seconds;
+    }
+    max_module += r.max_module_seconds;
+    cpu += r.cpu_seconds;
+    modules += r.modules_seconds;
+    repair += r.repair_seconds;
+    segment += r.segment_seconds;
+    evals += static_cast<double>(r.fit_evaluations);
+    max_evals += static_cast<double>(r.max_module_evaluations);
+  }
+  state.counters["joints"] = p.chain.joints();
+  state.counters["modules"] = static_cast<double>(r.modules.size());
+  state.counters["module_joints"] = params.module_joints;
+  state.counters["k"] = params.fit.k;
+  state.counters["threads"] = params.method == Method::kSingle ? 1 : params.threads;
+  state.counters["max_module_s"] = Counter(max_module, Counter::kAvgIterations);
+  state.counters["cpu_s"] = Counter(cpu, Counter::kAvgIterations);
+  state.counters["modules_wall_s"] = Counter(modules, Counter::kAvgIterations);
+  state.counters["repair_s"] = Counter(repair, Counter::kAvgIterations);
+  state.counters["segment_s"] = Counter(segment, Counter::kAvgIterations);
+  // where the module controllers' time goes (final solve of each module; repairs replace it)
+  state.counters["stage_fit_s"] = Counter(fit, Counter::kAvgIterations);
+  state.counters["stage_wln_s"] = Counter(wln, Counter::kAvgIterations);
+  state.counters["stage_refine_s"] = Counter(refine, Counter::kAvgIterations);
+  state.counters["evals"] = Counter(evals, Counter::kAvgIterations);
+  state.counters["max_module_evals"] = Counter(max_evals, Counter::kAvgIterations);
+  state.counters["repaired"] = r.repaired;
+  state.counters["all_met"] = r.all_met;
+  state.counters["shape_rms"] = r.shape.rms;
+  state.counters["tip_error"] = r.tip_error;
+}
+
+}  // namespace
+
+void RegisterSchemeBenchmarks() {
+  // fit vs k and grid step (5 deg is the paper's; 10 and 2.5 bracket it)
+  for (int k = 1; k <= 4; ++k) {
+    for (int step : {100, 50, 25}) {
+      if (k == 4 && step == 25) continue;  // minutes per fit
+      auto* b = benchmark::RegisterBenchmark(("fit/prune/k:" + std::to_string(k) + "/step:" + std::to_string(step)).c_str(),
+                                             [=](benchmark::State& s) { FitModule(s, k, step, true); });
+      b->Unit(benchmark::kMicrosecond)->UseRealTime();
+      if (k == 4) b->MinTime(0.05);
+    }
+  }
+  // exhaustive (no branch-and-bound): the operation count of Eq. 13
+  for (int k = 1; k <= 4; ++k) {
+    const int step = k == 4 ? 100 : 50;
+    auto* b = benchmark::RegisterBenchmark(("fit/exhaustive/k:" + std::to_string(k) + "/step:" + std::to_string(step)).c_str(),
+                                           [=](benchmark::State& s) { FitModule(s, k, step, false); });
+    b->Unit(benchmark::kMicrosecond)->UseRealTime();
+    if (k >= 3) b->MinTime(0.05);
+  }
+
+  // the scheme on the paper curves: modular serial / parallel (threads = cores) / single
+  for (int curve : {2, 3}) {
+    for (int k = 1; k <= 3; ++k) {
+      for (const Variant& v : Variants()) {
+        const std::string name = "scheme/" + std::to_string(curve) + "d/" + v.name + "/k:" + std::to_string(k);
+        auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) {
+          SolveScheme(s, Paper(curve), PaperParams(v.method, k, v.threads));
+        });
+        b->Unit(benchmark::kMicrosecond)->UseRealTime();
+        if (k == 3) b->MinTime(0.2);
+      }
+    }
+  }
+
+  // scaling in the number of joints: 8-joint modules, helix of the robot's length, k = 2
+  for (int n : {24, 48, 96, 192, 384}) {
+    for (const Variant& v : Variants()) {
+      const std::string name = std::string("scale/joints:") + std::to_string(n) + "/" + v.name;
+      auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) {
+        SolveScheme(s, HelixSnake(n), PaperParams(v.method, 2, v.threads));
+      });
+      b->Unit(benchmark::kMillisecond)->UseRealTime();
+      if (n >= 192) b->MinTime(0.2);
+    }
+  }
+
+  // module size at 24 joints (paper 2-D curve, k = 2, one thread)
+  for (int nm : {8, 12, 24}) {
+    auto* b = benchmark::RegisterBenchmark(("module_size/2d/joints:" + std::to_string(nm)).c_str(),
+                                           [=](benchmark::State& s) {
+                                             SolveScheme(s, Paper(2), PaperParams(Method::kModular, 2, 1, nm));
+                                           });
+    b->Unit(benchmark::kMicrosecond)->UseRealTime();
+  }
+}
+
+}  // namespace hf::bench
