@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::AddCustomContext("hardware_threads", std::to_string(hf::bench::Cores()));
   benchmark::AddCustomContext("mujoco_version", std::to_string(mj_version()));
+  benchmark::AddCustomContext("concat_check", std::to_string(hf::bench::CheckConcat()));
 #ifdef HYPERFIT_BENCH_HAVE_RENDER
   benchmark::AddCustomContext("render", "built");
 #else

@@ -286,7 +286,7 @@ void RegisterMiscBenchmarks() {
                                  [=](benchmark::State& s) { Peak(s, kind); })
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime()
-        ->MinTime(0.2);
+        ->MinTime(0.3);
 
   benchmark::RegisterBenchmark("alloc/solve/modular_serial",
                                [](benchmark::State& s) { AllocScheme(s, Method::kModular, 1); })

@@ -2,6 +2,7 @@
 // generated snakes of 24..384 joints.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -67,15 +68,18 @@ void SolveScheme(benchmark::State& state, const Problem& p, const SchemeParams& 
   Scheme scheme(p.chain, params);
   SchemeResult r = scheme.Solve(p.curve, p.base);  // warm-up: workspaces grow once
   double max_module = 0, cpu = 0, modules = 0, repair = 0, segment = 0, evals = 0, max_evals = 0;
-  double fit = 0, wln = 0, refine = 0;
+  double fit = 0, wln = 0, refine = 0, max_fit = 0;
   for (auto _ : state) {
     r = scheme.Solve(p.curve, p.base);
     benchmark::DoNotOptimize(r.q.data());
+    double mf = 0;
     for (const ModuleReport& m : r.modules) {
+      mf = std::max(mf, m.solution.fit_seconds);
       fit += m.solution.fit_seconds;
       wln += m.solution.wln_seconds;
       refine += m.solution.refine_seconds;
     }
+    max_fit += mf;
     max_module += r.max_module_seconds;
     cpu += r.cpu_seconds;
     modules += r.modules_seconds;
@@ -95,6 +99,7 @@ void SolveScheme(benchmark::State& state, const Problem& p, const SchemeParams& 
   state.counters["repair_s"] = Counter(repair, Counter::kAvgIterations);
   state.counters["segment_s"] = Counter(segment, Counter::kAvgIterations);
   // where the module controllers' time goes (final solve of each module; repairs replace it)
+  state.counters["max_module_fit_s"] = Counter(max_fit, Counter::kAvgIterations);
   state.counters["stage_fit_s"] = Counter(fit, Counter::kAvgIterations);
   state.counters["stage_wln_s"] = Counter(wln, Counter::kAvgIterations);
   state.counters["stage_refine_s"] = Counter(refine, Counter::kAvgIterations);
@@ -104,6 +109,30 @@ void SolveScheme(benchmark::State& state, const Problem& p, const SchemeParams& 
   state.counters["all_met"] = r.all_met;
   state.counters["shape_rms"] = r.shape.rms;
   state.counters["tip_error"] = r.tip_error;
+}
+
+// What Method::kSingle's one controller does (one grid fit of every joint along the covered
+// curve, in the robot's base frame), called directly: Scheme::Solve's single method holds the
+// whole robot in a fixed-capacity ModuleVector and cannot run beyond kMaxModuleJoints joints.
+void SingleFit(benchmark::State& state, const Problem& p, int k) {
+  const SchemeParams sp = PaperParams(Method::kSingle, k, 1);
+  const Segmentation seg = Segment(p.chain, p.curve, p.base, sp);
+  const int n = p.chain.joints();
+  const int last = std::min(p.curve.size() - 1, p.curve.IndexAtArc(p.chain.length()) + 1);
+  const Backbone whole = p.curve.Slice(0, last).Transformed(seg.frames[0].Inverse());
+  const Chain chain = p.chain.Sub(0, n);
+  GridFitter fitter;
+  std::vector<double> q(n);
+  FitStats fs = fitter.Fit(chain, whole, sp.fit, q.data());
+  double evals = 0;
+  for (auto _ : state) {
+    fs = fitter.Fit(chain, whole, sp.fit, q.data());
+    benchmark::DoNotOptimize(q.data());
+    evals += static_cast<double>(fs.evaluations);
+  }
+  state.counters["joints"] = n;
+  state.counters["k"] = k;
+  state.counters["evals"] = Counter(evals, Counter::kAvgIterations);
 }
 
 }  // namespace
@@ -116,7 +145,7 @@ void RegisterSchemeBenchmarks() {
       auto* b = benchmark::RegisterBenchmark(("fit/prune/k:" + std::to_string(k) + "/step:" + std::to_string(step)).c_str(),
                                              [=](benchmark::State& s) { FitModule(s, k, step, true); });
       b->Unit(benchmark::kMicrosecond)->UseRealTime();
-      if (k == 4) b->MinTime(0.05);
+      if (k == 4) b->MinTime(0.3);
     }
   }
   // exhaustive (no branch-and-bound): the operation count of Eq. 13
@@ -125,7 +154,7 @@ void RegisterSchemeBenchmarks() {
     auto* b = benchmark::RegisterBenchmark(("fit/exhaustive/k:" + std::to_string(k) + "/step:" + std::to_string(step)).c_str(),
                                            [=](benchmark::State& s) { FitModule(s, k, step, false); });
     b->Unit(benchmark::kMicrosecond)->UseRealTime();
-    if (k >= 3) b->MinTime(0.05);
+    if (k >= 3) b->MinTime(0.3);
   }
 
   // the scheme on the paper curves: modular serial / parallel (threads = cores) / single
@@ -137,7 +166,6 @@ void RegisterSchemeBenchmarks() {
           SolveScheme(s, Paper(curve), PaperParams(v.method, k, v.threads));
         });
         b->Unit(benchmark::kMicrosecond)->UseRealTime();
-        if (k == 3) b->MinTime(0.2);
       }
     }
   }
@@ -145,13 +173,19 @@ void RegisterSchemeBenchmarks() {
   // scaling in the number of joints: 8-joint modules, helix of the robot's length, k = 2
   for (int n : {24, 48, 96, 192, 384}) {
     for (const Variant& v : Variants()) {
+      if (v.method == Method::kSingle && n > kMaxModuleJoints) continue;  // see SingleFit
       const std::string name = std::string("scale/joints:") + std::to_string(n) + "/" + v.name;
       auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) {
         SolveScheme(s, HelixSnake(n), PaperParams(v.method, 2, v.threads));
       });
       b->Unit(benchmark::kMillisecond)->UseRealTime();
-      if (n >= 192) b->MinTime(0.2);
     }
+  }
+
+  for (int n : {24, 48, 96, 192, 384}) {
+    auto* b = benchmark::RegisterBenchmark(("scale/joints:" + std::to_string(n) + "/single_fit").c_str(),
+                                           [=](benchmark::State& s) { SingleFit(s, HelixSnake(n), 2); });
+    b->Unit(benchmark::kMillisecond)->UseRealTime();
   }
 
   // module size at 24 joints (paper 2-D curve, k = 2, one thread)

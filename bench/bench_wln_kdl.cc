@@ -22,7 +22,6 @@ namespace hf::bench {
 namespace {
 
 constexpr int kProblems = 200;
-constexpr double kTol = 1e-9;   // |position error| and orientation angle (WlnParams defaults)
 constexpr int kMaxIter = 200;   // iteration budget of both solvers (WlnParams default)
 
 /// The KDL chain of a hyperfit Chain: joint i turns about u_i through the origin of E_{i-1},
@@ -137,27 +136,38 @@ struct Outcome {
   double seconds = 0;
   int iterations = 0;
   bool success = false;
+  bool reported = false;   // the solver's own verdict (converged / E_NOERROR)
+  double pos_error = 0, rot_error = 0;
   double deviation = 0;  // |q - q_fit| (rad, 2-norm)
 };
 
-Outcome Judge(const Chain& c, const WlnProblem& p, const double* q, double seconds, int iterations) {
+// tol: |position error| and orientation angle; 1e-9 is the WlnParams default
+Outcome Judge(const Chain& c, const WlnProblem& p, const double* q, double seconds, int iterations, bool reported,
+              double tol) {
   ChainData data(c);
   ForwardKinematics(c, Pose(), q, &data);
   const Pose& E = data.frames[c.joints()];
   Outcome o;
   o.seconds = seconds;
   o.iterations = iterations;
-  o.success = (E.p - p.target.p).norm() <= kTol && RotationAngle(E.R, p.target.R) <= kTol;
+  o.reported = reported;
+  o.pos_error = (E.p - p.target.p).norm();
+  o.rot_error = RotationAngle(E.R, p.target.R);
+  o.success = o.pos_error <= tol && o.rot_error <= tol;
   double d2 = 0;
   for (int i = 0; i < c.joints(); ++i) d2 += (q[i] - p.q_fit(i)) * (q[i] - p.q_fit(i));
   o.deviation = std::sqrt(d2);
   return o;
 }
 
-void Report(benchmark::State& state, std::vector<Outcome>& all) {
+void Report(benchmark::State& state, std::vector<Outcome>& all, double tol) {
   std::vector<double> t;
-  double succ = 0, iters = 0, dev = 0;
+  double succ = 0, iters = 0, dev = 0, reported = 0;
+  std::vector<double> pe, re;
   for (const Outcome& o : all) {
+    reported += o.reported;
+    pe.push_back(o.pos_error);
+    re.push_back(o.rot_error);
     t.push_back(o.seconds);
     succ += o.success;
     iters += o.iterations;
@@ -166,7 +176,13 @@ void Report(benchmark::State& state, std::vector<Outcome>& all) {
   std::sort(t.begin(), t.end());
   const double n = static_cast<double>(all.size());
   state.counters["problems"] = kProblems;
+  state.counters["tol"] = tol;
   state.counters["success_rate"] = succ / n;
+  state.counters["reported_success_rate"] = reported / n;
+  std::sort(pe.begin(), pe.end());
+  std::sort(re.begin(), re.end());
+  state.counters["median_pos_error"] = pe[pe.size() / 2];
+  state.counters["median_rot_error"] = re[re.size() / 2];
   state.counters["median_us"] = 1e6 * t[t.size() / 2];
   state.counters["p95_us"] = 1e6 * t[static_cast<size_t>(0.95 * (t.size() - 1))];
   state.counters["mean_us"] = 1e6 * [&] { double s = 0; for (double x : t) s += x; return s / n; }();
@@ -174,11 +190,11 @@ void Report(benchmark::State& state, std::vector<Outcome>& all) {
   state.counters["mean_deviation_rad"] = dev / n;
 }
 
-void Ours(benchmark::State& state, bool weighted) {
+void Ours(benchmark::State& state, bool weighted, double tol) {
   const Chain& c = Module();
   const std::vector<WlnProblem>& probs = Problems();
   WlnParams params;
-  params.tol_pos = params.tol_rot = kTol;
+  params.tol_pos = params.tol_rot = tol;
   params.max_iterations = kMaxIter;
   params.weighted = weighted;
   WlnSolver solver(c);
@@ -192,13 +208,13 @@ void Ours(benchmark::State& state, bool weighted) {
       const WlnResult r = solver.Solve(c, p.target, params, p.q_fit.data(), q.data());
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       benchmark::DoNotOptimize(q.data());
-      all.push_back(Judge(c, p, q.data(), s, r.iterations));  // timed by hand above
+      all.push_back(Judge(c, p, q.data(), s, r.iterations, r.status == SolveStatus::kConverged, tol));  // timed by hand above
     }
   }
-  Report(state, all);
+  Report(state, all, tol);
 }
 
-void Kdl(benchmark::State& state, bool weighted) {
+void Kdl(benchmark::State& state, bool weighted, double tol) {
   const Chain& c = Module();
   const std::vector<WlnProblem>& probs = Problems();
   const KDL::Chain kc = ToKdl(c);
@@ -224,7 +240,9 @@ void Kdl(benchmark::State& state, bool weighted) {
   Eq7Wdls vel(kc, weighted);
   // NR_JL stops when every twist component is within eps: eps = tol / sqrt(3) makes that imply
   // |position error| <= tol and orientation angle <= tol (the success test of both)
-  KDL::ChainIkSolverPos_NR_JL ik(kc, qmin, qmax, fk, vel, kMaxIter, kTol / std::sqrt(3.0));
+  // (KDL's diff() reads rotations below about KDL::epsilon = 1e-6 as none: Rotation::GetRotAngle
+  // treats a nearly symmetric matrix as the identity, so at tol 1e-9 KDL may stop early)
+  KDL::ChainIkSolverPos_NR_JL ik(kc, qmin, qmax, fk, vel, kMaxIter, tol / std::sqrt(3.0));
   std::vector<Outcome> all;
   all.reserve(kProblems * 64);
   for (auto _ : state) {
@@ -238,23 +256,26 @@ void Kdl(benchmark::State& state, bool weighted) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       benchmark::DoNotOptimize(q.data.data());
       const int iters = rc >= 0 ? static_cast<int>(fk.calls - calls0 - 1) : kMaxIter;
-      all.push_back(Judge(c, p, q.data.data(), s, iters));  // timed by hand above
+      all.push_back(Judge(c, p, q.data.data(), s, iters, rc >= 0, tol));  // timed by hand above
     }
   }
-  Report(state, all);
+  Report(state, all, tol);
 }
 
 }  // namespace
 
 void RegisterWlnBenchmarks() {
-  for (bool w : {true, false}) {
-    const std::string suffix = w ? "eq7_weights" : "identity_weights";
-    benchmark::RegisterBenchmark(("wln/ours/" + suffix).c_str(), [=](benchmark::State& s) { Ours(s, w); })
-        ->Unit(benchmark::kMillisecond)
-        ->MinTime(0.3);
-    benchmark::RegisterBenchmark(("wln/kdl/" + suffix).c_str(), [=](benchmark::State& s) { Kdl(s, w); })
-        ->Unit(benchmark::kMillisecond)
-        ->MinTime(0.3);
+  for (double tol : {1e-9, 1e-6}) {
+    const std::string t = tol < 1e-7 ? "/tol:1e-9" : "/tol:1e-6";
+    for (bool w : {true, false}) {
+      const std::string suffix = (w ? "eq7_weights" : "identity_weights") + t;
+      benchmark::RegisterBenchmark(("wln/ours/" + suffix).c_str(), [=](benchmark::State& s) { Ours(s, w, tol); })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(0.5);
+      benchmark::RegisterBenchmark(("wln/kdl/" + suffix).c_str(), [=](benchmark::State& s) { Kdl(s, w, tol); })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(0.5);
+    }
   }
 }
 

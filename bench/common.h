@@ -27,8 +27,14 @@ struct Problem {
 const Problem& Paper(int curve);
 
 /// A generated yaw-pitch snake of `joints` joints (links 1.5, modules of 8) along a helix of the
-/// robot's length, base at the helix start, x along its tangent. Built once per size.
+/// robot's length, base at the helix start, x along its tangent. Built once per size. Beyond 96
+/// joints (MuJoCo's XML nesting limit) the chain is 96-joint snakes joined (Chain::Concat) and
+/// `model` is null.
 const Problem& HelixSnake(int joints);
+
+/// Largest difference (axes, link poses, limits) between two generated 48-joint snakes joined
+/// by Chain::Concat and the generated 96-joint snake (0 up to rounding).
+double CheckConcat();
 
 /// Scheme parameters of the paper (scenario values) with method, k, threads, module size.
 SchemeParams PaperParams(Method method, int k, int threads, int module_joints = 8);

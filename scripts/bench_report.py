@@ -178,9 +178,14 @@ def main():
             single = g(f"scheme/{c}d/single/k:{k}", "cpu_s")
             if mm and single:
                 ratio = mm / single
-                target_row(f"largest module / single, {c}-D, k = {k}", fmt(ratio),
+                fit_ratio = (g(f"scheme/{c}d/modular_serial/k:{k}", "max_module_fit_s") or 0) / \
+                    (g(f"scheme/{c}d/single/k:{k}", "max_module_fit_s") or 1)
+                ev = (g(f"scheme/{c}d/modular_serial/k:{k}", "max_module_evals") or 0) / \
+                    (g(f"scheme/{c}d/single/k:{k}", "max_module_evals") or 1)
+                target_row(f"largest module controller / single controller, {c}-D, k = {k}", fmt(ratio),
                            f"<= 1/m + 10 % = {fmt(1.1 / m)}", ratio <= 1.1 / m,
-                           f"{fmt(ratio * m)} x 1/m")
+                           f"{fmt(ratio * m)} x 1/m; fit stage alone {fmt(fit_ratio)}, "
+                           f"fit evaluations {fmt(ev)}")
     for c in (2, 3):
         s1, s2 = g(f"scheme/{c}d/modular_serial/k:2"), g(f"scheme/{c}d/modular_parallel/k:2")
         if s1 and s2:
@@ -191,11 +196,12 @@ def main():
         s1, s2 = g(f"scale/joints:{n}/modular_serial"), g(f"scale/joints:{n}/modular_parallel")
         target_row(f"parallel speed-up ({cores} threads), {n} joints helix, k = 2", fmt(s1 / s2), ">= 1.9",
                    s1 / s2 >= 1.9)
-    ours, kdl = g("wln/ours/eq7_weights", "median_us"), g("wln/kdl/eq7_weights", "median_us")
-    so, sk = g("wln/ours/eq7_weights", "success_rate"), g("wln/kdl/eq7_weights", "success_rate")
-    if ours and kdl:
-        target_row("WLN module solve: KDL median time / ours (Eq. 7 weights in both)", fmt(kdl / ours), ">= 3",
-                   kdl / ours >= 3 and so >= sk, f"success ours {fmt(so)}, KDL {fmt(sk)}")
+    for tol in ("1e-9", "1e-6"):
+        ours, kdl = g(f"wln/ours/eq7_weights/tol:{tol}", "median_us"), g(f"wln/kdl/eq7_weights/tol:{tol}", "median_us")
+        so, sk = g(f"wln/ours/eq7_weights/tol:{tol}", "success_rate"), g(f"wln/kdl/eq7_weights/tol:{tol}", "success_rate")
+        if ours and kdl:
+            target_row(f"WLN module solve: KDL median time / ours (Eq. 7 weights, tol {tol})", fmt(kdl / ours), ">= 3",
+                       kdl / ours >= 3 and so >= sk, f"success ours {fmt(so)}, KDL {fmt(sk)}")
     a = g("alloc/solve/modular_serial", "mallocs_per_call")
     an = g("alloc/solve/modular_serial", "news_per_call")
     target_row("heap allocations per solve (modular, serial)", f"{fmt(a)} mallocs ({fmt(an)} operator new)", "0",
@@ -214,14 +220,22 @@ def main():
             cpu = g(base + f"modular_serial/k:{k}", "cpu_s")
             if None in (mm, single_cpu, ser, par, sgl, cpu):
                 continue
-            rr.append([f"{c}-D", k, fmt(mm / single_cpu), fmt(1 / m), fmt(cpu / single_cpu), fmt(ser / sgl),
-                       fmt(ser / par)])
+            makespan = max(mm, cpu / cores)
+            ideal = ser / (ser - cpu + makespan)
+            ev = (g(base + f"modular_serial/k:{k}", "max_module_evals") or 0) / (g(base + f"single/k:{k}", "max_module_evals") or 1)
+            rr.append([f"{c}-D", k, fmt(mm / single_cpu), fmt(ev), fmt(1 / m), fmt(cpu / single_cpu), fmt(ser / sgl),
+                       fmt(ser / par), fmt(ideal)])
     w("Per curve and k: largest module controller's time / the single controller's time (the paper's "
       "claim: 1/m), total module-controller CPU modular / single, whole solve wall time modular "
       "(one thread) / single, and the wall-time speed-up parallel / serial.")
     w()
-    R.table(["curve", "k", "largest module / single", "1/m", "CPU modular / single", "wall modular / single",
-             f"speed-up ({cores} threads)"], rr)
+    R.table(["curve", "k", "largest module / single (time)", "largest module / single (fit evaluations)", "1/m",
+             "CPU modular / single", "wall modular / single", f"speed-up ({cores} threads)",
+             "speed-up bound from module times"], rr)
+    w("The speed-up bound is serial wall / (serial wall - module CPU + max(largest module, module "
+      f"CPU / {cores})): what {cores} free cores could give with the serial part (segmentation, repair, "
+      "metrics) unchanged.")
+    w()
 
     # exponents
     w("### Cost exponents next to Eq. 13")
@@ -257,7 +271,7 @@ def main():
         if b is not None:
             er.append([f"whole scheme (modular, serial), {c}-D, k = 1..3", f"x{fmt(math.exp(b))} per k",
                        f"x{fmt(64 * nq / 2)}..x{fmt(64 * nq * 2 / 3)}", f"x{fmt(nq / 2)}..x{fmt(nq * 2 / 3)}"])
-    for v in ("modular_serial", "modular_parallel", "single"):
+    for v in ("modular_serial", "modular_parallel", "single_fit"):
         ns, ts, mods = [], [], []
         for n in (24, 48, 96, 192, 384):
             s_ = g(f"scale/joints:{n}/{v}")
@@ -272,22 +286,35 @@ def main():
                        "n^1 (single); n^0 per module controller", "n^1"])
         if v == "modular_serial" and all(x is not None for x in mods) and len(mods) > 1:
             b2 = slope(ns, mods)
-            er.append(["largest module controller vs joints, modular", f"n^{fmt(b2)}", "n^0 (fixed module size)",
-                       "n^0"])
+            er.append(["largest module controller time vs joints, modular serial", f"n^{fmt(b2)}",
+                       "n^0 (fixed module size)", "n^0"])
+            for key, what in (("cpu_s", "module controllers' CPU (sum) vs joints"),
+                              ("evals", "fit evaluations (all modules) vs joints"),
+                              ("max_module_evals", "largest module's fit evaluations vs joints")):
+                xs, ys = [], []
+                for n in (24, 48, 96, 192, 384):
+                    val = g(f"scale/joints:{n}/modular_serial", key)
+                    if val:
+                        xs.append(math.log(n))
+                        ys.append(math.log(val))
+                b3 = slope(xs, ys)
+                if b3 is not None:
+                    er.append([what + ", modular", f"n^{fmt(b3)}", "n^1" if key != "max_module_evals" else "n^0",
+                               "n^1" if key != "max_module_evals" else "n^0"])
     R.table(["cost", "measured", "Eq. 13", "grid enumeration"], er)
 
     # other ratios
     w("### Other ratios")
     w()
     orow = []
-    if ours and kdl:
-        orow.append(["WLN module solve: ours / KDL median time (Eq. 7 weights)", fmt(ours / kdl),
-                     f"success ours {fmt(so)} / KDL {fmt(sk)}"])
-        oi, ki = g("wln/ours/identity_weights", "median_us"), g("wln/kdl/identity_weights", "median_us")
-        if oi and ki:
-            orow.append(["WLN module solve: ours / KDL median time (W = I)", fmt(oi / ki),
-                         f"success ours {fmt(g('wln/ours/identity_weights', 'success_rate'))} / KDL "
-                         f"{fmt(g('wln/kdl/identity_weights', 'success_rate'))}"])
+    for tol in ("1e-9", "1e-6"):
+        for wt in ("eq7_weights", "identity_weights"):
+            o_, k_ = g(f"wln/ours/{wt}/tol:{tol}", "median_us"), g(f"wln/kdl/{wt}/tol:{tol}", "median_us")
+            if o_ and k_:
+                orow.append([f"WLN module solve: ours / KDL median time ({wt}, tol {tol})", fmt(o_ / k_),
+                             f"p95 {fmt(g(f'wln/ours/{wt}/tol:{tol}', 'p95_us') / g(f'wln/kdl/{wt}/tol:{tol}', 'p95_us'))}; "
+                             f"success ours {fmt(g(f'wln/ours/{wt}/tol:{tol}', 'success_rate'))} / KDL "
+                             f"{fmt(g(f'wln/kdl/{wt}/tol:{tol}', 'success_rate'))}"])
     if fit_rate and fma_peak:
         orow.append(["fit kernel flop rate / FMA peak of one core (k = 2, 5 deg)", fmt(fit_rate / fma_peak),
                      f"{fmt(fit_rate / 1e9)} GFLOP/s of {fmt(fma_peak / 1e9)} GFLOP/s; "
@@ -354,7 +381,7 @@ def main():
     sc = []
     for n in (24, 48, 96, 192, 384):
         row = [n]
-        for v in ("modular_serial", "modular_parallel", "single"):
+        for v in ("modular_serial", "modular_parallel", "single", "single_fit"):
             row.append(ms(g(f"scale/joints:{n}/{v}")))
         row += [ms(g(f"scale/joints:{n}/modular_serial", "max_module_s")),
                 ms(g(f"scale/joints:{n}/modular_serial", "repair_s")),
@@ -363,8 +390,13 @@ def main():
                 fmt(g(f"scale/joints:{n}/modular_serial", "shape_rms")),
                 fmt(g(f"scale/joints:{n}/single", "shape_rms"))]
         sc.append(row)
-    R.table(["joints", "modular serial ms", "modular parallel ms", "single ms", "max module ms", "repair ms",
-             "modules repaired", "speed-up", "RMS modular", "RMS single"], sc)
+    w("`single` is `Scheme::Solve` with the single method, which only runs up to 32 joints (it keeps "
+      "the whole robot in a fixed-capacity `ModuleVector`; beyond that it overflows it, a bug reported "
+      "to the scheme's owner); `single fit` calls the single controller's work, `GridFitter::Fit` over "
+      "the whole robot along the whole covered curve, directly.")
+    w()
+    R.table(["joints", "modular serial ms", "modular parallel ms", "single ms", "single fit ms", "max module ms",
+             "repair ms", "modules repaired", "speed-up", "RMS modular", "RMS single"], sc)
 
     w("## Module size at 24 joints (2-D curve, k = 2, one thread)")
     w()
@@ -383,23 +415,27 @@ def main():
     w()
     w("200 reachable targets (end frames of random configurations within 80 % of the limits, fixed "
       "seed), each solver started from the same perturbed configuration (+-20 deg, the 'fitted "
-      "angles'); success = |position error| <= 1e-9 and orientation angle <= 1e-9, judged by the "
-      "same forward kinematics for both; iteration budget 200 for both. KDL: "
+      "angles'); success = |position error| <= tol and orientation angle <= tol, judged by the "
+      "same forward kinematics for both (tol 1e-9: the scheme's default; 1e-6: what KDL's rotation "
+      "difference can resolve); iteration budget 200 for both. KDL: "
       "`ChainIkSolverPos_NR_JL` + `ChainIkSolverVel_wdls` on a `KDL::Chain` built from the same "
-      "`hf::Chain` (read from the MJCF), eps = 1e-9/sqrt(3) per twist component; `eq7_weights` "
+      "`hf::Chain` (read from the MJCF), eps = tol/sqrt(3) per twist component; `eq7_weights` "
       "sets wdls's joint-space weight to W^-1/2 with Eq. 7's W recomputed every step, as ours does. "
       "Deviation = |q - q_fit|.")
     w()
     wr = []
-    for v in ("eq7_weights", "identity_weights"):
-        for s_ in ("ours", "kdl"):
-            n = f"wln/{s_}/{v}"
-            if g(n, "median_us") is None:
-                continue
-            wr.append([s_, v, fmt(g(n, "success_rate")), fmt(g(n, "median_us")), fmt(g(n, "p95_us")),
-                       fmt(g(n, "mean_us")), fmt(g(n, "mean_iterations")), fmt(g(n, "mean_deviation_rad"))])
-    R.table(["solver", "weights", "success rate", "median us", "p95 us", "mean us", "mean iterations",
-             "mean deviation rad"], wr)
+    for tol in ("1e-9", "1e-6"):
+        for v in ("eq7_weights", "identity_weights"):
+            for s_ in ("ours", "kdl"):
+                n = f"wln/{s_}/{v}/tol:{tol}"
+                if g(n, "median_us") is None:
+                    continue
+                wr.append([s_, v, tol, fmt(g(n, "success_rate")), fmt(g(n, "reported_success_rate")),
+                           fmt(g(n, "median_us")), fmt(g(n, "p95_us")), fmt(g(n, "mean_us")),
+                           fmt(g(n, "mean_iterations")), fmt(g(n, "mean_deviation_rad")),
+                           fmt(g(n, "median_pos_error")), fmt(g(n, "median_rot_error"))])
+    R.table(["solver", "weights", "tol", "success rate", "solver-reported success", "median us", "p95 us", "mean us",
+             "mean iterations", "mean deviation rad", "median pos error", "median rot error rad"], wr)
 
     w("## MuJoCo and rendering")
     w()

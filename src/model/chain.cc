@@ -131,6 +131,27 @@ Chain Chain::Sub(int first, int count) const {
   return s;  // base: identity root offset, i.e. the module's own frame E_{first-1}
 }
 
+Chain Chain::Concat(const Chain& a, const Chain& b) {
+  Chain c;
+  auto join = [](auto& out, const auto& x, const auto& y) {
+    out = x;
+    out.insert(out.end(), y.begin(), y.end());
+  };
+  join(c.axis_, a.axis_, b.axis_);
+  join(c.anchor_, a.anchor_, b.anchor_);
+  join(c.link_, a.link_, b.link_);
+  join(c.lower_, a.lower_, b.lower_);
+  join(c.upper_, a.upper_, b.upper_);
+  join(c.name_, a.name_, b.name_);
+  const int n = a.joints() + b.joints();
+  c.qpos_adr_.assign(n, -1);
+  c.dof_adr_.assign(n, -1);
+  c.body_.assign(n, -1);
+  c.root_offset_ = a.root_offset_;
+  c.model_base_ = a.model_base_;
+  return c;
+}
+
 double Chain::length() const {
   double l = 0.0;
   for (int i = 0; i < joints(); ++i) l += link_length(i);

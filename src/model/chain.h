@@ -33,6 +33,11 @@ class Chain {
   /// The joints [first, first + count) as a chain of their own, based at E_{first-1}.
   Chain Sub(int first, int count) const;
 
+  /// The joints of `a` followed by those of `b`, b's base E_{-1} placed at a's last end frame
+  /// (its tip), a's root offset kept. For robots too long for one MJCF (MuJoCo 2.2.2's XML
+  /// parser rejects nesting deeper than 100 elements); MuJoCo ids are -1, as in sub-chains.
+  static Chain Concat(const Chain& a, const Chain& b);
+
   int joints() const { return static_cast<int>(axis_.size()); }
   const Eigen::Vector3d& axis(int i) const { return axis_[i]; }
   const Pose& link(int i) const { return link_[i]; }

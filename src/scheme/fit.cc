@@ -28,6 +28,7 @@ void GridFitter::Chunks() {
     // the ball holds the chunk's segments (the convex hull of its points)
     chunk_radius_[c] = BoundingBall(&bracket_[a], b - a + 1, &chunk_center_[c]);
   }
+  chunk_radius_max_ = nc > 0 ? *std::max_element(chunk_radius_.begin(), chunk_radius_.end()) : 0.0;
 }
 
 double GridFitter::Dist2(const Eigen::Vector3d& p, double bound) {
@@ -47,6 +48,12 @@ double GridFitter::Dist2(const Eigen::Vector3d& p, double bound) {
     }
   }
   bound_tests_ += nc;
+  // every point of the bracket is at least sqrt(dmin) - (largest radius) away: a candidate
+  // that cannot beat the bound is rejected without scanning a segment
+  if (nc > 0 && bound < std::numeric_limits<double>::infinity()) {
+    const double lb = std::sqrt(dmin) - chunk_radius_max_;
+    if (lb > 0 && lb * lb >= bound * (1 + 1e-10)) return std::numeric_limits<double>::infinity();
+  }
   auto scan = [&](int c) {
     const int a = c * kChunk, b = std::min(segs, a + kChunk);
     for (int i = a; i < b; ++i) best = std::min(best, SegmentDist2(p, bracket_[i], seg_dir_[i], seg_len2_[i]));

@@ -48,6 +48,7 @@ class GridFitter {
   std::vector<Eigen::Vector3d> chunk_center_;  // chunk c: segments [c * kChunk, (c + 1) * kChunk)
   std::vector<double> chunk_radius_;           // radius of a ball holding the chunk's points
   std::vector<double> chunk_d2_;               // per query: squared distance to the centres
+  double chunk_radius_max_ = 0;
   long distance_tests_ = 0, bound_tests_ = 0;
   int depth_ = 0;                              // joints in the current window
   double best_ = 0;
