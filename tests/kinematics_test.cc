@@ -98,6 +98,24 @@ TEST(Kinematics, SubChainIsTheModuleInItsBaseFrame) {
   }
 }
 
+TEST(Kinematics, ConcatJoinsChainsEndToEnd) {
+  // two generated 24-joint yaw-pitch snakes joined are the generated 48-joint snake
+  MjModelPtr a = test::Snake("yaw-pitch", 24), b = test::Snake("yaw-pitch", 48);
+  const Chain ca = Chain::FromModel(a.get(), "a"), cb = Chain::FromModel(b.get(), "b");
+  const Chain c = Chain::Concat(ca, ca.Sub(0, 24));
+  ASSERT_EQ(c.joints(), 48);
+  std::mt19937 rng(5);
+  const std::vector<double> q = test::RandomQ(cb, rng);
+  ChainData dc(c), db(cb);
+  ForwardKinematics(c, cb.model_base(), q.data(), &dc);
+  ForwardKinematics(cb, cb.model_base(), q.data(), &db);
+  for (int i = 0; i <= 48; ++i) {
+    EXPECT_NEAR((dc.frames[i].p - db.frames[i].p).norm(), 0, 1e-12);
+    EXPECT_NEAR((dc.frames[i].R - db.frames[i].R).norm(), 0, 1e-12);
+  }
+  EXPECT_EQ(c.qpos_adr(30), -1);  // no MuJoCo ids
+}
+
 TEST(Kinematics, JacobianMatchesCentralDifferences) {
   std::mt19937 rng(3);
   for (const std::string& pattern : kPatterns) {
