@@ -359,7 +359,8 @@ def main():
 
     w("## The whole scheme on the paper curves (`hf::Scheme::Solve`)")
     w()
-    w("Wall time per solve; `max module` and `CPU` are the module controllers' own timers "
+    w("Wall time per solve; `main controller` is segmentation with junction planning (feasibility-aware "
+      "segmentation, the modular method's reachability tests); `max module` and `CPU` are the module controllers' own timers "
       "(largest, and sum); stages are summed over modules (fit / WLN / refinement incl. its WLN "
       "projections); `repair` is the serial downstream re-solve after the parallel section.")
     w()
@@ -370,10 +371,12 @@ def main():
                 n = f"scheme/{c}d/{v}/k:{k}"
                 if g(n) is None:
                     continue
-                sr.append([f"{c}-D", k, v, ms(g(n)), fmt(1 / g(n)), ms(g(n, "max_module_s")), ms(g(n, "cpu_s")),
+                sr.append([f"{c}-D", k, v, ms(g(n)), fmt(1 / g(n)), ms(g(n, "segment_s")), ms(g(n, "max_module_s")),
+                           ms(g(n, "cpu_s")),
                            ms(g(n, "stage_fit_s")), ms(g(n, "stage_wln_s")), ms(g(n, "stage_refine_s")),
                            ms(g(n, "repair_s")), fmt(g(n, "max_module_evals")), fmt(g(n, "shape_rms"))])
-    R.table(["curve", "k", "variant", "ms", "Hz", "max module ms", "CPU ms", "fit ms", "WLN ms", "refine ms",
+    R.table(["curve", "k", "variant", "ms", "Hz", "main controller ms", "max module ms", "CPU ms", "fit ms", "WLN ms",
+             "refine ms",
              "repair ms", "max module evals", "shape RMS"], sr)
 
     w("## Scaling in the number of joints (helix of the robot's length, 8-joint modules, k = 2)")
