@@ -80,7 +80,8 @@ JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const 
       const int n = chain.joints();
       fp.k = std::min(jp.test_k, n);
       std::vector<int> ends;
-      for (int s = last ? 0 : -steps; s <= (last ? 0 : steps); ++s) {
+      for (int k = 0; k <= (last ? 0 : 2 * steps); ++k) {
+        const int s = (k + 1) / 2 * (k % 2 ? 1 : -1);  // nearest Eq. 1's point first: 0, +1, -1, ...
         const int idx = paper[j] + s * pts;
         if (last || (idx > 0 && idx < paper[j + 1] - 1)) ends.push_back(idx);
       }
@@ -98,8 +99,10 @@ JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const 
           p.q_fit.resize(n);
           fitter.Fit(chain, segment, fp, p.q_fit.data());
         }
+        int reached = 0;
         for (const int e : ends) {
           if (e <= p.index + 1) continue;
+          if (jp.reached_per_base > 0 && reached >= jp.reached_per_base) break;
           Node c;
           c.index = e;
           c.frame = c.propagate = NextFrame(curve, p.propagate, e);
@@ -108,6 +111,7 @@ JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const 
           const bool t = test(wln, chain, X_base * c.frame, p.q_fit, &c.q);
           ++P.tests;
           c.unreached = p.unreached + (t ? 0 : 1);
+          reached += t ? 1 : 0;
           c.cost = p.cost + ShapeCost(chain, segment, c.q.data(), &data);
           // one node per curve point: the best way there
           auto same = std::find_if(layer.begin(), layer.end(), [&](const Node& x) { return x.index == e; });

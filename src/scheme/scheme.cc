@@ -78,6 +78,10 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
 
   const auto tm = std::chrono::steady_clock::now();
   if (params_.method == Method::kSingle) {
+    if (n > kMaxModuleJoints)
+      throw std::invalid_argument("method single fits all " + std::to_string(n) +
+                                  " joints as one controller: at most " + std::to_string(kMaxModuleJoints) +
+                                  " joints are supported");
     // the heavy baseline: one grid fit of every joint along the whole covered curve
     ModuleTask whole;
     whole.chain = chain_.Sub(0, n);
