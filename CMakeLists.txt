@@ -40,6 +40,10 @@ if(HYPERFIT_SANITIZE)
   target_compile_options(hyperfit_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_link_options(hyperfit_warnings INTERFACE -fsanitize=address,undefined)
 endif()
+if(HYPERFIT_FUZZ)
+  # coverage instrumentation for libFuzzer (clang); the fuzzer binaries add -fsanitize=fuzzer
+  target_compile_options(hyperfit_warnings INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 
 add_subdirectory(src)
 

@@ -14,6 +14,7 @@ hyperfit_test(kinematics_test hyperfit)
 hyperfit_test(generator_test hyperfit)
 hyperfit_test(curve_test hyperfit)
 hyperfit_test(scheme_test hyperfit)
+hyperfit_test(degenerate_test hyperfit)
 hyperfit_test(scenario_test hyperfit hyperfit_io)
 if(TARGET hyperfit_render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_test.cc)
   hyperfit_test(render_test hyperfit_render)
@@ -35,6 +36,9 @@ if(TARGET hyperfit_app AND TARGET hyperfit_sim)
            COMMAND sh -c "rm -rf run_paper_2d && $<TARGET_FILE:hyperfit_app> run ${PROJECT_SOURCE_DIR}/scenarios/paper_2d.yaml --no-render --out run_paper_2d && $<TARGET_FILE:hyperfit_app> compare ${PROJECT_SOURCE_DIR}/renders/paper_2d/summary.json run_paper_2d/summary.json --tol 1e-6"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
+
+# fuzz bodies replayed over their seeds and kept crash inputs (libFuzzer binaries: HYPERFIT_FUZZ)
+add_subdirectory(fuzz)
 
 # the installed package works for a consumer project
 add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND}

@@ -131,7 +131,8 @@ TEST(SimulationTest, ColumnsAreAsDocumented) {
                                       "shape_rms",
                                       "shape_max",
                                       "max_joint_error",
-                                      "max_actuator_force"};
+                                      "max_actuator_force",
+                                      "failed_modules"};
   EXPECT_EQ(Simulation::Columns(2), want);
 }
 
@@ -166,7 +167,7 @@ TEST(RunTest, Paper2dEndToEnd) {
   EXPECT_EQ(header,
             "time,tip_error,tip_goal_error,junction1_error,junction1_goal_error,junction2_error,"
             "junction2_goal_error,junction3_error,junction3_goal_error,shape_rms,shape_max,max_joint_error,"
-            "max_actuator_force");
+            "max_actuator_force,failed_modules");
   const CsvTable t = ReadCsvTable(out + "/log.csv");
   ASSERT_GT(t.rows.size(), 10u);
   EXPECT_NEAR(t.rows.back()[0], 4.5, 1e-9);
@@ -288,6 +289,83 @@ TEST(RunTest, DivergenceIsReported) {
   EXPECT_TRUE(s["settling_time"].is_null());
   const CsvTable t = ReadCsvTable(tmp / "out/log.csv");  // the log so far is kept
   EXPECT_GE(t.rows.size(), 1u);
+  for (const auto& row : t.rows)
+    for (double v : row) EXPECT_TRUE(std::isfinite(v));
+}
+
+// A module controller that throws during the run: the main controller keeps the module's
+// previous target, the log and the summary say so, the simulation goes on to the end.
+TEST(FaultTest, ControllerFaultKeepsThePreviousTargetAndTheRunGoesOn) {
+  TempDir tmp;
+  WriteText(tmp / "f.yaml", ScenarioYaml("f", kSource + "/models/scene.xml",
+                                         "  duration: 2.0\n  move_time: 0.5\n  log_every: 10\n"
+                                         "  faults: [{time: 0.6, kind: controller, module: 2}]\n",
+                                         kSmallRender));
+  Solved p = LoadAndSolve(tmp / "f.yaml");
+  const RunOutcome r = RunIt(p, tmp / "out", false);
+  EXPECT_FALSE(r.diverged);
+  EXPECT_NEAR(r.log.sim_time, 2.0, 1e-9);  // the simulation continued
+  ASSERT_EQ(r.log.faults.size(), 1u);
+  EXPECT_EQ(r.log.faults[0].status, "failed");
+  EXPECT_NE(r.log.faults[0].message.find("injected"), std::string::npos);
+  EXPECT_NEAR(r.log.faults[0].time, 0.6, 1e-9);
+  EXPECT_EQ(r.log.failed_modules, std::vector<int>{2});
+  // the log flags it from the fault on
+  const int col = r.log.Column("failed_modules");
+  ASSERT_GE(col, 0);
+  for (const auto& row : r.log.rows) EXPECT_EQ(row[col], row[0] < 0.6 + 1e-9 ? 0.0 : 1.0) << "t = " << row[0];
+  // the others may move (the main controller re-solved around the frozen module); the robot
+  // settles on the new targets
+  EXPECT_LT(Final(r, "max_joint_error"), 1e-2);
+  // module 2 kept exactly the target it had
+  Simulation sim(p.model.get(), p.chain, p.curve, p.result, p.s.sim, 8, p.scheme.get());
+  sim.Run();
+  for (int i = 8; i < 16; ++i) EXPECT_EQ(sim.final_targets()[i], p.result.q[i]) << "joint " << i;
+  const Json s = Json::parse(ReadText(tmp / "out/summary.json"));
+  EXPECT_EQ(s["status"], "ok");
+  ASSERT_EQ(s["faults"].size(), 1u);
+  EXPECT_EQ(s["faults"][0]["module"], 2);
+  EXPECT_EQ(s["faults"][0]["status"], "failed");
+  EXPECT_EQ(s["failed_modules"], Json::array({2}));
+  const CsvTable t = ReadCsvTable(tmp / "out/log.csv");
+  EXPECT_EQ(t.rows.size(), r.log.rows.size());
+}
+
+// NaN actuator commands: MuJoCo's BADCTRL warning is counted and reported, not unseen.
+TEST(FaultTest, NanCommandsAreAWarningInTheSummary) {
+  TempDir tmp;
+  WriteText(tmp / "w.yaml", ScenarioYaml("w", kSource + "/models/scene.xml",
+                                         "  duration: 0.5\n  move_time: 0.2\n  log_every: 10\n"
+                                         "  faults: [{time: 0.3, kind: nan_ctrl, module: 1}]\n",
+                                         kSmallRender));
+  Solved p = LoadAndSolve(tmp / "w.yaml");
+  const RunOutcome r = RunIt(p, tmp / "out", false);
+  const Json s = Json::parse(ReadText(tmp / "out/summary.json"));
+  EXPECT_GE(s["warnings"]["BADCTRL"].get<int>(), 1) << s["warnings"].dump();
+  EXPECT_GE(s["warnings"]["reported"].get<int>(), 1) << s["warnings"].dump();
+  for (const auto& row : r.log.rows)
+    for (double v : row) EXPECT_TRUE(std::isfinite(v));
+}
+
+// A non-finite state: the run stops at once, keeps its log up to there, says "diverged".
+TEST(FaultTest, NanStateStopsTheRunAndKeepsTheLog) {
+  TempDir tmp;
+  WriteText(tmp / "n.yaml", ScenarioYaml("n", kSource + "/models/scene.xml",
+                                         "  duration: 1.0\n  move_time: 0.5\n  log_every: 10\n"
+                                         "  faults: [{time: 0.4, kind: nan_state, module: 3}]\n",
+                                         kSmallRender));
+  Solved p = LoadAndSolve(tmp / "n.yaml");
+  const RunOutcome r = RunIt(p, tmp / "out", false);
+  EXPECT_TRUE(r.diverged);
+  EXPECT_NE(r.log.divergence.find("BADQVEL"), std::string::npos) << r.log.divergence;
+  EXPECT_NEAR(r.log.sim_time, 0.401, 1e-6);
+  const Json s = Json::parse(ReadText(tmp / "out/summary.json"));
+  EXPECT_EQ(s["status"], "diverged");
+  EXPECT_GE(s["warnings"]["BADQVEL"].get<int>(), 1);
+  const CsvTable t = ReadCsvTable(tmp / "out/log.csv");
+  // every 10th step up to the fault: t = 0, 0.01, ..., 0.4
+  ASSERT_EQ(t.rows.size(), 41u);
+  EXPECT_NEAR(t.rows.back()[0], 0.4, 1e-9);
   for (const auto& row : t.rows)
     for (double v : row) EXPECT_TRUE(std::isfinite(v));
 }

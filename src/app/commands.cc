@@ -1,11 +1,58 @@
 #include "app/commands.h"
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "io/report.h"
 
 namespace hf {
+
+namespace fs = std::filesystem;
+
+namespace {
+std::string Num(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+}  // namespace
+
+void CheckOutputFolder(const std::string& option, const std::string& dir) {
+  if (dir.empty()) throw BadInput(option + ": empty path");
+  std::error_code ec;
+  const fs::path p = fs::absolute(dir, ec);
+  if (ec) throw BadInput(option + ": " + dir + ": " + ec.message());
+  if (fs::exists(p, ec) && !fs::is_directory(p, ec)) throw BadInput(option + ": " + dir + ": exists and is not a folder");
+  // the folders that would be made, outermost last
+  std::vector<fs::path> made;
+  for (fs::path d = p; !fs::exists(fs::symlink_status(d, ec)) && d.has_parent_path() && d.parent_path() != d;
+       d = d.parent_path())
+    made.push_back(d);
+  std::string why;
+  if (!made.empty() && !fs::is_directory(made.back().parent_path(), ec))
+    why = made.back().parent_path().string() + " is not a folder";
+  if (why.empty() && !made.empty()) {
+    fs::create_directories(p, ec);
+    if (ec) why = ec.message();
+  }
+  if (why.empty()) {
+    // a probe file: some file systems allow nothing, some only folders
+    const fs::path probe = p / (".hyperfit-probe-" + std::to_string(::getpid()));
+    FILE* f = std::fopen(probe.c_str(), "wb");
+    if (!f) why = std::string(std::strerror(errno));
+    if (f) std::fclose(f);
+    fs::remove(probe, ec);
+  }
+  for (const fs::path& d : made) fs::remove(d, ec);  // leave nothing behind (innermost first)
+  if (!why.empty()) throw BadInput(option + ": " + dir + ": cannot write: " + why);
+}
 
 Problem LoadProblem(const std::string& scenario_path, const Overrides& o) {
   Problem p;
@@ -22,11 +69,17 @@ Problem LoadProblem(const std::string& scenario_path, const Overrides& o) {
       throw BadInput(std::string("--method: ") + e.what());
     }
   }
-  if (o.k != 0) {
+  if (o.has_k) {
     if (o.k < 1 || o.k > 6) throw BadInput("--k: " + std::to_string(o.k) + " out of range [1, 6]");
     s.scheme.fit.k = o.k;
+    if (s.scheme.fit.commit > o.k)
+      throw BadInput("--k: " + std::to_string(o.k) + " is below " + s.path + "'s scheme.commit (" +
+                     std::to_string(s.scheme.fit.commit) + ")");
   }
-  if (o.threads >= 0) s.scheme.threads = o.threads;
+  if (o.has_threads) {
+    if (o.threads < 0 || o.threads > 256) throw BadInput("--threads: " + std::to_string(o.threads) + " out of range [0, 256]");
+    s.scheme.threads = o.threads;
+  }
   if (!o.junctions.empty()) {
     if (o.junctions != "paper" && o.junctions != "feasible")
       throw BadInput("--junctions: '" + o.junctions + "' is not one of paper, feasible");
@@ -43,17 +96,54 @@ Problem LoadProblem(const std::string& scenario_path, const Overrides& o) {
   } catch (const std::exception& e) {
     throw BadInput(e.what());
   }
+  for (int i = 0; i < p.chain.joints(); ++i) {
+    const Pose& L = p.chain.link(i);
+    if (!L.p.allFinite() || !L.R.allFinite() || !p.chain.axis(i).allFinite() || !std::isfinite(p.chain.lower(i)) ||
+        !std::isfinite(p.chain.upper(i)))
+      throw BadInput(s.model + ": joint '" + p.chain.joint_name(i) + "': non-finite axis, position or range");
+  }
   if (p.chain.joints() % s.scheme.module_joints != 0)
     throw BadInput(s.path + ": scheme.module_joints: modules of " + std::to_string(s.scheme.module_joints) +
                    " joints do not tile the " + std::to_string(p.chain.joints()) + " joints of " + s.model);
+  const double module_length = p.chain.Sub(0, s.scheme.module_joints).length();
+  if (!(module_length > 0))
+    throw BadInput(s.model + ": a module of " + std::to_string(s.scheme.module_joints) + " joints has zero length");
+  if (s.scheme.epsilon >= module_length)
+    throw BadInput(s.path + ": scheme.epsilon: " + Num(s.scheme.epsilon) + " is not below a module's length (" +
+                   Num(module_length) + ")");
+  // the grid: it must overlap every joint's range and stay a sane size (values^k per window)
+  {
+    const FitParams& f = s.scheme.fit;
+    const double values = std::floor((f.q_max - f.q_min) / f.step + 1e-9) + 1;
+    if (values > 10000)
+      throw BadInput(s.path + ": scheme.grid.step_deg: " + std::to_string(f.step / kDeg) + " gives " +
+                     std::to_string(static_cast<long long>(values)) + " grid values per joint (more than 10000)");
+    if (std::pow(values, f.k) > 1e10)
+      throw BadInput(s.path + ": scheme.grid: " + std::to_string(static_cast<long long>(values)) + "^" +
+                     std::to_string(f.k) + " grid points per window (more than 1e10): raise step_deg or lower k");
+    for (int i = 0; i < p.chain.joints(); ++i)
+      if (std::max(f.q_min, p.chain.lower(i)) > std::min(f.q_max, p.chain.upper(i)))
+        throw BadInput(s.path + ": scheme.grid: [" + std::to_string(f.q_min / kDeg) + ", " +
+                       std::to_string(f.q_max / kDeg) + "] deg does not overlap joint '" + p.chain.joint_name(i) +
+                       "''s range [" + std::to_string(p.chain.lower(i) / kDeg) + ", " +
+                       std::to_string(p.chain.upper(i) / kDeg) + "] deg");
+  }
+  const int modules = p.chain.joints() / s.scheme.module_joints;
+  for (size_t i = 0; i < s.sim.faults.size(); ++i)
+    if (s.sim.faults[i].module > modules)
+      throw BadInput(s.path + ": sim.faults[" + std::to_string(i) + "].module: " +
+                     std::to_string(s.sim.faults[i].module) + " but the robot has " + std::to_string(modules) +
+                     " modules");
+  if (!s.render.camera.empty() && mj_name2id(p.model.get(), mjOBJ_CAMERA, s.render.camera.c_str()) < 0)
+    throw BadInput(s.path + ": render.camera: no camera named '" + s.render.camera + "' in " + s.model);
   try {
     p.curve = BuildCurve(s);
   } catch (const ScenarioError& e) {
     throw BadInput(e.what());
   }
-  if (p.curve.length() < p.chain.Sub(0, s.scheme.module_joints).length() - s.scheme.epsilon)
-    throw BadInput(s.path + ": curve: length " + std::to_string(p.curve.length()) +
-                   " is shorter than one module (" + std::to_string(p.chain.Sub(0, s.scheme.module_joints).length()) + ")");
+  if (p.curve.length() < module_length - s.scheme.epsilon)
+    throw BadInput(s.path + ": curve: length " + std::to_string(p.curve.length()) + " is shorter than one module (" +
+                   std::to_string(module_length) + ")");
   if (s.curve.spacing > s.scheme.epsilon)
     throw BadInput(s.path + ": curve.spacing: " + std::to_string(s.curve.spacing) +
                    " exceeds scheme.epsilon: no segment end within epsilon can be found");

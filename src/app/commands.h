@@ -24,8 +24,10 @@ struct BadInput : std::runtime_error {
 /// Command-line overrides of scenario values.
 struct Overrides {
   std::string method;             // empty: the scenario's
-  int k = 0;                      // 0: the scenario's
-  int threads = -1;               // -1: the scenario's
+  bool has_k = false;             // --k given
+  int k = 0;
+  bool has_threads = false;       // --threads given
+  int threads = 0;
   std::vector<double> tip;        // x,y,z: move the tip after solving (paper 2.4)
   std::string junctions;          // paper | feasible; empty: the scenario's
   int beam = 0, rolls = 0;        // junction planner overrides (0: the scenario's)
@@ -40,6 +42,11 @@ struct Problem {
   Backbone curve;
   Pose base;
 };
+
+/// Checks that `dir` is a folder that can be made and written (probing, then removing what the
+/// probe made: nothing is left behind); throws
+/// BadInput "<option>: <dir>: <what is wrong>".
+void CheckOutputFolder(const std::string& option, const std::string& dir);
 
 /// Loads everything a scenario names; throws BadInput with a one-line message.
 Problem LoadProblem(const std::string& scenario_path, const Overrides& o);

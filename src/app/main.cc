@@ -1,10 +1,25 @@
 // hyperfit: solve, run (simulate + render) and compare scenarios of the modular control scheme.
+#include <cmath>
 #include <iostream>
 #include <sstream>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "app/commands.h"
+#include "app/study.h"
+
+namespace {
+
+// an error message on one line, whatever a library put into it
+std::string OneLine(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"hyperfit: a testbed for the modular control scheme of hyper-redundant robots"};
@@ -15,10 +30,11 @@ int main(int argc, char** argv) {
   double tol = 1e-6;
   std::string tip;
 
+  std::vector<CLI::Option*> k_opts, thread_opts;
   auto add_overrides = [&](CLI::App* c) {
     c->add_option("--method", o.method, "modular | paper | single | fit-only | wln-only");
-    c->add_option("--k", o.k, "joints fitted at the same time (1..6)");
-    c->add_option("--threads", o.threads, "module-controller threads (0: all cores)");
+    k_opts.push_back(c->add_option("--k", o.k, "joints fitted at the same time (1..6)"));
+    thread_opts.push_back(c->add_option("--threads", o.threads, "module-controller threads (0: all cores)"));
     c->add_option("--junctions", o.junctions, "paper (Eq. 1 as written) | feasible (planned, default)");
     c->add_option("--beam", o.beam, "junction planner: candidates kept per junction")->check(CLI::Range(1, 1000));
     c->add_option("--rolls", o.rolls, "junction planner: frame rolls tried over [0, 180) deg")->check(CLI::Range(1, 360));
@@ -37,6 +53,22 @@ int main(int argc, char** argv) {
   run->add_option("--tip", tip, "X,Y,Z: after the shape, move the tip there with the last module");
   add_overrides(run);
 
+  hf::StudyOptions st;
+  st.scenario = HYPERFIT_DEFAULT_STUDY_SCENARIO;
+  CLI::App* study = app.add_subcommand("study", "solve many random reachable Bezier curves; success rate and failure modes");
+  study->add_option("--scenario", st.scenario, "robot and scheme settings (the curve is replaced)")->capture_default_str();
+  study->add_option("--curves", st.curves, "number of random curves")->capture_default_str();
+  study->add_option("--seed", st.seed, "random seed")->capture_default_str();
+  study->add_option("--method", st.method, "modular | paper | single | fit-only | wln-only (default: the scenario's)");
+  study->add_option("--k", st.k, "joints fitted at the same time (default: the scenario's)");
+  study->add_option("--jobs", st.jobs, "curves solved at the same time (0: all cores)")->capture_default_str();
+  study->add_option("--json", st.json, "write every curve's result here");
+  study->add_option("--degree", st.generator.degree, "Bezier degree")->capture_default_str();
+  study->add_option("--max-curvature", st.generator.max_curvature, "reject curves bending tighter (1/model units)")->capture_default_str();
+  study->add_option("--max-turn", st.generator.max_turn_deg, "largest turn of the control polygon per point (deg)")->capture_default_str();
+  study->add_flag("--planar", st.generator.planar, "curves in the x-y plane");
+  study->add_flag("--progress", st.progress, "a progress line on stderr");
+
   CLI::App* compare = app.add_subcommand("compare", "compare two log.csv or two summary.json files");
   compare->add_option("a", a, "first file")->required();
   compare->add_option("b", b, "second file")->required();
@@ -46,8 +78,12 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : hf::kExitBadInput;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    std::cerr << "hyperfit: " << e.what() << " (see --help)\n";  // one line, exit code 2
+    return hf::kExitBadInput;
   }
+  for (const CLI::Option* opt : k_opts) o.has_k = o.has_k || opt->count() > 0;
+  for (const CLI::Option* opt : thread_opts) o.has_threads = o.has_threads || opt->count() > 0;
   try {
     if (!tip.empty()) {
       std::string t = tip;
@@ -57,15 +93,24 @@ int main(int argc, char** argv) {
       double v;
       while (ss >> v) o.tip.push_back(v);
       if (o.tip.size() != 3 || !ss.eof()) throw hf::BadInput("--tip: expected X,Y,Z, got '" + tip + "'");
+      for (double x : o.tip)
+        if (!std::isfinite(x) || std::abs(x) > 1e6) throw hf::BadInput("--tip: '" + tip + "': values must be finite and within 1e6");
     }
     if (*solve) return hf::SolveCommand(scenario, o);
     if (*run) return hf::RunCommand(scenario, o, out, !no_render);
-    if (*compare) return hf::CompareCommand(a, b, tol, plot);
+    if (*study) {
+      if (st.k != 0 && (st.k < 1 || st.k > 6)) throw hf::BadInput("--k: " + std::to_string(st.k) + " out of range [1, 6]");
+      return hf::StudyCommand(st);
+    }
+    if (*compare) {
+      if (!std::isfinite(tol) || tol < 0) throw hf::BadInput("--tol: " + std::to_string(tol) + " must be finite and >= 0");
+      return hf::CompareCommand(a, b, tol, plot);
+    }
   } catch (const hf::BadInput& e) {
-    std::cerr << "hyperfit: " << e.what() << "\n";
+    std::cerr << "hyperfit: " << OneLine(e.what()) << "\n";
     return hf::kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "hyperfit: " << e.what() << "\n";
+    std::cerr << "hyperfit: " << OneLine(e.what()) << "\n";
     return hf::kExitFailed;
   }
   return hf::kExitOk;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "app/commands.h"
@@ -26,21 +27,45 @@ int RunCommand(const std::string& scenario, const Overrides& o, const std::strin
       throw BadInput("--tip: " + s.path + ": sim.duration leaves no time for a tip move after sim.move_time");
     s.sim.tip_targets = {t};
   }
+  const std::string out_dir = out.empty() ? "renders/" + s.name : out;
+  CheckOutputFolder("--out", out_dir);  // before any work: a bad output path is bad input
+  if (render && RenderAvailable()) {
+    const int w = p.model->vis.global.offwidth, h = p.model->vis.global.offheight;
+    if (s.render.width > w || s.render.height > h)
+      throw BadInput(s.path + ": render.width/height: " + std::to_string(s.render.width) + "x" +
+                     std::to_string(s.render.height) + " exceeds the model's offscreen buffer (" + std::to_string(w) +
+                     "x" + std::to_string(h) + ", <visual><global offwidth offheight>)");
+  }
   Scheme scheme(p.chain, s.scheme);
   const auto t0 = std::chrono::steady_clock::now();
   const SchemeResult r = SolveProblem(p, &scheme);
   const double solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   RunOptions ro;
-  ro.out_dir = out.empty() ? "renders/" + s.name : out;
+  ro.out_dir = out_dir;
   ro.render = render;
   ro.progress = ::isatty(STDERR_FILENO) != 0;
   ro.solve_seconds = solve_seconds;
+  // folders this run makes are removed again if it fails (nothing half-written)
+  std::vector<std::filesystem::path> made;
+  for (std::filesystem::path d = std::filesystem::absolute(out_dir); !std::filesystem::exists(d) && d.has_parent_path() &&
+                                                                      d.parent_path() != d;
+       d = d.parent_path())
+    made.push_back(d);
+  auto remove_made = [&] {
+    std::error_code ec;
+    for (const std::filesystem::path& d : made)
+      if (std::filesystem::is_directory(d, ec) && std::filesystem::is_empty(d, ec)) std::filesystem::remove(d, ec);
+  };
   RunOutcome res;
   try {
     res = RunScenario(s, p.model.get(), p.chain, p.curve, r, &scheme, ro);
   } catch (const std::invalid_argument& e) {
+    remove_made();
     throw BadInput(s.path + ": " + e.what());
+  } catch (...) {
+    remove_made();
+    throw;
   }
   const Json& fin = res.summary["final"];
   auto num = [&](const char* k) { return fin.contains(k) && fin[k].is_number() ? fin[k].get<double>() : NAN; };
@@ -48,6 +73,20 @@ int RunCommand(const std::string& scenario, const Overrides& o, const std::strin
               s.name.c_str(), res.diverged ? "DIVERGED" : "ok", res.log.sim_time, num("tip_error"),
               num("tip_goal_error"), num("shape_rms"), ro.out_dir.c_str());
   if (!res.note.empty()) std::fprintf(stderr, "hyperfit: note: %s\n", res.note.c_str());
+  // never an unseen warning or fault
+  const Json& w = res.summary["warnings"];
+  long mj_warnings = 0;
+  for (int k = 0; k < mjNWARNING; ++k) mj_warnings += w[WarningName(k)].get<long>();
+  if (mj_warnings > 0 || w["reported"].get<long>() > 0)
+    std::fprintf(stderr, "hyperfit: warning: %s: %ld MuJoCo warning(s) (see summary.json \"warnings\")%s%s\n",
+                 s.name.c_str(), std::max(mj_warnings, w["reported"].get<long>()),
+                 w.contains("last") ? ": last: " : "", w.contains("last") ? w["last"].get<std::string>().c_str() : "");
+  for (const FaultRecord& f : res.log.faults)
+    std::fprintf(stderr, "hyperfit: fault: %s: t = %.3f s: %s in module %d: %s%s%s\n", s.name.c_str(), f.time,
+                 f.kind.c_str(), f.module, f.message.c_str(), f.status.empty() ? "" : "; status ", f.status.c_str());
+  if (!res.log.failed_modules.empty())
+    std::fprintf(stderr, "hyperfit: warning: %s: %zu module(s) hold their previous target (failed controller)\n",
+                 s.name.c_str(), res.log.failed_modules.size());
   if (res.diverged) {
     std::fprintf(stderr, "hyperfit: %s: simulation diverged: %s (log so far kept in %s)\n", s.name.c_str(),
                  res.log.divergence.c_str(), ro.out_dir.c_str());

@@ -11,6 +11,8 @@
 namespace hf {
 namespace {
 
+constexpr double kMaxSamples = 1e8;  // resampled points: beyond this the int count overflows soon
+
 std::string Vec(const Eigen::Vector3d& v) {
   std::ostringstream o;
   o << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
@@ -34,6 +36,8 @@ std::vector<Eigen::Vector3d> UniformArc(F&& f, double spacing, int dense, std::v
   }
   const double total = s.back();
   if (!(total > 0)) throw std::invalid_argument("curve has zero length");
+  if (!std::isfinite(total) || total / spacing > kMaxSamples)
+    throw std::invalid_argument("curve is too long for its spacing (more than 1e8 points)");
   const int n = std::max(1, static_cast<int>(std::ceil(total / spacing - 1e-9)));
   std::vector<Eigen::Vector3d> out;
   out.reserve(n + 1);
@@ -70,6 +74,7 @@ Backbone Backbone::FromPoints(std::vector<Eigen::Vector3d> points, double max_tu
   Backbone b;
   b.points_ = std::move(points);
   b.Finish();
+  if (!std::isfinite(b.length())) throw std::invalid_argument("curve length is not finite (points too far apart)");
   return b;
 }
 
@@ -212,6 +217,8 @@ void Backbone::SetTangents(std::vector<Eigen::Vector3d> tangents) {
 
 Backbone Backbone::Resampled(double spacing) const {
   if (!(spacing > 0) || !std::isfinite(spacing)) throw std::invalid_argument("spacing must be > 0");
+  if (!std::isfinite(length()) || length() / spacing > kMaxSamples)
+    throw std::invalid_argument("curve is too long for its spacing (more than 1e8 points)");
   const int n = std::max(1, static_cast<int>(std::ceil(length() / spacing - 1e-9)));
   std::vector<Eigen::Vector3d> pts;
   pts.reserve(n + 1);

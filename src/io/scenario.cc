@@ -1,6 +1,8 @@
 #include "io/scenario.h"
 
+#include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -13,6 +15,32 @@ namespace {
 
 namespace fs = std::filesystem;
 
+constexpr double kMaxCoordinate = 1e6;       // model units; far beyond any robot here
+constexpr size_t kMaxControlPoints = 64;     // de Casteljau is quadratic in the degree
+constexpr size_t kMaxPolylinePoints = 1000000;
+constexpr long kMaxCurvePoints = 2000000;    // resampled points (length / spacing)
+constexpr std::uintmax_t kMaxScenarioBytes = 1 << 20;
+
+// a message on one line of at most 400 characters (values quoted in it may hold anything)
+std::string OneLine(std::string m) {
+  for (char& c : m)
+    if (static_cast<unsigned char>(c) < 0x20) c = ' ';
+  if (m.size() > 400) m = m.substr(0, 397) + "...";
+  return m;
+}
+
+// "" if `path` is a readable regular file, else what is wrong with it
+std::string FileProblem(const std::string& path) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (!fs::exists(st)) return "does not exist";
+  if (fs::is_directory(st)) return "is a folder, not a file";
+  if (!fs::is_regular_file(st)) return "is not a regular file";
+  std::ifstream probe(path);
+  if (!probe) return "cannot be read (permission denied?)";
+  return "";
+}
+
 // one scenario being read: the file name for messages
 struct Reader {
   std::string file;
@@ -23,13 +51,18 @@ struct Reader {
     const YAML::Mark mark = node.Mark();
     if (mark.line >= 0) o << ":" << mark.line + 1;
     o << ": " << key << ": " << what;
-    throw ScenarioError(o.str());
+    throw ScenarioError(OneLine(o.str()));
   }
 
   void Keys(const YAML::Node& map, const std::string& where, const std::set<std::string>& allowed) const {
     if (!map.IsMap()) Fail(map, where.empty() ? "(top level)" : where, "expected a mapping of keys");
+    std::set<std::string> seen;
     for (const auto& kv : map) {
-      const std::string k = kv.first.as<std::string>();
+      if (!kv.first.IsScalar()) Fail(kv.first, where.empty() ? "(top level)" : where, "a key must be a plain name");
+      const std::string k = kv.first.Scalar();
+      // yaml-cpp keeps the first of two equal keys: a repeated key is almost always a typo
+      if (!seen.insert(k).second)
+        Fail(kv.first, where.empty() ? k : where + "." + k, "key given twice");
       if (!allowed.count(k)) {
         std::string list;
         for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
@@ -85,9 +118,13 @@ struct Reader {
     return n.Scalar();
   }
 
+  // a point or direction: three finite numbers of at most kMaxCoordinate in magnitude
   Eigen::Vector3d Vec3(const YAML::Node& n, const std::string& key) const {
     if (!n.IsSequence() || n.size() != 3) Fail(n, key, "expected a list of 3 numbers [x, y, z]");
-    return Eigen::Vector3d(Number(n[0], key + "[0]"), Number(n[1], key + "[1]"), Number(n[2], key + "[2]"));
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i)
+      v[i] = Range(n[i], key + "[" + std::to_string(i) + "]", -kMaxCoordinate, kMaxCoordinate);
+    return v;
   }
 
   std::string Choice(const YAML::Node& n, const std::string& key, const std::vector<std::string>& options) const {
@@ -102,16 +139,23 @@ struct Reader {
 
 std::string Resolve(const std::string& scenario, const std::string& rel) {
   if (rel.empty() || fs::path(rel).is_absolute()) return rel;
-  return (fs::path(scenario).parent_path() / rel).lexically_normal().string();
+  std::string p = (fs::path(scenario).parent_path() / rel).lexically_normal().string();
+  if (p.size() > 1 && p.back() == '/') p.pop_back();  // "dir/." is "dir"
+  return p;
 }
 
 }  // namespace
 
-Scenario LoadScenario(const std::string& path) {
+namespace {
+
+Scenario Load(const std::string& path) {
   Reader rd{path};
   {
-    std::ifstream probe(path);
-    if (!probe) throw ScenarioError(path + ": cannot open scenario file");
+    const std::string problem = FileProblem(path);
+    if (!problem.empty()) throw ScenarioError(path + ": cannot open scenario file: " + problem);
+    std::error_code ec;
+    if (fs::file_size(path, ec) > kMaxScenarioBytes)
+      throw ScenarioError(path + ": scenario file is larger than 1 MiB: not a scenario");
   }
   YAML::Node root;
   try {
@@ -121,18 +165,27 @@ Scenario LoadScenario(const std::string& path) {
     o << path;
     if (e.mark.line >= 0) o << ":" << e.mark.line + 1;
     o << ": YAML syntax error: " << e.msg;
-    throw ScenarioError(o.str());
+    throw ScenarioError(OneLine(o.str()));
   }
   if (!root || root.IsNull()) throw ScenarioError(path + ": scenario file is empty");
   Scenario s;
   s.path = path;
   s.name = fs::path(path).stem().string();
   rd.Keys(root, "", {"name", "description", "model", "curve", "base", "scheme", "sim", "render"});
-  if (root["name"]) s.name = rd.String(root["name"], "name");
+  if (root["name"]) {
+    s.name = rd.String(root["name"], "name");
+    // the name becomes a folder (renders/<name>): a plain file name, nothing that climbs out
+    bool plain = !s.name.empty() && s.name != "." && s.name != ".." && s.name.size() <= 128;
+    for (char ch : s.name)
+      plain = plain && (std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.');
+    if (!plain)
+      rd.Fail(root["name"], "name", "'" + s.name + "' is not a plain name (letters, digits, '_', '-', '.'; at most 128)");
+  }
   if (root["description"]) s.description = rd.String(root["description"], "description");
   if (!root["model"]) rd.Fail(root, "model", "missing (the MJCF scene or robot file)");
   s.model = Resolve(path, rd.String(root["model"], "model"));
-  if (!fs::exists(s.model)) rd.Fail(root["model"], "model", "file '" + s.model + "' does not exist");
+  if (const std::string problem = FileProblem(s.model); !problem.empty())
+    rd.Fail(root["model"], "model", "file '" + s.model + "' " + problem);
 
   // curve
   if (!root["curve"]) rd.Fail(root, "curve", "missing");
@@ -146,20 +199,33 @@ Scenario LoadScenario(const std::string& path) {
       const YAML::Node p = c[key];
       const std::string k = std::string("curve.") + key;
       if (!p.IsSequence()) rd.Fail(p, k, "expected a list of [x, y, z] points");
+      const size_t most = s.curve.type == "bezier" ? kMaxControlPoints : kMaxPolylinePoints;
+      if (p.size() > most) rd.Fail(p, k, std::to_string(p.size()) + " points, more than " + std::to_string(most));
       for (size_t i = 0; i < p.size(); ++i) s.curve.points.push_back(rd.Vec3(p[i], k + "[" + std::to_string(i) + "]"));
+    };
+    auto distinct = [&](const char* key) {
+      for (const Eigen::Vector3d& q : s.curve.points)
+        if ((q - s.curve.points.front()).norm() > 1e-12) return;
+      rd.Fail(c[key], std::string("curve.") + key, "fewer than two distinct points");
     };
     if (s.curve.type == "bezier") {
       if (!c["control_points"]) rd.Fail(c, "curve.control_points", "missing");
       points("control_points");
       if (s.curve.points.size() < 2)
         rd.Fail(c["control_points"], "curve.control_points", "a Bezier curve needs at least 2 control points");
+      distinct("control_points");
     } else if (s.curve.type == "polyline") {
-      if (c["points"]) points("points");
+      if (c["points"]) {
+        points("points");
+        if (s.curve.points.size() < 2) rd.Fail(c["points"], "curve.points", "a polyline needs at least 2 points");
+        distinct("points");
+      }
       if (c["file"]) s.curve.file = Resolve(path, rd.String(c["file"], "curve.file"));
       if (c["points"].IsDefined() == !s.curve.file.empty())
         rd.Fail(c, "curve", "a polyline needs exactly one of 'points' or 'file'");
-      if (!s.curve.file.empty() && !fs::exists(s.curve.file))
-        rd.Fail(c["file"], "curve.file", "file '" + s.curve.file + "' does not exist");
+      if (!s.curve.file.empty())
+        if (const std::string problem = FileProblem(s.curve.file); !problem.empty())
+          rd.Fail(c["file"], "curve.file", "file '" + s.curve.file + "' " + problem);
     } else {
       if (c["radius"]) s.curve.radius = rd.Range(c["radius"], "curve.radius", 0.0, 1e6, true);
       if (c["pitch"]) s.curve.pitch = rd.Range(c["pitch"], "curve.pitch", -1e6, 1e6);
@@ -248,7 +314,7 @@ Scenario LoadScenario(const std::string& path) {
 
   // sim
   if (const YAML::Node sm = root["sim"]) {
-    rd.Keys(sm, "sim", {"duration", "move_time", "gravity", "gravity_compensation", "log_every", "settle_tol", "tip_targets"});
+    rd.Keys(sm, "sim", {"duration", "move_time", "gravity", "gravity_compensation", "log_every", "settle_tol", "tip_targets", "faults"});
     SimSpec& m = s.sim;
     if (sm["duration"]) m.duration = rd.Range(sm["duration"], "sim.duration", 0.0, 3600, true);
     if (sm["move_time"]) m.move_time = rd.Range(sm["move_time"], "sim.move_time", 0.0, 3600, true);
@@ -277,7 +343,27 @@ Scenario LoadScenario(const std::string& path) {
         m.tip_targets.push_back(t);
       }
     }
+    if (const YAML::Node fl = sm["faults"]) {
+      if (!fl.IsSequence()) rd.Fail(fl, "sim.faults", "expected a list of {time, kind, module}");
+      double last = 0;
+      for (size_t i = 0; i < fl.size(); ++i) {
+        const std::string k = "sim.faults[" + std::to_string(i) + "]";
+        rd.Keys(fl[i], k, {"time", "kind", "module"});
+        FaultSpec f;
+        if (!fl[i]["time"]) rd.Fail(fl[i], k + ".time", "missing");
+        f.time = rd.Range(fl[i]["time"], k + ".time", 0.0, 3600);
+        if (fl[i]["kind"]) f.kind = rd.Choice(fl[i]["kind"], k + ".kind", {"controller", "nan_ctrl", "nan_state"});
+        if (fl[i]["module"]) f.module = rd.Int(fl[i]["module"], k + ".module", 1, 1000);
+        if (f.time < last) rd.Fail(fl[i]["time"], k + ".time", "faults must be in time order");
+        last = f.time;
+        m.faults.push_back(f);
+      }
+    }
     if (m.move_time > m.duration) rd.Fail(sm["move_time"] ? sm["move_time"] : sm, "sim.move_time", "longer than sim.duration");
+    for (size_t i = 0; i < m.tip_targets.size(); ++i)
+      if (m.tip_targets[i].time >= m.duration)
+        rd.Fail(sm["tip_targets"][i]["time"], "sim.tip_targets[" + std::to_string(i) + "].time",
+                "not before sim.duration: the move would never start");
   }
 
   // render
@@ -293,18 +379,64 @@ Scenario LoadScenario(const std::string& path) {
     if (r["azimuth"]) v.azimuth = rd.Range(r["azimuth"], "render.azimuth", -360, 360);
     if (r["elevation"]) v.elevation = rd.Range(r["elevation"], "render.elevation", -90, 90);
     if (r["video"]) v.video = rd.Bool(r["video"], "render.video");
+    const double frames = v.fps * s.sim.duration;
+    if (frames > 100000)
+      rd.Fail(r["fps"] ? r["fps"] : r, "render.fps",
+              "would write " + std::to_string(static_cast<long>(frames)) + " frames over sim.duration (more than 100000)");
   }
   // the base roll is the main controller's choice only when the scenario leaves it open
   s.scheme.junctions.base_roll = s.base.align == "tangent" && s.base.roll_auto;
   return s;
 }
 
+}  // namespace
+
+Scenario LoadScenario(const std::string& path) {
+  try {
+    return Load(path);
+  } catch (const YAML::Exception& e) {
+    // anything yaml-cpp throws past the checks above still gets the one-line form
+    std::ostringstream o;
+    o << path;
+    if (e.mark.line >= 0) o << ":" << e.mark.line + 1;
+    o << ": YAML error: " << e.msg;
+    throw ScenarioError(OneLine(o.str()));
+  }
+}
+
+namespace {
+
+// an upper bound of the curve's length (Bezier: its control polygon; helix: exact)
+double LengthBound(const CurveSpec& c, const std::vector<Eigen::Vector3d>& pts) {
+  if (c.type == "helix") return c.turns * std::hypot(2 * M_PI * c.radius, c.pitch);
+  double len = 0;
+  for (size_t i = 1; i < pts.size(); ++i) len += (pts[i] - pts[i - 1]).norm();
+  return len;
+}
+
+}  // namespace
+
 Backbone BuildCurve(const Scenario& s) {
   const CurveSpec& c = s.curve;
   try {
-    if (c.type == "bezier") return BezierBackbone(c.points, c.spacing);
-    if (c.type == "helix") return HelixBackbone(c.radius, c.pitch, c.turns, c.center, c.spacing);
     std::vector<Eigen::Vector3d> pts = c.file.empty() ? c.points : ReadPointsCsv(c.file);
+    if (pts.size() > kMaxPolylinePoints)
+      throw ScenarioError(c.file + ": " + std::to_string(pts.size()) + " points, more than " +
+                          std::to_string(kMaxPolylinePoints));
+    for (size_t i = 0; i < pts.size(); ++i)
+      if (pts[i].cwiseAbs().maxCoeff() > kMaxCoordinate)
+        throw ScenarioError((c.file.empty() ? s.path : c.file) + ": curve: point " + std::to_string(i) +
+                            " lies beyond 1e6 model units");
+    const double points = LengthBound(c, pts) / c.spacing;
+    std::ostringstream sp;
+    sp << c.spacing;
+    if (!(points <= kMaxCurvePoints))
+      throw ScenarioError(s.path + ": curve.spacing: " + sp.str() + " would give about " +
+                          std::to_string(static_cast<long long>(std::min(points, 1e18))) +
+                          " curve points (more than " + std::to_string(kMaxCurvePoints) +
+                          "): raise the spacing or shorten the curve");
+    if (c.type == "bezier") return BezierBackbone(pts, c.spacing);
+    if (c.type == "helix") return HelixBackbone(c.radius, c.pitch, c.turns, c.center, c.spacing);
     return Backbone::FromPoints(std::move(pts)).Resampled(c.spacing);
   } catch (const ScenarioError&) {
     throw;

@@ -48,6 +48,17 @@ struct TipTarget {
   Eigen::Vector3d approach = Eigen::Vector3d::UnitX();
 };
 
+/// A fault injected into a simulation run (testing the fault handling; sim.faults).
+struct FaultSpec {
+  double time = 0;                  // simulated time at which it happens (s)
+  std::string kind = "controller";  // controller: at `time` the main controller re-solves and
+                                    //   module `module`'s controller throws (it keeps its
+                                    //   previous target); nan_ctrl: NaN actuator commands for
+                                    //   the module's joints during one step (MuJoCo's BADCTRL);
+                                    //   nan_state: NaN joint velocities of the module (divergence)
+  int module = 1;                   // 1-based module
+};
+
 /// Simulation settings.
 struct SimSpec {
   double duration = 4.0;          // simulated time (s)
@@ -57,6 +68,7 @@ struct SimSpec {
   int log_every = 10;             // log one row every N steps
   double settle_tol = 1e-3;       // settled: tip within this of the kinematic solution
   std::vector<TipTarget> tip_targets;  // end-effector moves after the shape is reached
+  std::vector<FaultSpec> faults;       // testing: injected faults, in time order
 };
 
 /// Off-screen rendering.

@@ -344,6 +344,21 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
                     {"body_motion", t.body_motion}});
     j["tip_moves"] = tm;
   }
+  // faults and modules that did not meet their constraints: the run went on, and says so
+  {
+    Json f = Json::array();
+    for (const FaultRecord& r : log.faults)
+      f.push_back({{"time", r.time}, {"kind", r.kind}, {"module", r.module}, {"status", r.status}, {"message", r.message}});
+    j["faults"] = f;
+    j["failed_modules"] = log.failed_modules;
+    Json unconverged = Json::array();
+    for (size_t m = 0; m < result.modules.size(); ++m) {
+      const ModuleReport& mr = result.modules[m];
+      if (mr.kind == ModuleKind::kFull && mr.solution.status != SolveStatus::kConverged)
+        unconverged.push_back({{"module", static_cast<int>(m) + 1}, {"status", ToString(mr.solution.status)}});
+    }
+    j["unconverged_modules"] = unconverged;
+  }
   Json w;
   w["reported"] = MujocoWarningCount();
   for (int k = 0; k < mjNWARNING; ++k) w[WarningName(k)] = log.warnings[k];

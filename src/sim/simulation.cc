@@ -70,7 +70,8 @@ std::vector<std::string> Simulation::Columns(int modules) {
     c.push_back("junction" + std::to_string(j) + "_error");
     c.push_back("junction" + std::to_string(j) + "_goal_error");
   }
-  for (const char* n : {"shape_rms", "shape_max", "max_joint_error", "max_actuator_force"}) c.push_back(n);
+  for (const char* n : {"shape_rms", "shape_max", "max_joint_error", "max_actuator_force", "failed_modules"})
+    c.push_back(n);
   return c;
 }
 
@@ -91,6 +92,14 @@ Simulation::Simulation(const mjModel* model, const Chain& chain, const Backbone&
       static_cast<int>(result_.modules.size()) < modules_)
     throw std::invalid_argument("Simulation: the solution's segmentation does not match the modules");
   if (!sim_.tip_targets.empty() && !scheme_) throw std::invalid_argument("Simulation: tip targets need a scheme");
+  for (const FaultSpec& f : sim_.faults) {
+    if (f.module < 1 || f.module > modules_)
+      throw std::invalid_argument("Simulation: fault in module " + std::to_string(f.module) + " of " +
+                                  std::to_string(modules_));
+    if (f.kind == "controller" && !scheme_) throw std::invalid_argument("Simulation: controller faults need a scheme");
+  }
+  failed_.assign(modules_, 0);
+  for (int j = 0; j < modules_; ++j) failed_[j] = result_.modules[j].solution.status == SolveStatus::kFailed;
   if (!(sim_.duration > 0) || !(sim_.move_time > 0) || sim_.log_every < 1)
     throw std::invalid_argument("Simulation: duration, move_time and log_every must be positive");
 
@@ -203,7 +212,7 @@ Eigen::Vector3d Simulation::JunctionPosition(int j) const {
 std::vector<double> Simulation::Row() const {
   const mjData* d = data_.get();
   std::vector<double> r;
-  r.reserve(3 + 2 * modules_ + 4);
+  r.reserve(3 + 2 * modules_ + 5);
   r.push_back(std::round(d->time * 1e9) * 1e-9);  // no accumulated round-off in the log
   const Eigen::Vector3d tip = TipPosition();
   r.push_back((tip - kin_junction_.back()).norm());
@@ -235,6 +244,7 @@ std::vector<double> Simulation::Row() const {
   double f = 0;
   for (int a = 0; a < model_->nu; ++a) f = std::max(f, std::abs(d->actuator_force[a]));
   r.push_back(f);
+  r.push_back(static_cast<double>(std::count(failed_.begin(), failed_.end(), 1)));
   return r;
 }
 
@@ -256,6 +266,43 @@ void Simulation::TrackTipMove() {
   rec.end_time = std::round(data_->time * 1e9) * 1e-9;
   rec.tip_error = (tip - kin_junction_.back()).norm();
   rec.tip_goal_error = (tip - tip_target_).norm();
+}
+
+void Simulation::ApplyFault(size_t k) {
+  const FaultSpec& f = sim_.faults[k];
+  FaultRecord rec;
+  rec.time = data_->time;
+  rec.kind = f.kind;
+  rec.module = f.module;
+  if (f.kind == "nan_ctrl") {
+    nan_ctrl_module_ = f.module - 1;
+    rec.message = "NaN actuator commands for one step";
+  } else if (f.kind == "nan_state") {
+    nan_state_module_ = f.module - 1;
+    rec.message = "NaN joint velocities";
+  } else {
+    // the main controller re-solves; module f.module's controller throws and keeps the
+    // target it had; the others take their new solution (the same curve: the same targets)
+    const double t = data_->time;
+    const std::vector<double> previous = q_final_;
+    const SchemeResult r = scheme_->Solve(curve_, result_.base, &previous, f.module - 1);
+    for (int j = 0; j < modules_; ++j) failed_[j] = r.modules[j].solution.status == SolveStatus::kFailed;
+    const ModuleSolution& ms = r.modules[f.module - 1].solution;
+    rec.status = ToString(ms.status);
+    rec.message = ms.message;
+    std::vector<double> q = r.q;
+    for (double v : q)
+      if (!std::isfinite(v)) {
+        q = previous;  // never command a non-finite target
+        break;
+      }
+    blend_.q0 = Command(t);
+    blend_.q1 = q;
+    blend_.t0 = t;
+    blend_.duration = std::max(sim_.move_time, model_->opt.timestep);
+    SetKinematicTargets(q);
+  }
+  faults_.push_back(rec);
 }
 
 void Simulation::StartTipMove(size_t k) {
@@ -323,13 +370,21 @@ SimLog Simulation::Run(const FrameCallback& on_frame, double frame_dt, const Row
   mj_forward(m, d);
   emit_row();
   if (frames) emit_frame();
-  size_t next_tip = 0;
+  size_t next_tip = 0, next_fault = 0;
   bool logged_last = true;
   while (d->time < sim_.duration - 0.5 * dt) {
     while (next_tip < sim_.tip_targets.size() && d->time >= sim_.tip_targets[next_tip].time - 0.5 * dt)
       StartTipMove(next_tip++);
+    while (next_fault < sim_.faults.size() && d->time >= sim_.faults[next_fault].time - 0.5 * dt)
+      ApplyFault(next_fault++);
     const std::vector<double> u = Command(d->time);
     for (int i = 0; i < n; ++i) d->ctrl[actuator_[i]] = u[i];
+    // injected faults of this step
+    if (nan_ctrl_module_ >= 0)
+      for (int i = nan_ctrl_module_ * nm_; i < (nan_ctrl_module_ + 1) * nm_; ++i) d->ctrl[actuator_[i]] = NAN;
+    if (nan_state_module_ >= 0)
+      for (int i = nan_state_module_ * nm_; i < (nan_state_module_ + 1) * nm_; ++i) d->qvel[chain_.dof_adr(i)] = NAN;
+    nan_ctrl_module_ = nan_state_module_ = -1;
     const int bad_before = BadStateWarnings(d);
     const double t_step = d->time;
     mj_step1(m, d);
@@ -367,6 +422,9 @@ SimLog Simulation::Run(const FrameCallback& on_frame, double frame_dt, const Row
   if (!log.diverged) log.sim_time = d->time;
   for (int w = 0; w < mjNWARNING; ++w) log.warnings[w] = d->warning[w].number;
   log.tip_moves = tip_moves_;
+  log.faults = faults_;
+  for (int j = 0; j < modules_; ++j)
+    if (failed_[j]) log.failed_modules.push_back(j + 1);
   return log;
 }
 

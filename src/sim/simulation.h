@@ -39,6 +39,15 @@ struct TipMoveRecord {
                                    // from where it was when the move started
 };
 
+/// One injected fault (sim.faults) as it happened.
+struct FaultRecord {
+  double time = 0;          // simulated time
+  std::string kind;         // controller | nan_ctrl | nan_state
+  int module = 0;           // 1-based
+  std::string status;       // controller: the module's status after the re-solve ("failed")
+  std::string message;      // what the controller said / what was done
+};
+
 /// The tracking log of one simulation, kept in memory.
 struct SimLog {
   std::vector<std::string> columns;         // see Simulation::Columns
@@ -50,6 +59,8 @@ struct SimLog {
   double step_seconds = 0;                  // wall time of stepping and logging (no callbacks)
   int warnings[mjNWARNING] = {};            // d->warning[i].number at the end
   std::vector<TipMoveRecord> tip_moves;
+  std::vector<FaultRecord> faults;
+  std::vector<int> failed_modules;          // 1-based modules on a kept previous target at the end
 
   /// Index of a column by name, -1 if absent.
   int Column(const std::string& name) const;
@@ -68,7 +79,7 @@ class Simulation {
   /// actuator_trnid, in any order). `module_joints` tiles the chain. `scheme` (may be null when
   /// sim.tip_targets is empty) re-solves the last module for tip moves; it must outlive Run.
   /// Throws std::invalid_argument for a joint without an actuator, a mismatched result, or tip
-  /// targets without a scheme.
+  /// targets or controller faults without a scheme.
   Simulation(const mjModel* model, const Chain& chain, const Backbone& curve, const SchemeResult& result,
              const SimSpec& sim, int module_joints, Scheme* scheme = nullptr);
 
@@ -84,7 +95,8 @@ class Simulation {
   SimLog Run(const FrameCallback& on_frame = {}, double frame_dt = 0, const RowCallback& on_row = {});
 
   /// The log columns: time,tip_error,tip_goal_error, junction{j}_error,junction{j}_goal_error
-  /// for j = 1..modules, shape_rms,shape_max,max_joint_error,max_actuator_force.
+  /// for j = 1..modules, shape_rms,shape_max,max_joint_error,max_actuator_force,failed_modules
+  /// (the number of modules whose controller failed, so that they hold their previous target).
   static std::vector<std::string> Columns(int modules);
 
   const mjModel* model() const { return model_.get(); }
@@ -121,6 +133,7 @@ class Simulation {
   void StartTipMove(size_t k);
   void TrackTipMove();
   std::vector<Eigen::Vector3d> BodyPoints() const;
+  void ApplyFault(size_t k);
 
   MjModelPtr model_;
   MjDataPtr data_;
@@ -139,6 +152,10 @@ class Simulation {
   Blend blend_;
   std::vector<TipMoveRecord> tip_moves_;
   std::vector<Eigen::Vector3d> body_start_;  // BodyPoints() when the current tip move started
+  std::vector<FaultRecord> faults_;
+  std::vector<char> failed_;              // per module: its target is a kept previous one
+  int nan_ctrl_module_ = -1;              // 0-based module whose commands are NaN this step
+  int nan_state_module_ = -1;             // 0-based module whose velocities are NaN this step
   int last_full_ = -1, links_ = 0, shape_last_ = 1;
   bool ran_ = false;
 };

@@ -1,0 +1,347 @@
+#include "app/study.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include <Eigen/Geometry>
+
+#include "app/commands.h"
+#include "io/report.h"
+
+namespace hf {
+namespace {
+
+// Bézier derivative control points
+std::vector<Eigen::Vector3d> Derivative(const std::vector<Eigen::Vector3d>& c) {
+  std::vector<Eigen::Vector3d> d;
+  const double n = static_cast<double>(c.size()) - 1;
+  for (size_t i = 0; i + 1 < c.size(); ++i) d.push_back(n * (c[i + 1] - c[i]));
+  return d;
+}
+
+// arc length and largest curvature of a Bézier curve (dense sampling)
+void Measure(const std::vector<Eigen::Vector3d>& c, double* length, double* max_curvature) {
+  const std::vector<Eigen::Vector3d> d1 = Derivative(c), d2 = Derivative(d1);
+  const int n = 4000;
+  double len = 0, kmax = 0;
+  Eigen::Vector3d prev = BezierPoint(c, 0);
+  for (int i = 0; i <= n; ++i) {
+    const double t = static_cast<double>(i) / n;
+    if (i > 0) {
+      const Eigen::Vector3d p = BezierPoint(c, t);
+      len += (p - prev).norm();
+      prev = p;
+    }
+    const Eigen::Vector3d v = BezierPoint(d1, t), a = d2.empty() ? Eigen::Vector3d::Zero() : BezierPoint(d2, t);
+    const double speed = v.norm();
+    const double k = speed > 1e-12 ? v.cross(a).norm() / (speed * speed * speed) : INFINITY;
+    kmax = std::max(kmax, k);
+  }
+  *length = len;
+  *max_curvature = kmax;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double x = p * (v.size() - 1);
+  const size_t i = static_cast<size_t>(std::floor(x));
+  const size_t j = std::min(i + 1, v.size() - 1);
+  return v[i] + (x - i) * (v[j] - v[i]);
+}
+
+Json Distribution(const std::vector<double>& v) {
+  double mean = 0;
+  for (double x : v) mean += x;
+  mean = v.empty() ? NAN : mean / v.size();
+  auto num = [](double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); };
+  return {{"mean", num(mean)},           {"p10", num(Percentile(v, 0.1))}, {"median", num(Percentile(v, 0.5))},
+          {"p90", num(Percentile(v, 0.9))}, {"p99", num(Percentile(v, 0.99))}, {"max", num(Percentile(v, 1.0))}};
+}
+
+// what one curve gave
+struct Outcome {
+  RandomCurve curve;
+  bool solved = false;         // no exception
+  std::string error;
+  bool finite = true;          // every q and metric finite
+  bool all_met = false;        // every full module's junction within 1e-6 / 1e-6 rad
+  double tip_error = NAN, tip_angle_error = NAN, shape_rms = NAN, shape_max = NAN;
+  double max_junction_pos = 0, max_junction_rot = 0;
+  double seconds = 0;
+  std::vector<std::string> status;  // per module
+  std::string mode;                 // failure mode ("" when all met)
+};
+
+constexpr double kPosTol = 1e-6, kRotTol = 1e-6;
+
+}  // namespace
+
+RandomCurve RandomReachableBezier(const CurveGenerator& g, double robot_length, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  RandomCurve out;
+  for (int attempt = 0;; ++attempt) {
+    std::vector<Eigen::Vector3d> c{Eigen::Vector3d::Zero()};
+    Eigen::Vector3d dir = Eigen::Vector3d::UnitX();
+    for (int i = 0; i < g.degree; ++i) {
+      if (i > 0) {
+        // turn the heading by up to max_turn about a random axis normal to it
+        Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+        if (!g.planar) {
+          Eigen::Vector3d v(normal(rng), normal(rng), normal(rng));
+          v -= v.dot(dir) * dir;
+          if (v.norm() > 1e-9) axis = dir.cross(v).normalized();
+        }
+        const double turn = u01(rng) * g.max_turn_deg * M_PI / 180;
+        const double sign = g.planar && u01(rng) < 0.5 ? -1.0 : 1.0;
+        dir = (Eigen::AngleAxisd(sign * turn, axis) * dir).normalized();
+      }
+      const double leg = 1.0 + g.step_spread * (2 * u01(rng) - 1);
+      c.push_back(c.back() + leg * dir);
+    }
+    double len = 0, kmax = 0;
+    Measure(c, &len, &kmax);
+    const double want = robot_length * (g.min_length + (g.max_length - g.min_length) * u01(rng));
+    const double scale = want / len;
+    for (Eigen::Vector3d& p : c) p *= scale;
+    kmax /= scale;
+    if (kmax <= g.max_curvature || attempt >= 100000) {
+      out.control = c;
+      out.length = want;
+      out.max_curvature = kmax;
+      out.rejected = attempt;
+      return out;
+    }
+  }
+}
+
+int StudyCommand(const StudyOptions& o) {
+  if (o.curves < 1 || o.curves > 1000000) throw BadInput("--curves: " + std::to_string(o.curves) + " out of range [1, 1000000]");
+  if (o.jobs < 0 || o.jobs > 256) throw BadInput("--jobs: " + std::to_string(o.jobs) + " out of range [0, 256]");
+  const CurveGenerator& g = o.generator;
+  if (g.degree < 2 || g.degree > 20) throw BadInput("--degree: " + std::to_string(g.degree) + " out of range [2, 20]");
+  if (!(g.max_curvature > 0) || !std::isfinite(g.max_curvature))
+    throw BadInput("--max-curvature: must be a positive number");
+  if (!o.json.empty()) {
+    // fail before the work, not after it (and leave nothing behind)
+    const std::filesystem::path parent = std::filesystem::absolute(o.json).parent_path();
+    if (std::filesystem::is_directory(o.json)) throw BadInput("--json: " + o.json + ": is a folder");
+    if (!std::filesystem::is_directory(parent)) throw BadInput("--json: " + o.json + ": folder " + parent.string() + " does not exist");
+    CheckOutputFolder("--json", parent.string());
+  }
+  Overrides ov;
+  ov.method = o.method;
+  if (o.k != 0) {
+    ov.has_k = true;
+    ov.k = o.k;
+  }
+  Problem p = LoadProblem(o.scenario, ov);
+  Scenario& s = p.scenario;
+  s.base.has_pos = false;  // the root body at each curve's start
+  SchemeParams params = s.scheme;
+  params.threads = 1;  // parallel over curves instead
+  const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
+  const double L = p.chain.length();
+
+  // the curves first (serial, one generator per curve: independent of the job count)
+  std::vector<Outcome> out(o.curves);
+  for (int i = 0; i < o.curves; ++i) {
+    std::seed_seq seq{static_cast<std::uint32_t>(o.seed), static_cast<std::uint32_t>(o.seed >> 32),
+                      static_cast<std::uint32_t>(i)};
+    std::mt19937_64 rng(seq);
+    out[i].curve = RandomReachableBezier(g, L, rng);
+  }
+
+  const auto t0 = std::chrono::steady_clock::now();
+  std::atomic<int> next{0}, done{0};
+  std::mutex progress_mutex;
+  auto worker = [&] {
+    Scheme scheme(p.chain, params);
+    for (int i = next++; i < o.curves; i = next++) {
+      Outcome& r = out[i];
+      try {
+        const Backbone curve = BezierBackbone(r.curve.control, s.curve.spacing);
+        const Pose base = BuildBase(s, curve, p.chain.model_base());
+        const SchemeResult res = scheme.Solve(curve, base);
+        r.solved = true;
+        r.seconds = res.seconds;
+        r.tip_error = res.tip_error;
+        r.tip_angle_error = res.tip_angle_error;
+        r.shape_rms = res.shape.rms;
+        r.shape_max = res.shape.max;
+        for (double v : res.q) r.finite = r.finite && std::isfinite(v);
+        for (double v : {res.tip_error, res.tip_angle_error, res.shape.rms, res.shape.max})
+          r.finite = r.finite && std::isfinite(v);
+        bool met = res.segmentation.controlled_modules > 0;
+        std::map<std::string, int> bad;
+        for (const ModuleReport& m : res.modules) {
+          r.status.push_back(ToString(m.solution.status));
+          if (m.kind != ModuleKind::kFull) continue;
+          r.finite = r.finite && std::isfinite(m.junction_pos_error) && std::isfinite(m.junction_rot_error);
+          r.max_junction_pos = std::max(r.max_junction_pos, m.junction_pos_error);
+          r.max_junction_rot = std::max(r.max_junction_rot, m.junction_rot_error);
+          if (!(m.junction_pos_error <= kPosTol && m.junction_rot_error <= kRotTol)) met = false;
+          if (m.solution.status != SolveStatus::kConverged) ++bad[ToString(m.solution.status)];
+        }
+        r.all_met = met && r.finite;
+        if (!r.finite) {
+          r.mode = "non-finite result";
+        } else if (!r.all_met) {
+          if (bad.empty()) {
+            r.mode = "modules converged, assembled junction off";
+          } else {
+            for (const auto& [st, count] : bad) r.mode += (r.mode.empty() ? "" : " + ") + st;
+          }
+        }
+      } catch (const std::exception& e) {
+        r.error = e.what();
+        r.mode = "exception";
+      }
+      const int d = ++done;
+      if (o.progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        std::fprintf(stderr, "\rstudy: %d / %d curves", d, o.curves);
+        std::fflush(stderr);
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 1; t < jobs; ++t) threads.emplace_back(worker);
+  worker();
+  for (std::thread& t : threads) t.join();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (o.progress) std::fprintf(stderr, "\n");
+
+  // aggregate
+  int met = 0, solved = 0, nonfinite = 0, rejected = 0;
+  std::map<std::string, int> modes, module_status;
+  std::vector<double> tip, tip_angle, rms, shape_max, secs, length, kappa, jpos, jrot;
+  for (const Outcome& r : out) {
+    rejected += r.curve.rejected;
+    length.push_back(r.curve.length);
+    kappa.push_back(r.curve.max_curvature);
+    if (!r.solved) {
+      ++modes[r.mode];
+      continue;
+    }
+    ++solved;
+    met += r.all_met ? 1 : 0;
+    nonfinite += r.finite ? 0 : 1;
+    if (!r.all_met) ++modes[r.mode];
+    for (const std::string& st : r.status) ++module_status[st];
+    tip.push_back(r.tip_error);
+    tip_angle.push_back(r.tip_angle_error);
+    rms.push_back(r.shape_rms);
+    shape_max.push_back(r.shape_max);
+    secs.push_back(r.seconds);
+    jpos.push_back(r.max_junction_pos);
+    jrot.push_back(r.max_junction_rot);
+  }
+  const double rate = static_cast<double>(met) / o.curves;
+
+  Json summary;
+  summary["curves"] = o.curves;
+  summary["solved"] = solved;
+  summary["all_constraints_met"] = met;
+  summary["success_rate"] = rate;
+  summary["non_finite"] = nonfinite;
+  summary["failure_modes"] = modes;
+  summary["module_status"] = module_status;
+  summary["tip_error"] = Distribution(tip);
+  summary["tip_angle_error"] = Distribution(tip_angle);
+  summary["max_junction_pos_error"] = Distribution(jpos);
+  summary["max_junction_rot_error"] = Distribution(jrot);
+  summary["shape_rms"] = Distribution(rms);
+  summary["shape_max"] = Distribution(shape_max);
+  summary["solve_seconds"] = Distribution(secs);
+  summary["wall_seconds"] = wall;
+  summary["curve_length"] = Distribution(length);
+  summary["curve_max_curvature"] = Distribution(kappa);
+  summary["rejected_walks"] = rejected;
+
+  std::printf("study: %d random degree-%d Bezier curves, seed %llu, method %s, k %d, %s (%d joints, modules of %d), %d jobs\n",
+              o.curves, g.degree, static_cast<unsigned long long>(o.seed), ToString(params.method), params.fit.k,
+              s.model.c_str(), p.chain.joints(), params.module_joints, jobs);
+  std::printf("  curves: arc length %.3g..%.3g (robot %.3g), max curvature <= %.3g (%d walks rejected)\n",
+              Percentile(length, 0), Percentile(length, 1), L, g.max_curvature, rejected);
+  std::printf("  all junction constraints met (%.0e, %.0e rad): %d / %d = %.1f%%\n", kPosTol, kRotTol, met, o.curves,
+              100 * rate);
+  std::printf("  failure modes:");
+  if (modes.empty()) std::printf(" none");
+  for (const auto& [mode, count] : modes) std::printf(" [%s: %d]", mode.c_str(), count);
+  std::printf("\n  module status:");
+  for (const auto& [st, count] : module_status) std::printf(" %s %d", st.c_str(), count);
+  std::printf("\n  non-finite results: %d, exceptions: %d\n", nonfinite, o.curves - solved);
+  auto line = [](const char* name, const std::vector<double>& v) {
+    std::printf("  %-20s median %.3e  p90 %.3e  p99 %.3e  max %.3e\n", name, Percentile(v, 0.5), Percentile(v, 0.9),
+                Percentile(v, 0.99), Percentile(v, 1));
+  };
+  line("tip error", tip);
+  line("tip angle (rad)", tip_angle);
+  line("junction pos error", jpos);
+  line("junction rot (rad)", jrot);
+  line("shape rms", rms);
+  line("solve seconds", secs);
+  std::printf("  wall %.1f s (%.2f curves/s)\n", wall, o.curves / std::max(wall, 1e-9));
+
+  if (!o.json.empty()) {
+    Json j;
+    j["settings"] = {{"scenario", o.scenario},
+                     {"model", s.model},
+                     {"curves", o.curves},
+                     {"seed", o.seed},
+                     {"method", ToString(params.method)},
+                     {"k", params.fit.k},
+                     {"module_joints", params.module_joints},
+                     {"epsilon", params.epsilon},
+                     {"spacing", s.curve.spacing},
+                     {"jobs", jobs},
+                     {"robot_length", L},
+                     {"generator",
+                      {{"degree", g.degree},
+                       {"min_length", g.min_length},
+                       {"max_length", g.max_length},
+                       {"max_turn_deg", g.max_turn_deg},
+                       {"step_spread", g.step_spread},
+                       {"max_curvature", g.max_curvature},
+                       {"planar", g.planar}}},
+                     {"tolerances", {{"position", kPosTol}, {"rotation_rad", kRotTol}}}};
+    j["summary"] = summary;
+    Json curves = Json::array();
+    auto num = [](double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); };
+    for (size_t i = 0; i < out.size(); ++i) {
+      const Outcome& r = out[i];
+      Json c;
+      c["index"] = static_cast<int>(i);
+      Json cp = Json::array();
+      for (const Eigen::Vector3d& q : r.curve.control) cp.push_back({q.x(), q.y(), q.z()});
+      c["control_points"] = cp;
+      c["length"] = r.curve.length;
+      c["max_curvature"] = r.curve.max_curvature;
+      c["all_met"] = r.all_met;
+      if (!r.mode.empty()) c["mode"] = r.mode;
+      if (!r.error.empty()) c["error"] = r.error;
+      c["status"] = r.status;
+      c["tip_error"] = num(r.tip_error);
+      c["max_junction_pos_error"] = num(r.max_junction_pos);
+      c["max_junction_rot_error"] = num(r.max_junction_rot);
+      c["shape_rms"] = num(r.shape_rms);
+      c["seconds"] = r.seconds;
+      curves.push_back(c);
+    }
+    j["curves"] = curves;
+    WriteFileAtomic(o.json, j.dump(1) + "\n");
+    std::printf("  wrote %s\n", o.json.c_str());
+  }
+  return nonfinite > 0 || solved < o.curves ? kExitFailed : kExitOk;
+}
+
+}  // namespace hf

@@ -1,0 +1,58 @@
+// `hyperfit study`: the scheme on many random reachable Bézier curves (success rate, failure
+// modes, tip errors, shape, time).
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace hf {
+
+/// How random curves are made (see RandomReachableBezier).
+struct CurveGenerator {
+  int degree = 6;                  // Bézier degree: degree + 1 control points
+  double min_length = 1.00;        // arc length drawn uniformly in [min, max] x robot length
+  double max_length = 1.25;
+  double max_turn_deg = 60;        // turn of the control polygon at each control point
+  double step_spread = 0.5;        // control polygon legs: mean leg x U(1 - spread, 1 + spread)
+  double max_curvature = 0.30;     // reject curves bending tighter (1/model units); paper_2d: 0.28
+  bool planar = false;             // true: the walk stays in the x-y plane
+};
+
+/// One random curve.
+struct RandomCurve {
+  std::vector<Eigen::Vector3d> control;  // control points, the first at the origin
+  double length = 0;                     // arc length
+  double max_curvature = 0;              // largest curvature along the curve
+  int rejected = 0;                      // walks drawn and rejected before this one
+};
+
+/// A random degree-`g.degree` Bézier curve for a robot of length `robot_length`, made by a
+/// bounded random walk of its control polygon: it starts at the origin heading along +x; each
+/// leg turns from the previous one by an angle uniform in [0, max_turn] about a random axis
+/// normal to it (in the x-y plane if planar) and has a length uniform in the spread around
+/// the mean; the polygon is then scaled about the origin so that the curve's arc length is
+/// uniform in [min_length, max_length] x robot_length (so every module has a full segment);
+/// a walk whose curve bends tighter than max_curvature is drawn again. Deterministic in `rng`.
+RandomCurve RandomReachableBezier(const CurveGenerator& g, double robot_length, std::mt19937_64& rng);
+
+/// Options of `hyperfit study`.
+struct StudyOptions {
+  std::string scenario;    // the robot and scheme settings (its curve is not used)
+  int curves = 100;
+  std::uint64_t seed = 1;
+  std::string method;      // empty: the scenario's
+  int k = 0;               // 0: the scenario's
+  int jobs = 0;            // curves solved at the same time (0: all cores); each solve is serial
+  std::string json;        // write the full report (every curve) here
+  CurveGenerator generator;
+  bool progress = false;
+};
+
+/// Runs the study; prints a summary on stdout. Returns the exit code.
+int StudyCommand(const StudyOptions& o);
+
+}  // namespace hf

@@ -1,0 +1,4 @@
+model: ../../../models/scene.xml
+curve:
+  type: polyline
+  file: csv_nan.csv

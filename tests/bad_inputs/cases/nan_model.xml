@@ -1,0 +1,1 @@
+<mujoco><worldbody><body name="a"><joint name="ja" type="hinge" axis="0 0 1" limited="true" range="-1 1"/><geom size="0.1"/><body name="b" pos="nan 0 0"><joint name="jb" type="hinge" axis="0 0 1" limited="true" range="-1 1"/><geom size="0.1"/><site name="tip" pos="1 0 0"/></body></body></worldbody></mujoco>

@@ -1,0 +1,4 @@
+model: ../../../models/scene.xml
+curve:
+  type: polyline
+  points: [[1, 2, 3], [1, 2, 3]]
