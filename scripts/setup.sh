@@ -7,6 +7,10 @@ cd "$(dirname "$0")/.."
 packages=(build-essential cmake pkg-config libmujoco-dev libeigen3-dev libosmesa6-dev
           libgtest-dev libbenchmark-dev liborocos-kdl-dev nlohmann-json3-dev libyaml-cpp-dev
           liblodepng-dev libcli11-dev ffmpeg python3)
+# clang and its sanitizer/libFuzzer runtimes only when fuzzing (scripts/fuzz.sh sets this)
+if [ "${HYPERFIT_FUZZ_PACKAGES:-0}" = 1 ]; then
+  packages+=(clang-14 libclang-rt-14-dev)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -18,6 +22,9 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
+
+# packages only (scripts/fuzz.sh configures its own build)
+[ "${HYPERFIT_SETUP_PACKAGES_ONLY:-0}" = 1 ] && exit 0
 
 build=${HYPERFIT_BUILD_DIR:-build}
 if [ ! -f "$build/CMakeCache.txt" ]; then

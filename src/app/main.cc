@@ -1,5 +1,6 @@
 // hyperfit: solve, run (simulate + render) and compare scenarios of the modular control scheme.
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 #include <vector>
@@ -104,6 +105,13 @@ int main(int argc, char** argv) {
     }
     if (*compare) {
       if (!std::isfinite(tol) || tol < 0) throw hf::BadInput("--tol: " + std::to_string(tol) + " must be finite and >= 0");
+      if (!plot.empty()) {
+        const std::filesystem::path parent = std::filesystem::absolute(plot).parent_path();
+        if (std::filesystem::is_directory(plot)) throw hf::BadInput("--plot: " + plot + ": is a folder");
+        if (!std::filesystem::is_directory(parent))
+          throw hf::BadInput("--plot: " + plot + ": folder " + parent.string() + " does not exist");
+        hf::CheckOutputFolder("--plot", parent.string());
+      }
       return hf::CompareCommand(a, b, tol, plot);
     }
   } catch (const hf::BadInput& e) {

@@ -12,6 +12,10 @@
 #include "sim/compare.h"
 #include "sim/run.h"
 
+// Under LeakSanitizer (HYPERFIT_SANITIZE): Mesa's OSMesa keeps a small record per context for
+// the life of the process, not ours to free.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
+
 namespace hf {
 
 int RunCommand(const std::string& scenario, const Overrides& o, const std::string& out, bool render) {
