@@ -47,8 +47,14 @@ add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
 
-# the paper's acceptance figures, checked by an independent program (its own XML parse and FK)
 find_program(PYTHON3 python3)
+# hyperfit study: deterministic whatever the job count, curves as promised
+if(TARGET hyperfit_app AND PYTHON3)
+  add_test(NAME study_deterministic
+           COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/study_check.py $<TARGET_FILE:hyperfit_app> ${CMAKE_CURRENT_BINARY_DIR})
+endif()
+
+# the paper's acceptance figures, checked by an independent program (its own XML parse and FK)
 if(TARGET hyperfit_app AND PYTHON3)
   foreach(curve 2d 3d)
     if(curve STREQUAL "2d")

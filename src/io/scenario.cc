@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 namespace hf {
@@ -160,6 +161,13 @@ Scenario Load(const std::string& path) {
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
+  } catch (const YAML::DeepRecursion& e) {
+    // yaml-cpp 0.7 gives this one the message "bad file"
+    std::ostringstream o;
+    o << path;
+    if (e.mark.line >= 0) o << ":" << e.mark.line + 1;
+    o << ": YAML syntax error: nested more than " << e.depth() << " levels deep";
+    throw ScenarioError(OneLine(o.str()));
   } catch (const YAML::Exception& e) {
     std::ostringstream o;
     o << path;
