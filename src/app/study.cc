@@ -181,15 +181,17 @@ int StudyCommand(const StudyOptions& o) {
         for (double v : {res.tip_error, res.tip_angle_error, res.shape.rms, res.shape.max})
           r.finite = r.finite && std::isfinite(v);
         bool met = res.segmentation.controlled_modules > 0;
-        std::map<std::string, int> bad;
-        for (const ModuleReport& m : res.modules) {
+        std::vector<std::string> bad;  // "<status> in module <j>"
+        for (size_t j = 0; j < res.modules.size(); ++j) {
+          const ModuleReport& m = res.modules[j];
           r.status.push_back(ToString(m.solution.status));
           if (m.kind != ModuleKind::kFull) continue;
           r.finite = r.finite && std::isfinite(m.junction_pos_error) && std::isfinite(m.junction_rot_error);
           r.max_junction_pos = std::max(r.max_junction_pos, m.junction_pos_error);
           r.max_junction_rot = std::max(r.max_junction_rot, m.junction_rot_error);
           if (!(m.junction_pos_error <= kPosTol && m.junction_rot_error <= kRotTol)) met = false;
-          if (m.solution.status != SolveStatus::kConverged) ++bad[ToString(m.solution.status)];
+          if (m.solution.status != SolveStatus::kConverged)
+            bad.push_back(std::string(ToString(m.solution.status)) + " in module " + std::to_string(j + 1));
         }
         r.all_met = met && r.finite;
         if (!r.finite) {
@@ -198,7 +200,7 @@ int StudyCommand(const StudyOptions& o) {
           if (bad.empty()) {
             r.mode = "modules converged, assembled junction off";
           } else {
-            for (const auto& [st, count] : bad) r.mode += (r.mode.empty() ? "" : " + ") + st;
+            for (const std::string& b : bad) r.mode += (r.mode.empty() ? "" : " + ") + b;
           }
         }
       } catch (const std::exception& e) {
