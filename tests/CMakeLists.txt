@@ -14,6 +14,7 @@ hyperfit_test(kinematics_test hyperfit)
 hyperfit_test(generator_test hyperfit)
 hyperfit_test(curve_test hyperfit)
 hyperfit_test(scheme_test hyperfit)
+hyperfit_test(degenerate_test hyperfit)
 hyperfit_test(scenario_test hyperfit hyperfit_io)
 if(TARGET hyperfit_render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_test.cc)
   hyperfit_test(render_test hyperfit_render)
@@ -36,6 +37,9 @@ if(TARGET hyperfit_app AND TARGET hyperfit_sim)
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
 
+# fuzz bodies replayed over their seeds and kept crash inputs (libFuzzer binaries: HYPERFIT_FUZZ)
+add_subdirectory(fuzz)
+
 # the installed package works for a consumer project
 add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND}
          -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
@@ -43,8 +47,14 @@ add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
 
-# the paper's acceptance figures, checked by an independent program (its own XML parse and FK)
 find_program(PYTHON3 python3)
+# hyperfit study: deterministic whatever the job count, curves as promised
+if(TARGET hyperfit_app AND PYTHON3)
+  add_test(NAME study_deterministic
+           COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/study_check.py $<TARGET_FILE:hyperfit_app> ${CMAKE_CURRENT_BINARY_DIR})
+endif()
+
+# the paper's acceptance figures, checked by an independent program (its own XML parse and FK)
 if(TARGET hyperfit_app AND PYTHON3)
   foreach(curve 2d 3d)
     if(curve STREQUAL "2d")
