@@ -305,10 +305,11 @@ Scenario Load(const std::string& path) {
         p.refine.orientation_weight = rd.Range(r["orientation_weight"], "scheme.refine.orientation_weight", 0.0, 1e6, true);
     }
     if (const YAML::Node jn = sc["junctions"]) {
-      rd.Keys(jn, "scheme.junctions", {"feasible", "rolls", "shift_max", "shift_step", "beam", "lookahead", "reached_per_base", "test_k", "test_iterations"});
+      rd.Keys(jn, "scheme.junctions", {"feasible", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "lookahead", "reached_per_base", "test_k", "test_iterations"});
       JunctionParams& q = p.junctions;
       if (jn["feasible"]) q.feasible = rd.Bool(jn["feasible"], "scheme.junctions.feasible");
       if (jn["rolls"]) q.rolls = rd.Int(jn["rolls"], "scheme.junctions.rolls", 1, 360);
+      if (jn["max_rolls"]) q.max_rolls = rd.Int(jn["max_rolls"], "scheme.junctions.max_rolls", 1, 360);
       if (jn["shift_max"]) q.shift_max = rd.Range(jn["shift_max"], "scheme.junctions.shift_max", 0.0, 1e3);
       if (jn["shift_step"]) q.shift_step = rd.Range(jn["shift_step"], "scheme.junctions.shift_step", 0.0, 1e3, true);
       if (jn["beam"]) q.beam = rd.Int(jn["beam"], "scheme.junctions.beam", 1, 1000);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 
 namespace hf {
 namespace {
@@ -27,6 +28,7 @@ bool Better(const Node& a, const Node& b) {
 }
 
 struct Plan {
+  double roll = 0;                        // roll offset of the frames (rad)
   std::vector<std::vector<Node>> layers;  // junction 0..F
   int tests = 0;
 };
@@ -62,16 +64,21 @@ JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const 
     return w.pos_error <= jp.test_tol && w.rot_error <= jp.test_tol;
   };
 
-  std::vector<Plan> plans(rolls);
-  pool->Run(rolls, [&](int, int r) {
+  // the roll offsets: `rolls` first; if none reaches every module, the rest of max_rolls
+  std::vector<double> angles;
+  for (int r = 0; r < rolls; ++r) angles.push_back(M_PI * r / rolls);
+  std::vector<Plan> plans;
+  // one roll: beam search over junctions 1..F
+  std::function<void(int)> Expand = [&](int r) {
     GridFitter fitter;
     FitParams fp = params.fit;
     fp.commit = 0;
     Plan& P = plans[r];
+    P.roll = angles[r];
     P.layers.resize(full + 1);
     Node root;
     root.propagate = seg->frames[0];
-    root.propagate.R = root.propagate.R * AxisRotation(Eigen::Vector3d::UnitX(), M_PI * r / rolls);
+    root.propagate.R = root.propagate.R * AxisRotation(Eigen::Vector3d::UnitX(), angles[r]);
     root.frame = jp.base_roll ? root.propagate : seg->frames[0];
     P.layers[0].push_back(root);
     for (int j = 1; j <= full; ++j) {
@@ -146,15 +153,35 @@ JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const 
       if (static_cast<int>(layer.size()) > beam) layer.resize(beam);
       P.layers[j] = std::move(layer);
     }
-  });
-
-  int best = -1;
-  for (int r = 0; r < rolls; ++r) {
-    plan.tests += plans[r].tests;
-    const auto& L = plans[r].layers[full];
-    if (L.empty()) continue;
-    if (best < 0 || Better(L[0], plans[best].layers[full][0])) best = r;
+  };
+  auto run = [&](size_t from) {
+    plans.resize(angles.size());
+    pool->Run(static_cast<int>(angles.size() - from), [&](int, int i) { Expand(static_cast<int>(from) + i); });
+  };
+  run(0);
+  auto best_of = [&] {
+    int best = -1;
+    for (size_t r = 0; r < plans.size(); ++r) {
+      const auto& L = plans[r].layers[full];
+      if (L.empty()) continue;
+      if (best < 0 || Better(L[0], plans[best].layers[full][0])) best = static_cast<int>(r);
+    }
+    return best;
+  };
+  int best = best_of();
+  if ((best < 0 || plans[best].layers[full][0].unreached > 0) && jp.max_rolls > rolls) {
+    const size_t from = angles.size();
+    for (int r = 0; r < jp.max_rolls; ++r) {
+      const double a = M_PI * r / jp.max_rolls;
+      bool tried = false;
+      for (size_t i = 0; i < from; ++i) tried = tried || std::abs(angles[i] - a) < 1e-12;
+      if (!tried) angles.push_back(a);
+    }
+    run(from);
+    best = best_of();
+    plan.escalated = true;
   }
+  for (const Plan& x : plans) plan.tests += x.tests;
   if (best < 0) return plan;  // no candidate at all: keep Eq. 1's junctions
   const Plan& P = plans[best];
   plan.unreached = P.layers[full][0].unreached;
@@ -177,7 +204,7 @@ JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const 
   frames[0] = P.layers[0][0].frame;
   const Node& tip = P.layers[full][0];
   plan.planned = true;
-  plan.roll = M_PI * best / rolls;
+  plan.roll = P.roll;
   plan.unreached = tip.unreached;
   plan.test_shape_cost = tip.cost;
   for (int j = 1; j < full; ++j) plan.shifts.push_back(curve.arc(end_index[j - 1]) - curve.arc(paper[j]));

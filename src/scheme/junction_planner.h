@@ -18,6 +18,7 @@ struct JunctionPlan {
   double roll = 0;             // roll offset of every junction frame about the tangent (rad)
   std::vector<double> shifts;  // arc-length shift of each junction 1..m-1 from Eq. 1's place
   int tests = 0;               // reachability tests run (all candidates)
+  bool escalated = false;      // the first rolls reached no plan: max_rolls were tried
   int unreached = 0;           // modules whose chosen junctions failed the test
   double test_shape_cost = 0;  // shape cost of the chosen plan's tests
   double seconds = 0;          // wall time of the planning

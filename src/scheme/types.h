@@ -80,6 +80,7 @@ struct JunctionParams {
   bool feasible = true;      // plan the junctions; false: Eq. 1's frames exactly as the paper
   int rolls = 2;             // roll offsets of the frames tried, evenly over [0, 180) degrees
                              // (2: 0 and 90, yaw or pitch joints bending in the curve plane)
+  int max_rolls = 8;         // no plan reaches every module: also try the rest of this many
   bool base_roll = true;     // the base frame's roll is free (the robot's base pose follows it)
   double shift_max = 0.32;   // an interior junction moves along the curve by at most this
   double shift_step = 0.04;  // ... in steps of this (model units, rounded to curve points)
