@@ -170,6 +170,18 @@ void RegisterSchemeBenchmarks() {
     }
   }
 
+  // the junction planner's cost (issue 7's "within 2x of the plain modular scheme"): the
+  // default (planned junctions) side by side with Eq. 1's junctions, serial, k = 2
+  for (int curve : {2, 3}) {
+    const std::string name = "scheme/" + std::to_string(curve) + "d/modular_eq1_junctions/k:2";
+    auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) {
+      SchemeParams sp = PaperParams(Method::kModular, 2, 1);
+      sp.junctions.feasible = false;
+      SolveScheme(s, Paper(curve), sp);
+    });
+    b->Unit(benchmark::kMicrosecond)->UseRealTime();
+  }
+
   // scaling in the number of joints: 8-joint modules, helix of the robot's length, k = 2
   for (int n : {24, 48, 96, 192, 384}) {
     for (const Variant& v : Variants()) {

@@ -202,6 +202,12 @@ def main():
         if ours and kdl:
             target_row(f"WLN module solve: KDL median time / ours (Eq. 7 weights, tol {tol})", fmt(kdl / ours), ">= 3",
                        kdl / ours >= 3 and so >= sk, f"success ours {fmt(so)}, KDL {fmt(sk)}")
+    for c in (2, 3):
+        planned, eq1 = g(f"scheme/{c}d/modular_serial/k:2"), g(f"scheme/{c}d/modular_eq1_junctions/k:2")
+        if planned and eq1:
+            target_row(f"planned junctions / Eq. 1's junctions, whole solve, {c}-D, k = 2", fmt(planned / eq1), "<= 2",
+                       planned / eq1 <= 2, f"all met: planned {fmt(g(f'scheme/{c}d/modular_serial/k:2', 'all_met'))}, "
+                       f"Eq. 1 {fmt(g(f'scheme/{c}d/modular_eq1_junctions/k:2', 'all_met'))}")
     a = g("alloc/solve/modular_serial", "mallocs_per_call")
     an = g("alloc/solve/modular_serial", "news_per_call")
     target_row("heap allocations per solve (modular, serial)", f"{fmt(a)} mallocs ({fmt(an)} operator new)", "0",
