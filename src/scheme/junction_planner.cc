@@ -92,6 +92,7 @@ JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const 
         const int idx = paper[j] + s * pts;
         if (last || (idx > 0 && idx < paper[j + 1] - 1)) ends.push_back(idx);
       }
+      if (ends.empty()) ends.push_back(paper[j]);  // segments of a few points: Eq. 1's only
       WlnSolver wln(chain);
       ChainData data(chain);
       const int far = *std::max_element(ends.begin(), ends.end());
