@@ -305,7 +305,7 @@ Scenario Load(const std::string& path) {
         p.refine.orientation_weight = rd.Range(r["orientation_weight"], "scheme.refine.orientation_weight", 0.0, 1e6, true);
     }
     if (const YAML::Node jn = sc["junctions"]) {
-      rd.Keys(jn, "scheme.junctions", {"feasible", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "lookahead", "reached_per_base", "test_k", "test_iterations"});
+      rd.Keys(jn, "scheme.junctions", {"feasible", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations"});
       JunctionParams& q = p.junctions;
       if (jn["feasible"]) q.feasible = rd.Bool(jn["feasible"], "scheme.junctions.feasible");
       if (jn["rolls"]) q.rolls = rd.Int(jn["rolls"], "scheme.junctions.rolls", 1, 360);
@@ -313,7 +313,6 @@ Scenario Load(const std::string& path) {
       if (jn["shift_max"]) q.shift_max = rd.Range(jn["shift_max"], "scheme.junctions.shift_max", 0.0, 1e3);
       if (jn["shift_step"]) q.shift_step = rd.Range(jn["shift_step"], "scheme.junctions.shift_step", 0.0, 1e3, true);
       if (jn["beam"]) q.beam = rd.Int(jn["beam"], "scheme.junctions.beam", 1, 1000);
-      if (jn["lookahead"]) q.lookahead = rd.Bool(jn["lookahead"], "scheme.junctions.lookahead");
       if (jn["reached_per_base"]) q.reached_per_base = rd.Int(jn["reached_per_base"], "scheme.junctions.reached_per_base", 0, 100000);
       if (jn["test_k"]) q.test_k = rd.Int(jn["test_k"], "scheme.junctions.test_k", 1, 6);
       if (jn["test_iterations"]) q.test_iterations = rd.Int(jn["test_iterations"], "scheme.junctions.test_iterations", 1, 100000);

@@ -18,13 +18,10 @@ struct Node {
   int parent = -1;     // node in the previous layer
   ModuleVector q;      // the tested configuration of the module ending here
   ModuleVector q_fit;  // coarse fit of the next module from here (empty until computed)
-  int h_unreached = 0; // look-ahead: the next module to Eq. 1's next junction
-  double h_cost = 0;
 };
 
 bool Better(const Node& a, const Node& b) {
-  const int ua = a.unreached + a.h_unreached, ub = b.unreached + b.h_unreached;
-  return ua != ub ? ua < ub : a.cost + a.h_cost < b.cost + b.h_cost;
+  return a.unreached != b.unreached ? a.unreached < b.unreached : a.cost < b.cost;
 }
 
 struct Plan {
@@ -35,8 +32,7 @@ struct Plan {
 
 }  // namespace
 
-JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const SchemeParams& params, ThreadPool* pool,
-                           std::vector<ModuleController>* /*controllers*/, Segmentation* seg) {
+JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, ThreadPool* pool, Segmentation* seg) {
   const auto t0 = std::chrono::steady_clock::now();
   const JunctionParams& jp = params.junctions;
   JunctionPlan plan;
@@ -125,29 +121,6 @@ JunctionPlan PlanJunctions(const Chain& /*chain*/, const Backbone& curve, const 
           auto same = std::find_if(layer.begin(), layer.end(), [&](const Node& x) { return x.index == e; });
           if (same == layer.end()) layer.push_back(std::move(c));
           else if (Better(c, *same)) *same = std::move(c);
-        }
-      }
-      if (!last && jp.lookahead) {
-        // look ahead: can the next module reach Eq. 1's next junction from each candidate?
-        const Chain& next = seg->tasks[j].chain;
-        const int nn = next.joints();
-        WlnSolver wln_next(next);
-        ChainData data_next(next);
-        const int next_far = j + 1 == full ? paper[j + 1] : std::min(paper[j + 1] + steps * pts, paper[j + 2] - 2);
-        for (Node& c : layer) {
-          if (next_far <= c.index + 1) {
-            c.h_unreached = 1;
-            continue;
-          }
-          const Pose X_base = c.frame.Inverse();
-          const Backbone segment = curve.Slice(c.index, next_far).Transformed(X_base);
-          c.q_fit.resize(nn);
-          fitter.Fit(next, segment, fp, c.q_fit.data());
-          ModuleVector q = c.q_fit;
-          const bool ok = test(wln_next, next, X_base * NextFrame(curve, c.propagate, paper[j + 1]), c.q_fit, &q);
-          ++P.tests;
-          c.h_unreached = ok ? 0 : 1;
-          c.h_cost = ShapeCost(next, segment, q.data(), &data_next);
         }
       }
       std::sort(layer.begin(), layer.end(), Better);

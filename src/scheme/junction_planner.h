@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "scheme/main_controller.h"
-#include "scheme/module_controller.h"
+#include "scheme/module_controller.h"  // ShapeCost
 #include "scheme/thread_pool.h"
 
 namespace hf {
@@ -24,14 +24,15 @@ struct JunctionPlan {
   double seconds = 0;          // wall time of the planning
 };
 
-/// Plans the junctions of `seg` (from Segment) for `chain` and `curve`: for each roll offset
-/// of the frames (rolls candidates over [0, 180); the base frame's roll is turned too if
-/// params.junctions.base_roll), junctions 1..m-1 are placed greedily at the smallest shift
-/// from Eq. 1's point (within shift_max) for which module j and, looking one ahead, module
-/// j+1 pass a reachability test (a coarse grid fit plus a short bounded WLN solve). The roll
-/// with the fewest unreachable modules, then the lowest test shape cost, wins, and `seg` is
-/// rewritten in place - only if it reaches every module; otherwise Eq. 1's junctions stay. The candidates run in parallel on `pool` with one controller per worker.
-JunctionPlan PlanJunctions(const Chain& chain, const Backbone& curve, const SchemeParams& params, ThreadPool* pool,
-                           std::vector<ModuleController>* controllers, Segmentation* seg);
+/// Plans the junctions of `seg` (from Segment) on `curve`. For each roll offset of the
+/// frames (params.junctions.rolls over [0, 180), then the rest of max_rolls if none reaches
+/// every module; the base frame turns too if base_roll), a beam search over junctions 1..m-1
+/// moves each by at most shift_max from Eq. 1's point, frames by Eq. 1's minimal rotation,
+/// keeping the `beam` best candidates by (modules failing a reachability test, sum of tested
+/// shape costs). A test is a coarse grid fit from the candidate base (one per base) and a short
+/// bounded WLN solve. The tip stays at Eq. 1's segmentation end. The best plan rewrites `seg`
+/// (and each module's q_seed) only if it reaches every module; otherwise Eq. 1's junctions
+/// stay and the plan says how many modules failed. Rolls run in parallel on `pool`.
+JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, ThreadPool* pool, Segmentation* seg);
 
 }  // namespace hf

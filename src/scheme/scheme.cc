@@ -35,7 +35,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   r.segmentation = Segment(chain_, curve, X_WB, params_);
   Segmentation& seg = r.segmentation;
   if (params_.method == Method::kModular && params_.junctions.feasible) {
-    r.plan = PlanJunctions(chain_, curve, params_, pool_.get(), &controllers_, &seg);
+    r.plan = PlanJunctions(curve, params_, pool_.get(), &seg);
     r.base = seg.frames[0] * chain_.root_offset().Inverse();  // the base roll may have turned
   }
   r.segment_seconds = Seconds(t0);

@@ -85,7 +85,6 @@ struct JunctionParams {
   double shift_max = 0.32;   // an interior junction moves along the curve by at most this
   double shift_step = 0.04;  // ... in steps of this (model units, rounded to curve points)
   int beam = 8;              // junction candidates kept per junction (beam search)
-  bool lookahead = false;    // rank candidates by a test of the next module too
   int reached_per_base = 5;  // stop testing a base's end candidates (nearest Eq. 1's first)
                              // after this many reached (0: test all)
   int test_k = 1;            // grid fit k of the reachability test
