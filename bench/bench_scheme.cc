@@ -170,16 +170,26 @@ void RegisterSchemeBenchmarks() {
     }
   }
 
-  // the junction planner's cost (issue 7's "within 2x of the plain modular scheme"): the
-  // default (planned junctions) side by side with Eq. 1's junctions, serial, k = 2
+  // issue 7's "within 2x of the plain modular scheme": the default (planned junctions, extra
+  // starts) side by side with the plain scheme (Eq. 1's junctions, one start per module) and
+  // with each addition alone, serial, k = 2
+  struct Plain {
+    const char* name;
+    bool planned;
+    int starts;
+  };
   for (int curve : {2, 3}) {
-    const std::string name = "scheme/" + std::to_string(curve) + "d/modular_eq1_junctions/k:2";
-    auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) {
-      SchemeParams sp = PaperParams(Method::kModular, 2, 1);
-      sp.junctions.feasible = false;
-      SolveScheme(s, Paper(curve), sp);
-    });
-    b->Unit(benchmark::kMicrosecond)->UseRealTime();
+    for (const Plain& v : {Plain{"modular_plain", false, 0}, Plain{"modular_planned_one_start", true, 0},
+                           Plain{"modular_eq1_junctions", false, -1}}) {
+      const std::string name = "scheme/" + std::to_string(curve) + "d/" + v.name + "/k:2";
+      auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) {
+        SchemeParams sp = PaperParams(Method::kModular, 2, 1);
+        sp.junctions.feasible = v.planned;
+        if (v.starts >= 0) sp.refine.starts = v.starts;
+        SolveScheme(s, Paper(curve), sp);
+      });
+      b->Unit(benchmark::kMicrosecond)->UseRealTime();
+    }
   }
 
   // scaling in the number of joints: 8-joint modules, helix of the robot's length, k = 2

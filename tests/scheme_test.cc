@@ -141,12 +141,12 @@ TEST(Scheme, PaperCurvesMeetTheAcceptanceFigures) {
 }
 
 TEST(Scheme, PlannerKeepsEquationOneJunctionsWhenNoPlanReachesEveryModule) {
-  // the universal-joint robot (yaw and pitch at one point, 1.5 links): no roll or shift
-  // reaches every module on the paper's 2-D curve, so the plan is reported and not applied
+  // joints that turn at most 20 degrees: the paper's 2-D curve bends too tightly for some
+  // module whatever the junctions, so the plan is reported and not applied
   SnakeSpec spec;
-  spec.pattern = "universal";
+  spec.range_deg = 20;
   const MjModelPtr m = LoadModelFromString(SnakeXml(spec));
-  const Chain chain = Chain::FromModel(m.get(), "universal");
+  const Chain chain = Chain::FromModel(m.get(), "stiff");
   const Backbone curve = BezierBackbone(kPaper2d, 0.02);
   const SchemeResult r = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
   EXPECT_FALSE(r.plan.planned);
@@ -168,13 +168,80 @@ TEST(Scheme, PlannedJunctionsStayOnTheCurveNearEquationOne) {
     ASSERT_TRUE(r.plan.planned);
     ASSERT_EQ(r.plan.shifts.size(), 2u);
     for (double s : r.plan.shifts) EXPECT_LE(std::abs(s), p.junctions.shift_max + 0.02);
-    // the tip stays at Eq. 1's segmentation end
+    // the tip stays at Eq. 1's segmentation end, or short of it by at most Eq. 1's slack
+    EXPECT_LE(r.plan.tip_shift, 0.0);
+    EXPECT_GE(r.plan.tip_shift, -3 * p.epsilon - 1e-9);
     p.junctions.feasible = false;
     const SchemeResult rp = Scheme(chain, p).Solve(curve, TangentBase(curve));
-    EXPECT_EQ(r.segmentation.end_index.back(), rp.segmentation.end_index.back());
+    EXPECT_NEAR(curve.arc(r.segmentation.end_index.back()) - curve.arc(rp.segmentation.end_index.back()),
+                r.plan.tip_shift, 1e-9);
     // the base keeps its position; only its roll about the tangent may change
     EXPECT_LT((r.base.p - rp.base.p).norm(), 1e-12);
     EXPECT_LT((r.base.R.col(0) - rp.base.R.col(0)).norm(), 1e-12);
+  }
+}
+
+TEST(Scheme, FreeRollFramesSitOnTheCurveAlongItsTangent) {
+  // the planner chooses each junction frame's roll; its position and x axis are the curve's
+  const Chain chain = Snake24();
+  for (const auto* control : {&kPaper2d, &kPaper3d}) {
+    const Backbone curve = BezierBackbone(*control, 0.02);
+    const SchemeResult r = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
+    ASSERT_TRUE(r.plan.planned);
+    EXPECT_TRUE(r.plan.free_roll);
+    for (int j = 0; j < 3; ++j) {
+      const Pose& F = r.segmentation.frames[j + 1];
+      const int e = r.segmentation.end_index[j];
+      EXPECT_LT((F.p - curve.point(e)).norm(), 1e-12);
+      EXPECT_LT((F.R.col(0) - curve.tangent(e)).norm(), 1e-12);
+      EXPECT_LT((F.R.transpose() * F.R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+    }
+  }
+}
+
+TEST(Scheme, GuidedPlanAndBeamSearchBothReachThePaperCurves) {
+  // 2-D: the guided plan (one coarse fit, a test per module) suffices; 3-D: its last module
+  // misses the tip and the beam search takes over; with the guided plan off the beam search
+  // alone reaches both
+  const Chain chain = Snake24();
+  for (const auto* control : {&kPaper2d, &kPaper3d}) {
+    const Backbone curve = BezierBackbone(*control, 0.02);
+    const SchemeResult r = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
+    EXPECT_TRUE(r.all_met);
+    EXPECT_EQ(r.plan.guided, control == &kPaper2d);
+    if (r.plan.guided) {
+      EXPECT_LT(r.plan.tests, 20);
+    }
+    SchemeParams beam;
+    beam.junctions.guided = false;
+    const SchemeResult rb = Scheme(chain, beam).Solve(curve, TangentBase(curve));
+    EXPECT_TRUE(rb.all_met);
+    EXPECT_FALSE(rb.plan.guided);
+    EXPECT_GT(rb.plan.tests, r.plan.guided ? r.plan.tests : 0);
+  }
+}
+
+TEST(Scheme, ExtraStartsNeverWorsenAModulesShape) {
+  // the same junctions (Eq. 1's, no planner seed), with and without random starts
+  const Chain chain = Snake24();
+  for (const auto* control : {&kPaper2d, &kPaper3d}) {
+    const Backbone curve = BezierBackbone(*control, 0.02);
+    SchemeParams one, more;
+    one.junctions.feasible = more.junctions.feasible = false;
+    one.repair = more.repair = false;
+    one.refine.starts = 0;
+    more.refine.starts = 4;
+    more.refine.starts_above = 0;  // always
+    const SchemeResult a = Scheme(chain, one).Solve(curve, TangentBase(curve));
+    const SchemeResult b = Scheme(chain, more).Solve(curve, TangentBase(curve));
+    int compared = 0;
+    for (int j = 0; j < 3; ++j) {
+      if (a.modules[j].solution.status != SolveStatus::kConverged) continue;
+      ++compared;
+      EXPECT_EQ(b.modules[j].solution.status, SolveStatus::kConverged);
+      EXPECT_LE(b.modules[j].solution.shape_cost, a.modules[j].solution.shape_cost + 1e-12) << "module " << j;
+    }
+    EXPECT_GT(compared, 0);
   }
 }
 

@@ -29,4 +29,21 @@ s = a["summary"]
 assert s["curves"] == 6 and s["solved"] == 6 and s["non_finite"] == 0
 assert s["all_constraints_met"] == sum(c["all_met"] for c in a["curves"])
 assert s["all_constraints_met"] + sum(s["failure_modes"].values()) == 6
-print("study: deterministic across job counts, curves as generated, summary consistent")
+
+# --shape: the single method's shape and the bound per curve, the verdict recomputed here
+out = f"{workdir}/study_shape.json"
+subprocess.run([binary, "study", "--curves", "6", "--seed", "7", "--shape", "6", "--json", out], check=True,
+               stdout=subprocess.DEVNULL)
+d = json.load(open(out))
+ok = 0
+for c in d["curves"]:
+    rms, single, bound = c["shape_rms"], c["single_shape_rms"], c["bound_shape_rms"]
+    assert single > 0 and bound > 0
+    assert bound <= rms * (1 + 1e-9), (bound, rms)  # the bound includes the method's own answer
+    verdict = rms <= 1.1 * single or (bound > 1.1 * single and rms <= 1.1 * bound)
+    assert c["shape_ok"] == verdict, c
+    ok += c["all_met"] and verdict
+sc = d["summary"]["shape_check"]
+assert d["summary"]["success"] == ok
+assert sc["within_1.1_single"] + sc["within_1.1_bound_where_single_impossible"] + sc["failed"] == 6
+print("study: deterministic across job counts, curves as generated, summary consistent, shape check consistent")

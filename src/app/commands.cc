@@ -81,9 +81,10 @@ Problem LoadProblem(const std::string& scenario_path, const Overrides& o) {
     s.scheme.threads = o.threads;
   }
   if (!o.junctions.empty()) {
-    if (o.junctions != "paper" && o.junctions != "feasible")
-      throw BadInput("--junctions: '" + o.junctions + "' is not one of paper, feasible");
-    s.scheme.junctions.feasible = o.junctions == "feasible";
+    if (o.junctions != "paper" && o.junctions != "feasible" && o.junctions != "shared-roll")
+      throw BadInput("--junctions: '" + o.junctions + "' is not one of paper, feasible, shared-roll");
+    s.scheme.junctions.feasible = o.junctions != "paper";
+    s.scheme.junctions.free_roll = o.junctions == "feasible";
   }
   if (o.beam > 0) s.scheme.junctions.beam = o.beam;
   if (o.rolls > 0) s.scheme.junctions.rolls = o.rolls;

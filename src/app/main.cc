@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
     c->add_option("--method", o.method, "modular | paper | single | fit-only | wln-only");
     k_opts.push_back(c->add_option("--k", o.k, "joints fitted at the same time (1..6)"));
     thread_opts.push_back(c->add_option("--threads", o.threads, "module-controller threads (0: all cores)"));
-    c->add_option("--junctions", o.junctions, "paper (Eq. 1 as written) | feasible (planned, default)");
+    c->add_option("--junctions", o.junctions, "paper (Eq. 1 as written) | feasible (planned, each frame's roll free; default) | shared-roll (planned, one roll offset for all frames)");
     c->add_option("--beam", o.beam, "junction planner: candidates kept per junction")->check(CLI::Range(1, 1000));
     c->add_option("--rolls", o.rolls, "junction planner: frame rolls tried over [0, 180) deg")->check(CLI::Range(1, 360));
   };
@@ -62,6 +62,10 @@ int main(int argc, char** argv) {
   study->add_option("--seed", st.seed, "random seed")->capture_default_str();
   study->add_option("--method", st.method, "modular | paper | single | fit-only | wln-only (default: the scenario's)");
   study->add_option("--k", st.k, "joints fitted at the same time (default: the scenario's)");
+  study->add_option("--junctions", st.junctions, "paper | feasible | shared-roll (default: the scenario's)");
+  study->add_option("--shape", st.shape_starts,
+                    "also check each shape against the single method and the bound of N random starts per module")
+      ->check(CLI::Range(0, 10000));
   study->add_option("--jobs", st.jobs, "curves solved at the same time (0: all cores)")->capture_default_str();
   study->add_option("--json", st.json, "write every curve's result here");
   study->add_option("--degree", st.generator.degree, "Bezier degree")->capture_default_str();

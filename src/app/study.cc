@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <thread>
 
@@ -78,9 +79,15 @@ struct Outcome {
   double seconds = 0;
   std::vector<std::string> status;  // per module
   std::string mode;                 // failure mode ("" when all met)
+  // with --shape N: the single controller's shape, the bound (best of N random starts per
+  // module with the same junctions) and the verdict
+  double single_rms = NAN, bound_rms = NAN;
+  bool shape_ok = false;            // rms <= 1.1 single, or the bound > 1.1 single and rms <= 1.1 bound
+  std::string shape_error;          // the single method or the bound failed
 };
 
 constexpr double kPosTol = 1e-6, kRotTol = 1e-6;
+constexpr double kShapeRatio = 1.1;  // issue 7: shape RMS within 1.1 x single (or x the bound)
 
 }  // namespace
 
@@ -139,6 +146,7 @@ int StudyCommand(const StudyOptions& o) {
   }
   Overrides ov;
   ov.method = o.method;
+  ov.junctions = o.junctions;
   if (o.k != 0) {
     ov.has_k = true;
     ov.k = o.k;
@@ -165,6 +173,10 @@ int StudyCommand(const StudyOptions& o) {
   std::mutex progress_mutex;
   auto worker = [&] {
     Scheme scheme(p.chain, params);
+    SchemeParams single_params = params;
+    single_params.method = Method::kSingle;
+    std::unique_ptr<Scheme> single;
+    if (o.shape_starts > 0) single = std::make_unique<Scheme>(p.chain, single_params);
     for (int i = next++; i < o.curves; i = next++) {
       Outcome& r = out[i];
       try {
@@ -194,6 +206,16 @@ int StudyCommand(const StudyOptions& o) {
             bad.push_back(std::string(ToString(m.solution.status)) + " in module " + std::to_string(j + 1));
         }
         r.all_met = met && r.finite;
+        if (single) {
+          try {
+            r.single_rms = single->Solve(curve, base).shape.rms;
+            r.bound_rms = BoundShape(scheme, curve, res, o.shape_starts, static_cast<unsigned>(i + 1)).shape.rms;
+            r.shape_ok = r.shape_rms <= kShapeRatio * r.single_rms ||
+                         (r.bound_rms > kShapeRatio * r.single_rms && r.shape_rms <= kShapeRatio * r.bound_rms);
+          } catch (const std::exception& e) {
+            r.shape_error = e.what();
+          }
+        }
         if (!r.finite) {
           r.mode = "non-finite result";
         } else if (!r.all_met) {
@@ -224,6 +246,8 @@ int StudyCommand(const StudyOptions& o) {
 
   // aggregate
   int met = 0, solved = 0, nonfinite = 0, rejected = 0;
+  int shape_single = 0, shape_bound = 0, shape_fail = 0, success = 0;
+  std::vector<double> over_single, over_bound;
   std::map<std::string, int> modes, module_status;
   std::vector<double> tip, tip_angle, rms, shape_max, secs, length, kappa, jpos, jrot;
   for (const Outcome& r : out) {
@@ -246,6 +270,14 @@ int StudyCommand(const StudyOptions& o) {
     secs.push_back(r.seconds);
     jpos.push_back(r.max_junction_pos);
     jrot.push_back(r.max_junction_rot);
+    if (o.shape_starts > 0) {
+      if (!r.shape_error.empty() || !(r.shape_ok)) ++shape_fail;
+      else if (r.shape_rms <= kShapeRatio * r.single_rms) ++shape_single;
+      else ++shape_bound;
+      success += r.all_met && r.shape_ok ? 1 : 0;
+      over_single.push_back(r.shape_rms / r.single_rms);
+      over_bound.push_back(r.shape_rms / r.bound_rms);
+    }
   }
   const double rate = static_cast<double>(met) / o.curves;
 
@@ -268,6 +300,15 @@ int StudyCommand(const StudyOptions& o) {
   summary["curve_length"] = Distribution(length);
   summary["curve_max_curvature"] = Distribution(kappa);
   summary["rejected_walks"] = rejected;
+  if (o.shape_starts > 0) {
+    summary["shape_check"] = {{"bound_starts", o.shape_starts},
+                              {"within_1.1_single", shape_single},
+                              {"within_1.1_bound_where_single_impossible", shape_bound},
+                              {"failed", shape_fail},
+                              {"rms_over_single", Distribution(over_single)},
+                              {"rms_over_bound", Distribution(over_bound)}};
+    summary["success"] = success;  // every junction met and the shape check passed
+  }
 
   std::printf("study: %d random degree-%d Bezier curves, seed %llu, method %s, k %d, %s (%d joints, modules of %d), %d jobs\n",
               o.curves, g.degree, static_cast<unsigned long long>(o.seed), ToString(params.method), params.fit.k,
@@ -292,6 +333,14 @@ int StudyCommand(const StudyOptions& o) {
   line("junction rot (rad)", jrot);
   line("shape rms", rms);
   line("solve seconds", secs);
+  if (o.shape_starts > 0) {
+    std::printf("  shape vs single (%d curves): rms <= 1.1 x single: %d; bound (best of %d starts) > 1.1 x single and rms <= 1.1 x bound: %d; neither: %d\n",
+                solved, shape_single, o.shape_starts, shape_bound, shape_fail);
+    line("rms / single rms", over_single);
+    line("rms / bound rms", over_bound);
+    std::printf("  success (every junction met and the shape check passed): %d / %d = %.1f%%\n", success, o.curves,
+                100.0 * success / o.curves);
+  }
   std::printf("  wall %.1f s (%.2f curves/s)\n", wall, o.curves / std::max(wall, 1e-9));
 
   if (!o.json.empty()) {
@@ -336,6 +385,12 @@ int StudyCommand(const StudyOptions& o) {
       c["max_junction_pos_error"] = num(r.max_junction_pos);
       c["max_junction_rot_error"] = num(r.max_junction_rot);
       c["shape_rms"] = num(r.shape_rms);
+      if (o.shape_starts > 0) {
+        c["single_shape_rms"] = num(r.single_rms);
+        c["bound_shape_rms"] = num(r.bound_rms);
+        c["shape_ok"] = r.shape_ok;
+        if (!r.shape_error.empty()) c["shape_error"] = r.shape_error;
+      }
       c["seconds"] = r.seconds;
       curves.push_back(c);
     }

@@ -46,6 +46,9 @@ struct StudyOptions {
   std::uint64_t seed = 1;
   std::string method;      // empty: the scenario's
   int k = 0;               // 0: the scenario's
+  std::string junctions;   // paper | feasible | shared-roll; empty: the scenario's
+  int shape_starts = 0;    // > 0: also check the shape against the single method and the bound
+                           // (best of this many random starts per module, same junctions)
   int jobs = 0;            // curves solved at the same time (0: all cores); each solve is serial
   std::string json;        // write the full report (every curve) here
   CurveGenerator generator;

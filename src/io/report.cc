@@ -44,7 +44,8 @@ Json SolveReport(const SchemeResult& r, const Chain& chain) {
   if (r.plan.tests > 0) {
     nlohmann::json shifts = nlohmann::json::array();
     for (double x : r.plan.shifts) shifts.push_back(x);
-    j["junctions"] = {{"planned", r.plan.planned}, {"roll_deg", r.plan.roll / kDeg}, {"shifts", shifts},       {"tests", r.plan.tests}, {"escalated", r.plan.escalated},
+    j["junctions"] = {{"planned", r.plan.planned}, {"roll_deg", r.plan.roll / kDeg}, {"shifts", shifts},
+                      {"tip_shift", r.plan.tip_shift}, {"free_roll", r.plan.free_roll}, {"guided", r.plan.guided}, {"tests", r.plan.tests}, {"escalated", r.plan.escalated},
                       {"unreached", r.plan.unreached},  {"seconds", r.plan.seconds}};
   }
   j["all_constraints_met"] = r.all_met;

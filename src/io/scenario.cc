@@ -298,16 +298,23 @@ Scenario Load(const std::string& path) {
       if (w["tol_rot"]) p.wln.tol_rot = rd.Range(w["tol_rot"], "scheme.wln.tol_rot", 0.0, 1.0, true);
     }
     if (const YAML::Node r = sc["refine"]) {
-      rd.Keys(r, "scheme.refine", {"iterations", "damping", "orientation_weight"});
+      rd.Keys(r, "scheme.refine", {"iterations", "damping", "orientation_weight", "starts", "refine_starts", "starts_above", "seed_start"});
+      if (r["starts_above"]) p.refine.starts_above = rd.Range(r["starts_above"], "scheme.refine.starts_above", 0.0, 1e9);
+      if (r["refine_starts"]) p.refine.refine_starts = rd.Int(r["refine_starts"], "scheme.refine.refine_starts", 0, 10000);
+      if (r["starts"]) p.refine.starts = rd.Int(r["starts"], "scheme.refine.starts", 0, 10000);
+      if (r["seed_start"]) p.refine.seed_start = rd.Bool(r["seed_start"], "scheme.refine.seed_start");
       if (r["iterations"]) p.refine.iterations = rd.Int(r["iterations"], "scheme.refine.iterations", 0, 10000);
       if (r["damping"]) p.refine.damping = rd.Range(r["damping"], "scheme.refine.damping", 0.0, 1e6, true);
       if (r["orientation_weight"])
         p.refine.orientation_weight = rd.Range(r["orientation_weight"], "scheme.refine.orientation_weight", 0.0, 1e6, true);
     }
     if (const YAML::Node jn = sc["junctions"]) {
-      rd.Keys(jn, "scheme.junctions", {"feasible", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations"});
+      rd.Keys(jn, "scheme.junctions", {"feasible", "guided", "free_roll", "tip_slack", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations"});
       JunctionParams& q = p.junctions;
       if (jn["feasible"]) q.feasible = rd.Bool(jn["feasible"], "scheme.junctions.feasible");
+      if (jn["guided"]) q.guided = rd.Bool(jn["guided"], "scheme.junctions.guided");
+      if (jn["free_roll"]) q.free_roll = rd.Bool(jn["free_roll"], "scheme.junctions.free_roll");
+      if (jn["tip_slack"]) q.tip_slack = rd.Bool(jn["tip_slack"], "scheme.junctions.tip_slack");
       if (jn["rolls"]) q.rolls = rd.Int(jn["rolls"], "scheme.junctions.rolls", 1, 360);
       if (jn["max_rolls"]) q.max_rolls = rd.Int(jn["max_rolls"], "scheme.junctions.max_rolls", 1, 360);
       if (jn["shift_max"]) q.shift_max = rd.Range(jn["shift_max"], "scheme.junctions.shift_max", 0.0, 1e3);

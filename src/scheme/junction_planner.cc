@@ -24,11 +24,111 @@ bool Better(const Node& a, const Node& b) {
   return a.unreached != b.unreached ? a.unreached < b.unreached : a.cost < b.cost;
 }
 
+// the tip: the fewest failed modules, then the longest covered curve, then the shape
+bool TipBetter(const Node& a, const Node& b) {
+  if (a.unreached != b.unreached) return a.unreached < b.unreached;
+  return a.index != b.index ? a.index > b.index : a.cost < b.cost;
+}
+
 struct Plan {
   double roll = 0;                        // roll offset of the frames (rad)
   std::vector<std::vector<Node>> layers;  // junction 0..F
   int tests = 0;
 };
+
+// The guided plan (first stage): a coarse greedy fit of the whole robot along the curve,
+// module after module from the base turned by `roll`, each from the junction planned before it; each junction goes to the curve point
+// nearest the fitted module end (within shift_max of Eq. 1's), its frame the fitted end frame
+// with the x axis turned onto the tangent (the roll the robot takes there naturally); the tip
+// stays at Eq. 1's end, or as near it as Eq. 1's slack allows. Each module is then tested
+// from its planned base towards its planned end, starting from the coarse fit.
+struct Guided {
+  double roll = 0;
+  bool reached = false;
+  int unreached = 0;
+  double cost = 0;                 // sum of the coarse fits' costs
+  std::vector<int> end_index;      // per module
+  std::vector<Pose> frames;        // 0..full
+  std::vector<ModuleVector> q;     // tested configurations
+  int tests = 0;
+};
+
+Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segmentation& seg, int full,
+                  const std::vector<int>& paper, double roll, double tip_back) {
+  const JunctionParams& jp = params.junctions;
+  Guided g;
+  g.roll = roll;
+  g.end_index.resize(full);
+  g.frames.resize(full + 1);
+  g.q.resize(full);
+  GridFitter fitter;
+  FitParams fp = params.fit;
+  fp.commit = 0;
+  WlnParams wp = params.wln;
+  wp.bounded = true;
+  wp.max_iterations = 5 * jp.test_iterations;  // one test per candidate: let it converge
+  wp.priority_weight = 0;
+  const double spacing = curve.arc(1) - curve.arc(0);
+  const int shift_pts = static_cast<int>(std::floor(jp.shift_max / spacing + 1e-9));
+  const int tip_pts = static_cast<int>(std::floor(tip_back / spacing + 1e-9));
+  Pose root = seg.frames[0];
+  root.R = root.R * AxisRotation(Eigen::Vector3d::UnitX(), roll);
+  g.frames[0] = jp.base_roll ? root : seg.frames[0];
+  Pose fitted = g.frames[0];  // base of the next coarse fit
+  int start = 0;              // its curve point
+  for (int j = 0; j < full; ++j) {
+    const Chain& chain = seg.tasks[j].chain;
+    const int n = chain.joints();
+    fp.k = std::min(jp.test_k, n);
+    ChainData data(chain);
+    // 1. the coarse fit of this module from where the previous one ended
+    const int last = std::min(curve.size() - 1, curve.IndexAtArc(curve.arc(start) + chain.length()) + 1);
+    if (last <= start + 1) return g;
+    ModuleVector q(n);
+    g.cost += fitter.Fit(chain, curve.Slice(start, last).Transformed(fitted.Inverse()), fp, q.data()).cost;
+    ForwardKinematics(chain, fitted, q.data(), &data);
+    const Pose end = data.frames[n];
+    // 2. the junction candidates, tested in turn until one is reached: Eq. 1's point, then
+    // towards the point nearest the fitted end (within shift_max); the tip: Eq. 1's end, then
+    // back by at most Eq. 1's slack
+    std::vector<int> ends{paper[j + 1]};
+    if (j + 1 < full) {
+      const int lo = std::max(paper[j] + 2, paper[j + 1] - shift_pts), hi = std::min(paper[j + 2] - 2, paper[j + 1] + shift_pts);
+      if (lo <= hi) {
+        const int near = std::clamp(curve.Nearest(end.p, lo, hi).segment, lo, hi);
+        for (int c = 1; c <= 2; ++c) ends.push_back(paper[j + 1] + (near - paper[j + 1]) * c / 2);
+      }
+    } else {
+      for (int back = 1; back <= tip_pts; ++back) ends.push_back(paper[j + 1] - back);
+    }
+    // 3. the test: from the planned base (not where the fit ended) to the planned end
+    const Pose X_base = g.frames[j].Inverse();
+    WlnSolver wln(chain);
+    bool ok = false;
+    ModuleVector qt(n);
+    for (size_t c = 0; c < ends.size() && !ok; ++c) {
+      const int idx = ends[c];
+      if (idx <= start + 1 || (c > 0 && idx == ends[c - 1])) continue;
+      const Pose F = NextFrame(curve, end, idx);
+      const Pose target = X_base * F;
+      qt = q;
+      ++g.tests;
+      if (target.p.norm() >= chain.length()) continue;
+      const WlnResult w = wln.Solve(chain, target, wp, q.data(), qt.data());
+      ok = w.pos_error <= jp.test_tol && w.rot_error <= jp.test_tol;
+      if (ok || c == 0) {
+        g.end_index[j] = idx;
+        g.frames[j + 1] = F;
+      }
+    }
+    g.q[j] = qt;
+    g.unreached += ok ? 0 : 1;
+    fitted = g.frames[j + 1];  // the next coarse fit runs from the planned junction
+    start = g.end_index[j];
+  }
+  g.reached = g.unreached == 0;
+  return g;
+}
 
 }  // namespace
 
@@ -46,23 +146,81 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   const int pts = std::max(1, static_cast<int>(std::lround(jp.shift_step / spacing)));
   const int steps = static_cast<int>(std::floor(jp.shift_max / (pts * spacing) + 1e-9));
   const int rolls = std::max(1, jp.rolls);
+  const double tip_back = jp.tip_slack ? full * params.epsilon : 0.0;
   const int beam = std::max(1, jp.beam);
   WlnParams wp = params.wln;
   wp.bounded = true;
   wp.max_iterations = jp.test_iterations;
   wp.priority_weight = 0;  // a failed test needs no position-first pass
 
+  // stage 1, the guided plan: one coarse fit per base roll, one test per module
+  std::vector<Guided> gs;
+  if (jp.guided) {
+    const int nr = jp.base_roll ? rolls : 1;
+    gs.resize(nr);
+    pool->Run(nr, [&](int, int r) { gs[r] = GuidedPlan(curve, params, *seg, full, paper, M_PI * r / rolls, tip_back); });
+    int best = -1;
+    for (int r = 0; r < nr; ++r) {
+      plan.tests += gs[r].tests;
+      if (gs[r].reached && (best < 0 || gs[r].cost < gs[best].cost)) best = r;
+    }
+    if (best >= 0) {
+      const Guided& g = gs[best];
+      for (int j = 0; j < full; ++j) seg->tasks[j].q_seed = g.q[j];
+      plan.planned = plan.guided = true;
+      plan.roll = g.roll;
+      plan.free_roll = true;
+      for (int j = 1; j < full; ++j) plan.shifts.push_back(curve.arc(g.end_index[j - 1]) - curve.arc(paper[j]));
+      plan.tip_shift = curve.arc(g.end_index[full - 1]) - curve.arc(paper[full]);
+      SetJunctions(curve, g.end_index, g.frames, seg);
+      plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      return plan;
+    }
+  }
+
+  // stage 2, the beam search (the guided plan missed a module, or is off)
   // a reachability test: bounded WLN from the coarse fit towards `target` (module base frame)
+  // (free roll: the end's position and x axis only; the roll is whatever the module reaches)
+  const TaskMode mode = jp.free_roll ? TaskMode::kPositionAxis : TaskMode::kPose;
   auto test = [&](WlnSolver& wln, const Chain& chain, const Pose& target, const ModuleVector& q_fit,
                   ModuleVector* q) {
     if (target.p.norm() >= chain.length()) return false;
-    const WlnResult w = wln.Solve(chain, target, wp, q_fit.data(), q->data());
+    const WlnResult w = wln.Solve(chain, target, wp, q_fit.data(), q->data(), mode);
     return w.pos_error <= jp.test_tol && w.rot_error <= jp.test_tol;
   };
 
   // the roll offsets: `rolls` first; if none reaches every module, the rest of max_rolls
+  // (free roll without a free base roll: the offset changes nothing, one suffices)
+  const bool roll_matters = !jp.free_roll || jp.base_roll;
+  // tiers of roll offsets, each tried only if the ones before reach no plan: the guided plan's
+  // most promising roll alone (if it ran), the other `rolls`, the rest of max_rolls
+  std::vector<std::vector<double>> tiers(1);
+  if (!roll_matters) {
+    tiers[0].push_back(0.0);
+  } else {
+    std::vector<double> first;
+    for (int r = 0; r < rolls; ++r) first.push_back(M_PI * r / rolls);
+    if (gs.size() > 1) {
+      int g = 0;
+      for (int r = 1; r < static_cast<int>(gs.size()); ++r)
+        if (gs[r].unreached < gs[g].unreached || (gs[r].unreached == gs[g].unreached && gs[r].cost < gs[g].cost)) g = r;
+      tiers[0].push_back(gs[g].roll);
+      tiers.emplace_back();
+      for (double a : first)
+        if (a != gs[g].roll) tiers.back().push_back(a);
+    } else {
+      tiers[0] = first;
+    }
+    tiers.emplace_back();
+    for (int r = 0; r < jp.max_rolls; ++r) {
+      const double a = M_PI * r / jp.max_rolls;
+      bool tried = false;
+      for (const auto& t : tiers)
+        for (double b : t) tried = tried || std::abs(a - b) < 1e-12;
+      if (!tried) tiers.back().push_back(a);
+    }
+  }
   std::vector<double> angles;
-  for (int r = 0; r < rolls; ++r) angles.push_back(M_PI * r / rolls);
   std::vector<Plan> plans;
   // one roll: beam search over junctions 1..F
   std::function<void(int)> Expand = [&](int r) {
@@ -83,10 +241,15 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       const int n = chain.joints();
       fp.k = std::min(jp.test_k, n);
       std::vector<int> ends;
-      for (int k = 0; k <= (last ? 0 : 2 * steps); ++k) {
-        const int s = (k + 1) / 2 * (k % 2 ? 1 : -1);  // nearest Eq. 1's point first: 0, +1, -1, ...
-        const int idx = paper[j] + s * pts;
-        if (last || (idx > 0 && idx < paper[j + 1] - 1)) ends.push_back(idx);
+      if (last) {
+        // the tip: Eq. 1's end first, then back by at most Eq. 1's slack (epsilon per module)
+        for (int s = 0; s == 0 || s * spacing <= tip_back + 1e-9; s += pts) ends.push_back(paper[j] - s);
+      } else {
+        for (int k = 0; k <= 2 * steps; ++k) {
+          const int s = (k + 1) / 2 * (k % 2 ? 1 : -1);  // nearest Eq. 1's point first: 0, +1, -1, ...
+          const int idx = paper[j] + s * pts;
+          if (idx > 0 && idx < paper[j + 1] - 1) ends.push_back(idx);
+        }
       }
       if (ends.empty()) ends.push_back(paper[j]);  // segments of a few points: Eq. 1's only
       WlnSolver wln(chain);
@@ -114,6 +277,11 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           c.q = p.q_fit;
           const bool t = test(wln, chain, X_base * c.frame, p.q_fit, &c.q);
           ++P.tests;
+          if (t && jp.free_roll) {
+            // the junction frame takes the reached roll (its x axis put exactly on the tangent)
+            ForwardKinematics(chain, p.frame, c.q.data(), &data);
+            c.frame = c.propagate = NextFrame(curve, data.frames[n], e);
+          }
           c.unreached = p.unreached + (t ? 0 : 1);
           reached += t ? 1 : 0;
           c.cost = p.cost + ShapeCost(chain, segment, c.q.data(), &data);
@@ -123,7 +291,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           else if (Better(c, *same)) *same = std::move(c);
         }
       }
-      std::sort(layer.begin(), layer.end(), Better);
+      std::sort(layer.begin(), layer.end(), last ? TipBetter : Better);
       if (static_cast<int>(layer.size()) > beam) layer.resize(beam);
       P.layers[j] = std::move(layer);
     }
@@ -132,30 +300,27 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     plans.resize(angles.size());
     pool->Run(static_cast<int>(angles.size() - from), [&](int, int i) { Expand(static_cast<int>(from) + i); });
   };
-  run(0);
   auto best_of = [&] {
     int best = -1;
     for (size_t r = 0; r < plans.size(); ++r) {
       const auto& L = plans[r].layers[full];
       if (L.empty()) continue;
-      if (best < 0 || Better(L[0], plans[best].layers[full][0])) best = static_cast<int>(r);
+      if (best < 0 || TipBetter(L[0], plans[best].layers[full][0])) best = static_cast<int>(r);
     }
     return best;
   };
-  int best = best_of();
-  if ((best < 0 || plans[best].layers[full][0].unreached > 0) && jp.max_rolls > rolls) {
+  int best = -1;
+  for (size_t t = 0; t < tiers.size(); ++t) {
+    if (tiers[t].empty()) continue;
+    if (best >= 0 && plans[best].layers[full][0].unreached == 0) break;
     const size_t from = angles.size();
-    for (int r = 0; r < jp.max_rolls; ++r) {
-      const double a = M_PI * r / jp.max_rolls;
-      bool tried = false;
-      for (size_t i = 0; i < from; ++i) tried = tried || std::abs(angles[i] - a) < 1e-12;
-      if (!tried) angles.push_back(a);
-    }
+    angles.insert(angles.end(), tiers[t].begin(), tiers[t].end());
     run(from);
     best = best_of();
-    plan.escalated = true;
+    plan.escalated = plan.escalated || t + 1 == tiers.size();
   }
   for (const Plan& x : plans) plan.tests += x.tests;
+  plan.guided = false;
   if (best < 0) return plan;  // no candidate at all: keep Eq. 1's junctions
   const Plan& P = plans[best];
   plan.unreached = P.layers[full][0].unreached;
@@ -179,9 +344,11 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   const Node& tip = P.layers[full][0];
   plan.planned = true;
   plan.roll = P.roll;
+  plan.free_roll = jp.free_roll;
   plan.unreached = tip.unreached;
   plan.test_shape_cost = tip.cost;
   for (int j = 1; j < full; ++j) plan.shifts.push_back(curve.arc(end_index[j - 1]) - curve.arc(paper[j]));
+  plan.tip_shift = curve.arc(end_index[full - 1]) - curve.arc(paper[full]);
   SetJunctions(curve, end_index, frames, seg);
   plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return plan;

@@ -17,6 +17,9 @@ struct JunctionPlan {
                                // reached every module: then `unreached` says how many failed)
   double roll = 0;             // roll offset of every junction frame about the tangent (rad)
   std::vector<double> shifts;  // arc-length shift of each junction 1..m-1 from Eq. 1's place
+  bool guided = false;         // the guided plan (coarse whole fit) reached every module
+  bool free_roll = false;      // each frame's roll is the one its module reached (else `roll`)
+  double tip_shift = 0;        // arc-length shift of the tip from Eq. 1's end (<= 0)
   int tests = 0;               // reachability tests run (all candidates)
   bool escalated = false;      // the first rolls reached no plan: max_rolls were tried
   int unreached = 0;           // modules whose chosen junctions failed the test

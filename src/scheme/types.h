@@ -69,6 +69,11 @@ struct RefineParams {
   int iterations = 10;      // outer iterations (0: off)
   double damping = 1e-4;    // Levenberg damping of the shape Hessian
   int search_window = 60;   // nearest-point search +- this many curve points (0: whole segment)
+  int starts = 4;           // extra random starts per module (each: WLN, then refinement)
+  int refine_starts = 5;    // ... of which (with the planner's) this many, the best after WLN, are refined
+  double starts_above = 1.2;  // ... run only when the shape cost exceeds this x the fit's (0: always)
+  bool seed_start = true;   // also refine from the junction planner's configuration (q_seed)
+                            // and keep the better shape
   double orientation_weight = 1.0;  // unreachable end frame: weight of its orientation error, in
                                     // lengths of the module's last link
 };
@@ -78,13 +83,20 @@ struct RefineParams {
 /// runs so that every module's end frame is reachable.
 struct JunctionParams {
   bool feasible = true;      // plan the junctions; false: Eq. 1's frames exactly as the paper
+  bool guided = true;        // first try the junctions and rolls of a coarse greedy fit of the
+                             // whole robot (one test per module); the beam search only if one fails
+  bool free_roll = true;     // a junction frame's roll about the tangent is the one its module
+                             // reaches in the test (position and tangent only); false: every
+                             // frame is Eq. 1's minimal rotation turned by one shared roll offset
   int rolls = 2;             // roll offsets of the frames tried, evenly over [0, 180) degrees
                              // (2: 0 and 90, yaw or pitch joints bending in the curve plane)
   int max_rolls = 8;         // no plan reaches every module: also try the rest of this many
   bool base_roll = true;     // the base frame's roll is free (the robot's base pose follows it)
   double shift_max = 0.32;   // an interior junction moves along the curve by at most this
   double shift_step = 0.04;  // ... in steps of this (model units, rounded to curve points)
-  int beam = 8;              // junction candidates kept per junction (beam search)
+  bool tip_slack = true;     // the tip may end short of Eq. 1's end by Eq. 1's own slack
+                             // (epsilon per module), when no plan reaches that end
+  int beam = 4;              // junction candidates kept per junction (beam search)
   int reached_per_base = 5;  // stop testing a base's end candidates (nearest Eq. 1's first)
                              // after this many reached (0: test all)
   int test_k = 1;            // grid fit k of the reachability test
