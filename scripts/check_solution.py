@@ -59,12 +59,8 @@ def axis_rot(u, a):
             [t * x * z - s * y, t * y * z + s * x, c + t * z * z]]
 
 
-def main():
-    model, solve, curve_name = sys.argv[1], sys.argv[2], sys.argv[3]
-    rms_limit = float(sys.argv[sys.argv.index("--rms") + 1]) if "--rms" in sys.argv else None
-    junction_tol = float(sys.argv[sys.argv.index("--junctions") + 1]) if "--junctions" in sys.argv else None
-    sol = json.load(open(solve))
-    q = sol["q"]
+def load_robot(model):
+    """The MJCF chain: per body (pos along the parent, joint axis, joint range, element), tip site."""
     root = ET.parse(model).getroot()
     # walk the nested bodies: joint at each body origin, body pos along the parent
     bodies = []
@@ -76,9 +72,14 @@ def main():
         bodies.append((([float(v) for v in body.get("pos", "0 0 0").split()]), [float(v) for v in j.get("axis").split()], rng, body))
         body = body.find("body")
     tip_site = [s for s in bodies[-1][3].findall("site") if s.get("name") == "tip"][0]
-    tip_pos = [float(v) for v in tip_site.get("pos").split()]
-    R = quat_mat(*sol["base"]["quat"])
-    p = list(sol["base"]["pos"])
+    return bodies, [float(v) for v in tip_site.get("pos").split()]
+
+
+def forward(robot, base, q):
+    """Joint positions then the tip (ends), each joint's frame after its rotation, and the tip frame."""
+    bodies, tip_pos = robot
+    R = quat_mat(*base["quat"])
+    p = list(base["pos"])
     ends, frames = [p[:]], []
     for i, (pos, axis, rng, _) in enumerate(bodies):
         if i > 0:
@@ -88,6 +89,19 @@ def main():
         frames.append((p[:], R))
     tip = [p[k] + matvec(R, tip_pos)[k] for k in range(3)]
     ends.append(tip)
+    return ends, frames, R
+
+
+def main():
+    model, solve, curve_name = sys.argv[1], sys.argv[2], sys.argv[3]
+    rms_limit = float(sys.argv[sys.argv.index("--rms") + 1]) if "--rms" in sys.argv else None
+    junction_tol = float(sys.argv[sys.argv.index("--junctions") + 1]) if "--junctions" in sys.argv else None
+    sol = json.load(open(solve))
+    q = sol["q"]
+    robot = load_robot(model)
+    bodies = robot[0]
+    ends, frames, R = forward(robot, sol["base"], q)
+    tip = ends[-1]
     ctrl = CURVES[curve_name]
     N = 20000
     pts = [bezier(ctrl, i / N) for i in range(N + 1)]

@@ -82,6 +82,10 @@ struct Outcome {
   // with --shape N: the single controller's shape, the bound (best of N random starts per
   // module with the same junctions) and the verdict
   double single_rms = NAN, bound_rms = NAN;
+  double plain_seconds = NAN;  // the plain modular scheme (Eq. 1's junctions, one start) on the curve
+  std::vector<double> q, single_q, bound_q;  // for an independent check (scripts/check_study.py)
+  Pose base, single_base;
+  double covered = NAN, single_covered = NAN;
   bool shape_ok = false;            // rms <= 1.1 single, or the bound > 1.1 single and rms <= 1.1 bound
   std::string shape_error;          // the single method or the bound failed
 };
@@ -175,8 +179,14 @@ int StudyCommand(const StudyOptions& o) {
     Scheme scheme(p.chain, params);
     SchemeParams single_params = params;
     single_params.method = Method::kSingle;
-    std::unique_ptr<Scheme> single;
-    if (o.shape_starts > 0) single = std::make_unique<Scheme>(p.chain, single_params);
+    SchemeParams plain_params = params;
+    plain_params.junctions.feasible = false;
+    plain_params.refine.starts = 0;
+    std::unique_ptr<Scheme> single, plain;
+    if (o.shape_starts > 0) {
+      single = std::make_unique<Scheme>(p.chain, single_params);
+      plain = std::make_unique<Scheme>(p.chain, plain_params);
+    }
     for (int i = next++; i < o.curves; i = next++) {
       Outcome& r = out[i];
       try {
@@ -189,6 +199,9 @@ int StudyCommand(const StudyOptions& o) {
         r.tip_angle_error = res.tip_angle_error;
         r.shape_rms = res.shape.rms;
         r.shape_max = res.shape.max;
+        r.q = res.q;
+        r.base = res.base;
+        r.covered = res.segmentation.covered_length;
         for (double v : res.q) r.finite = r.finite && std::isfinite(v);
         for (double v : {res.tip_error, res.tip_angle_error, res.shape.rms, res.shape.max})
           r.finite = r.finite && std::isfinite(v);
@@ -208,8 +221,15 @@ int StudyCommand(const StudyOptions& o) {
         r.all_met = met && r.finite;
         if (single) {
           try {
-            r.single_rms = single->Solve(curve, base).shape.rms;
-            r.bound_rms = BoundShape(scheme, curve, res, o.shape_starts, static_cast<unsigned>(i + 1)).shape.rms;
+            r.plain_seconds = plain->Solve(curve, base).seconds;
+            const SchemeResult rs = single->Solve(curve, base);
+            r.single_rms = rs.shape.rms;
+            r.single_q = rs.q;
+            r.single_base = rs.base;
+            r.single_covered = rs.segmentation.covered_length;
+            const ShapeBound b = BoundShape(scheme, curve, res, o.shape_starts, static_cast<unsigned>(i + 1));
+            r.bound_rms = b.shape.rms;
+            r.bound_q = b.q;
             r.shape_ok = r.shape_rms <= kShapeRatio * r.single_rms ||
                          (r.bound_rms > kShapeRatio * r.single_rms && r.shape_rms <= kShapeRatio * r.bound_rms);
           } catch (const std::exception& e) {
@@ -247,7 +267,7 @@ int StudyCommand(const StudyOptions& o) {
   // aggregate
   int met = 0, solved = 0, nonfinite = 0, rejected = 0;
   int shape_single = 0, shape_bound = 0, shape_fail = 0, success = 0;
-  std::vector<double> over_single, over_bound;
+  std::vector<double> over_single, over_bound, over_plain;
   std::map<std::string, int> modes, module_status;
   std::vector<double> tip, tip_angle, rms, shape_max, secs, length, kappa, jpos, jrot;
   for (const Outcome& r : out) {
@@ -277,6 +297,7 @@ int StudyCommand(const StudyOptions& o) {
       success += r.all_met && r.shape_ok ? 1 : 0;
       over_single.push_back(r.shape_rms / r.single_rms);
       over_bound.push_back(r.shape_rms / r.bound_rms);
+      over_plain.push_back(r.seconds / r.plain_seconds);
     }
   }
   const double rate = static_cast<double>(met) / o.curves;
@@ -306,7 +327,8 @@ int StudyCommand(const StudyOptions& o) {
                               {"within_1.1_bound_where_single_impossible", shape_bound},
                               {"failed", shape_fail},
                               {"rms_over_single", Distribution(over_single)},
-                              {"rms_over_bound", Distribution(over_bound)}};
+                              {"rms_over_bound", Distribution(over_bound)},
+                              {"seconds_over_plain", Distribution(over_plain)}};
     summary["success"] = success;  // every junction met and the shape check passed
   }
 
@@ -338,6 +360,7 @@ int StudyCommand(const StudyOptions& o) {
                 solved, shape_single, o.shape_starts, shape_bound, shape_fail);
     line("rms / single rms", over_single);
     line("rms / bound rms", over_bound);
+    line("time / plain time", over_plain);
     std::printf("  success (every junction met and the shape check passed): %d / %d = %.1f%%\n", success, o.curves,
                 100.0 * success / o.curves);
   }
@@ -385,8 +408,24 @@ int StudyCommand(const StudyOptions& o) {
       c["max_junction_pos_error"] = num(r.max_junction_pos);
       c["max_junction_rot_error"] = num(r.max_junction_rot);
       c["shape_rms"] = num(r.shape_rms);
+      auto pose = [](const Pose& X) {
+        const Eigen::Quaterniond qb(X.R);
+        return Json{{"pos", {X.p.x(), X.p.y(), X.p.z()}}, {"quat", {qb.w(), qb.x(), qb.y(), qb.z()}}};
+      };
+      if (r.solved) {
+        c["q"] = r.q;
+        c["base"] = pose(r.base);
+        c["covered_length"] = num(r.covered);
+      }
+      if (o.shape_starts > 0 && r.shape_error.empty() && r.solved) {
+        c["single_q"] = r.single_q;
+        c["single_base"] = pose(r.single_base);
+        c["single_covered_length"] = num(r.single_covered);
+        c["bound_q"] = r.bound_q;
+      }
       if (o.shape_starts > 0) {
         c["single_shape_rms"] = num(r.single_rms);
+        c["plain_seconds"] = num(r.plain_seconds);
         c["bound_shape_rms"] = num(r.bound_rms);
         c["shape_ok"] = r.shape_ok;
         if (!r.shape_error.empty()) c["shape_error"] = r.shape_error;

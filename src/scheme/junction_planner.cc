@@ -47,6 +47,8 @@ struct Guided {
   bool reached = false;
   int unreached = 0;
   double cost = 0;                 // sum of the coarse fits' costs
+  double test_cost = 0;            // sum of the tested configurations' shape costs
+  double fit_shape_cost = 0;       // ... and of the coarse fits' (no end constraint), same segments
   std::vector<int> end_index;      // per module
   std::vector<Pose> frames;        // 0..full
   std::vector<ModuleVector> q;     // tested configurations
@@ -123,6 +125,11 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
     }
     g.q[j] = qt;
     g.unreached += ok ? 0 : 1;
+    {
+      const Backbone segment = curve.Slice(start, std::max(g.end_index[j], start + 1)).Transformed(X_base);
+      g.test_cost += ShapeCost(chain, segment, qt.data(), &data);
+      g.fit_shape_cost += ShapeCost(chain, segment, q.data(), &data);
+    }
     fitted = g.frames[j + 1];  // the next coarse fit runs from the planned junction
     start = g.end_index[j];
   }
@@ -155,6 +162,20 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
 
   // stage 1, the guided plan: one coarse fit per base roll, one test per module
   std::vector<Guided> gs;
+  int guided_fallback = -1;  // a guided plan that reached every module but was not accepted
+  auto apply_guided = [&](const Guided& g) {
+    for (int j = 0; j < full; ++j) seg->tasks[j].q_seed = g.q[j];
+    plan.planned = plan.guided = true;
+    plan.roll = g.roll;
+    plan.free_roll = true;
+    plan.unreached = 0;
+    plan.test_shape_cost = g.test_cost;
+    plan.shifts.clear();
+    for (int j = 1; j < full; ++j) plan.shifts.push_back(curve.arc(g.end_index[j - 1]) - curve.arc(paper[j]));
+    plan.tip_shift = curve.arc(g.end_index[full - 1]) - curve.arc(paper[full]);
+    SetJunctions(curve, g.end_index, g.frames, seg);
+    plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
   if (jp.guided) {
     const int nr = jp.base_roll ? rolls : 1;
     gs.resize(nr);
@@ -164,16 +185,14 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       plan.tests += gs[r].tests;
       if (gs[r].reached && (best < 0 || gs[r].cost < gs[best].cost)) best = r;
     }
+    // accepted when its tested shapes stay near the unconstrained fits' (else the beam search
+    // runs too, and the better of the two by tested shape is taken)
+    if (best >= 0 && !(gs[best].test_cost <= jp.guided_accept * gs[best].fit_shape_cost)) {
+      guided_fallback = best;
+      best = -1;
+    }
     if (best >= 0) {
-      const Guided& g = gs[best];
-      for (int j = 0; j < full; ++j) seg->tasks[j].q_seed = g.q[j];
-      plan.planned = plan.guided = true;
-      plan.roll = g.roll;
-      plan.free_roll = true;
-      for (int j = 1; j < full; ++j) plan.shifts.push_back(curve.arc(g.end_index[j - 1]) - curve.arc(paper[j]));
-      plan.tip_shift = curve.arc(g.end_index[full - 1]) - curve.arc(paper[full]);
-      SetJunctions(curve, g.end_index, g.frames, seg);
-      plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      apply_guided(gs[best]);
       return plan;
     }
   }
@@ -321,6 +340,17 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   }
   for (const Plan& x : plans) plan.tests += x.tests;
   plan.guided = false;
+  if (guided_fallback >= 0) {
+    // the guided plan reached every module: it stands unless the beam search found a plan
+    // reaching as far with a lower tested shape cost
+    const Guided& g = gs[guided_fallback];
+    const Node* tip = best >= 0 ? &plans[best].layers[full][0] : nullptr;
+    if (!tip || tip->unreached > 0 || tip->index < g.end_index[full - 1] ||
+        (tip->index == g.end_index[full - 1] && g.test_cost <= tip->cost)) {
+      apply_guided(g);
+      return plan;
+    }
+  }
   if (best < 0) return plan;  // no candidate at all: keep Eq. 1's junctions
   const Plan& P = plans[best];
   plan.unreached = P.layers[full][0].unreached;

@@ -85,6 +85,8 @@ struct JunctionParams {
   bool feasible = true;      // plan the junctions; false: Eq. 1's frames exactly as the paper
   bool guided = true;        // first try the junctions and rolls of a coarse greedy fit of the
                              // whole robot (one test per module); the beam search only if one fails
+  double guided_accept = 1.5;  // ... accepted outright when its tested shapes cost at most this x
+                               // the coarse fits' (else the beam search runs and the better wins)
   bool free_roll = true;     // a junction frame's roll about the tangent is the one its module
                              // reaches in the test (position and tangent only); false: every
                              // frame is Eq. 1's minimal rotation turned by one shared roll offset
