@@ -203,11 +203,14 @@ def main():
             target_row(f"WLN module solve: KDL median time / ours (Eq. 7 weights, tol {tol})", fmt(kdl / ours), ">= 3",
                        kdl / ours >= 3 and so >= sk, f"success ours {fmt(so)}, KDL {fmt(sk)}")
     for c in (2, 3):
-        planned, eq1 = g(f"scheme/{c}d/modular_serial/k:2"), g(f"scheme/{c}d/modular_eq1_junctions/k:2")
-        if planned and eq1:
-            target_row(f"planned junctions / Eq. 1's junctions, whole solve, {c}-D, k = 2", fmt(planned / eq1), "<= 2",
-                       planned / eq1 <= 2, f"all met: planned {fmt(g(f'scheme/{c}d/modular_serial/k:2', 'all_met'))}, "
-                       f"Eq. 1 {fmt(g(f'scheme/{c}d/modular_eq1_junctions/k:2', 'all_met'))}")
+        ours, plain = g(f"scheme/{c}d/modular_serial/k:2"), g(f"scheme/{c}d/modular_plain/k:2")
+        one, eq1 = g(f"scheme/{c}d/modular_planned_one_start/k:2"), g(f"scheme/{c}d/modular_eq1_junctions/k:2")
+        if ours and plain:
+            target_row(f"default (planned junctions, extra starts) / plain modular (Eq. 1's junctions, one start), "
+                       f"whole solve, {c}-D, k = 2", fmt(ours / plain), "<= 2", ours / plain <= 2,
+                       f"all met: default {fmt(g(f'scheme/{c}d/modular_serial/k:2', 'all_met'))}, "
+                       f"plain {fmt(g(f'scheme/{c}d/modular_plain/k:2', 'all_met'))}; planned junctions alone "
+                       f"{fmt(one / plain) if one else '-'}x, extra starts alone {fmt(eq1 / plain) if eq1 else '-'}x")
     a = g("alloc/solve/modular_serial", "mallocs_per_call")
     an = g("alloc/solve/modular_serial", "news_per_call")
     target_row("heap allocations per solve (modular, serial)", f"{fmt(a)} mallocs ({fmt(an)} operator new)", "0",

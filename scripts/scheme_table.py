@@ -17,8 +17,9 @@ for curve in ("2d", "3d"):
     for k in (1, 2, 3):
         ROWS.append((curve, f"--k {k} --bound 50"))
     ROWS.append((curve, "--k 2 --beam 2"))
-    ROWS.append((curve, "--k 2 --beam 4"))
+    ROWS.append((curve, "--k 2 --beam 8"))
     ROWS.append((curve, "--k 2 --rolls 1"))
+    ROWS.append((curve, "--k 2 --junctions shared-roll"))
     for k in (1, 2, 3):
         ROWS.append((curve, f"--k {k} --junctions paper"))
     for method in ("paper", "single", "fit-only", "wln-only"):
@@ -38,6 +39,18 @@ for pattern in ("pitch-yaw", "universal"):
         for opts in ("--k 2 --bound 50", "--k 2 --junctions paper", "--method single --k 2"):
             ROWS.append((curve, opts, path, pattern))
 
+# the planner's stages and the extra starts one at a time (scheme.junctions / scheme.refine keys)
+for curve in ("2d", "3d"):
+    for label, keys in (("junctions.guided false: beam search only", "junctions: {guided: false}"),
+                        ("junctions.guided_accept 1e9: guided plan whenever it reaches", "junctions: {guided_accept: 1.0e9}"),
+                        ("refine.starts 0: one start per module", "refine: {starts: 0}"),
+                        ("refine.starts 0, --junctions paper: the plain modular scheme", "refine: {starts: 0}")):
+        text = open(f"scenarios/paper_{curve}.yaml").read().replace("../models/", os.path.abspath("models") + "/")
+        text = text.replace("  threads: 0", "  threads: 0\n  " + keys)
+        path = os.path.join(tmp, f"{label.split(':')[0].replace(' ', '_').replace(',', '')}_{curve}.yaml")
+        open(path, "w").write(text)
+        ROWS.append((curve, "--k 2 --junctions paper" if "paper" in label else "--k 2 --bound 50", path, label))
+
 # Chan & Dubey's joint-limit criterion in place of Eq. 8 (scheme.wln.criterion)
 for curve in ("2d", "3d"):
     text = open(f"scenarios/paper_{curve}.yaml").read().replace("../models/", os.path.abspath("models") + "/")
@@ -55,7 +68,7 @@ for row in ROWS:
     scenario = row[2] if len(row) > 2 else f"scenarios/paper_{curve}.yaml"
     label = opts.replace(" --bound 50", "")
     if len(row) > 3:
-        label += f" ({row[3]} robot)" if "criterion" not in row[3] else f" ({row[3]})"
+        label += f" ({row[3]} robot)" if row[3] in ("pitch-yaw", "universal") else f" ({row[3]})"
     cmd = [f"{build}/hyperfit", "solve", scenario, "--threads", "1"] + opts.split()
     d = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     mods = [m for m in d["modules"] if m["kind"] == "full"]

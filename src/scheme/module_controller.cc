@@ -126,14 +126,16 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     double best = sol.wln_status == SolveStatus::kConverged ? ShapeCost(chain, task.segment, sol.q.data(), &data)
                                                              : INFINITY;
     // a start: refined, kept if its shape is the best so far
+    bool from_start = false;  // the best so far came from one of these starts
     auto try_start = [&](ModuleVector q) {
-      sol.refine_iterations += Refine(task, false, q.data());
+      sol.refine_iterations += Refine(task, false, q.data(), std::min(task.refine_params.iterations, task.refine_params.start_iterations));
       const WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
       sol.wln_iterations += s.iterations;
       if (s.status != SolveStatus::kConverged) return;
       const double c = ShapeCost(chain, task.segment, q.data(), &data);
       if (c < best) {
         best = c;
+        from_start = true;
         sol.q = q;
         sol.pos_error = s.pos_error;
         sol.rot_error = s.rot_error;
@@ -164,6 +166,17 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     std::sort(starts.begin(), starts.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     for (size_t k = 0; k < starts.size() && static_cast<int>(k) < task.refine_params.refine_starts; ++k)
       try_start(starts[k].second);
+    if (from_start && task.refine_params.start_iterations < task.refine_params.iterations) {
+      // the winner gets the rest of the refinement
+      ModuleVector q = sol.q;
+      sol.refine_iterations += Refine(task, false, q.data(), task.refine_params.iterations - task.refine_params.start_iterations);
+      const WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
+      if (s.status == SolveStatus::kConverged && ShapeCost(chain, task.segment, q.data(), &data) <= best) {
+        sol.q = q;
+        sol.pos_error = s.pos_error;
+        sol.rot_error = s.rot_error;
+      }
+    }
     sol.refine_seconds = Seconds(tr);
   }
   sol.status = sol.wln_status;
@@ -176,7 +189,8 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   return sol;
 }
 
-int ModuleController::Refine(const ModuleTask& task, bool position_only, double* q) {
+int ModuleController::Refine(const ModuleTask& task, bool position_only, double* q, int iterations) {
+  if (iterations < 0) iterations = task.refine_params.iterations;
   const Chain& chain = task.chain;
   const Backbone& curve = task.segment;
   const int n = chain.joints();
@@ -236,7 +250,7 @@ int ModuleController::Refine(const ModuleTask& task, bool position_only, double*
   const WlnResult base = wln.Solve(chain, task.target, wp, q, q, mode);
   double cost = evaluate(q, true);
   int it = 0;
-  for (; it < task.refine_params.iterations; ++it) {
+  for (; it < iterations; ++it) {
     const Pose& E = data.frames[n];
     Eigen::Matrix<double, 6, 1> e6;
     e6.head<3>() = task.target.p - E.p;

@@ -21,7 +21,8 @@ class ModuleController {
  private:
   // Gauss-Newton on the shape cost in the null space of the end constraints
   // (position_only: the end frame is out of reach; keep the position, weigh the orientation)
-  int Refine(const ModuleTask& task, bool position_only, double* q);
+  // at most `iterations` outer iterations (-1: task.refine_params.iterations)
+  int Refine(const ModuleTask& task, bool position_only, double* q, int iterations = -1);
 
   GridFitter fitter_;
 };
