@@ -181,14 +181,15 @@ TEST(Scheme, PlannedJunctionsStayOnTheCurveNearEquationOne) {
   }
 }
 
-TEST(Scheme, FreeRollFramesSitOnTheCurveAlongItsTangent) {
+TEST(Scheme, PlannedFramesSitOnTheCurveAlongItsTangent) {
   // the planner chooses each junction frame's roll; its position and x axis are the curve's
   const Chain chain = Snake24();
   for (const auto* control : {&kPaper2d, &kPaper3d}) {
     const Backbone curve = BezierBackbone(*control, 0.02);
     const SchemeResult r = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
     ASSERT_TRUE(r.plan.planned);
-    EXPECT_TRUE(r.plan.free_roll);
+    // 2-D: the guided plan's free rolls; 3-D: the shared-roll beam search gave the better shape
+    EXPECT_EQ(r.plan.free_roll, control == &kPaper2d);
     for (int j = 0; j < 3; ++j) {
       const Pose& F = r.segmentation.frames[j + 1];
       const int e = r.segmentation.end_index[j];

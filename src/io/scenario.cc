@@ -310,11 +310,12 @@ Scenario Load(const std::string& path) {
         p.refine.orientation_weight = rd.Range(r["orientation_weight"], "scheme.refine.orientation_weight", 0.0, 1e6, true);
     }
     if (const YAML::Node jn = sc["junctions"]) {
-      rd.Keys(jn, "scheme.junctions", {"feasible", "guided", "guided_accept", "free_roll", "tip_slack", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations"});
+      rd.Keys(jn, "scheme.junctions", {"feasible", "guided", "guided_accept", "compare_shared", "free_roll", "tip_slack", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations"});
       JunctionParams& q = p.junctions;
       if (jn["feasible"]) q.feasible = rd.Bool(jn["feasible"], "scheme.junctions.feasible");
       if (jn["guided"]) q.guided = rd.Bool(jn["guided"], "scheme.junctions.guided");
       if (jn["guided_accept"]) q.guided_accept = rd.Range(jn["guided_accept"], "scheme.junctions.guided_accept", 0.0, 1e9);
+      if (jn["compare_shared"]) q.compare_shared = rd.Bool(jn["compare_shared"], "scheme.junctions.compare_shared");
       if (jn["free_roll"]) q.free_roll = rd.Bool(jn["free_roll"], "scheme.junctions.free_roll");
       if (jn["tip_slack"]) q.tip_slack = rd.Bool(jn["tip_slack"], "scheme.junctions.tip_slack");
       if (jn["rolls"]) q.rolls = rd.Int(jn["rolls"], "scheme.junctions.rolls", 1, 360);

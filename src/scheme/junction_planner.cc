@@ -32,6 +32,7 @@ bool TipBetter(const Node& a, const Node& b) {
 
 struct Plan {
   double roll = 0;                        // roll offset of the frames (rad)
+  bool free = true;                       // junction frames take the reached roll
   std::vector<std::vector<Node>> layers;  // junction 0..F
   int tests = 0;
 };
@@ -200,11 +201,11 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   // stage 2, the beam search (the guided plan missed a module, or is off)
   // a reachability test: bounded WLN from the coarse fit towards `target` (module base frame)
   // (free roll: the end's position and x axis only; the roll is whatever the module reaches)
-  const TaskMode mode = jp.free_roll ? TaskMode::kPositionAxis : TaskMode::kPose;
   auto test = [&](WlnSolver& wln, const Chain& chain, const Pose& target, const ModuleVector& q_fit,
-                  ModuleVector* q) {
+                  ModuleVector* q, bool free) {
     if (target.p.norm() >= chain.length()) return false;
-    const WlnResult w = wln.Solve(chain, target, wp, q_fit.data(), q->data(), mode);
+    const WlnResult w =
+        wln.Solve(chain, target, wp, q_fit.data(), q->data(), free ? TaskMode::kPositionAxis : TaskMode::kPose);
     return w.pos_error <= jp.test_tol && w.rot_error <= jp.test_tol;
   };
 
@@ -239,7 +240,17 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       if (!tried) tiers.back().push_back(a);
     }
   }
+  // free roll: the first tier also runs the shared-roll search (every roll offset), and the
+  // better plan wins (on the 3-D paper curve the shared roll gives the better shape)
+  std::vector<std::vector<std::pair<double, bool>>> tiers_f;
+  for (const auto& t : tiers) {
+    tiers_f.emplace_back();
+    for (double a : t) tiers_f.back().emplace_back(a, jp.free_roll);
+  }
+  if (jp.free_roll && jp.compare_shared)
+    for (int r = 0; r < rolls; ++r) tiers_f[0].emplace_back(M_PI * r / rolls, false);
   std::vector<double> angles;
+  std::vector<char> frees;  // per plan: free roll
   std::vector<Plan> plans;
   // one roll: beam search over junctions 1..F
   std::function<void(int)> Expand = [&](int r) {
@@ -248,6 +259,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     fp.commit = 0;
     Plan& P = plans[r];
     P.roll = angles[r];
+    P.free = frees[r];
     P.layers.resize(full + 1);
     Node root;
     root.propagate = seg->frames[0];
@@ -294,9 +306,9 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           c.frame = c.propagate = NextFrame(curve, p.propagate, e);
           c.parent = pi;
           c.q = p.q_fit;
-          const bool t = test(wln, chain, X_base * c.frame, p.q_fit, &c.q);
+          const bool t = test(wln, chain, X_base * c.frame, p.q_fit, &c.q, P.free);
           ++P.tests;
-          if (t && jp.free_roll) {
+          if (t && P.free) {
             // the junction frame takes the reached roll (its x axis put exactly on the tangent)
             ForwardKinematics(chain, p.frame, c.q.data(), &data);
             c.frame = c.propagate = NextFrame(curve, data.frames[n], e);
@@ -329,14 +341,17 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     return best;
   };
   int best = -1;
-  for (size_t t = 0; t < tiers.size(); ++t) {
-    if (tiers[t].empty()) continue;
+  for (size_t t = 0; t < tiers_f.size(); ++t) {
+    if (tiers_f[t].empty()) continue;
     if (best >= 0 && plans[best].layers[full][0].unreached == 0) break;
     const size_t from = angles.size();
-    angles.insert(angles.end(), tiers[t].begin(), tiers[t].end());
+    for (const auto& [a, f] : tiers_f[t]) {
+      angles.push_back(a);
+      frees.push_back(f);
+    }
     run(from);
     best = best_of();
-    plan.escalated = plan.escalated || t + 1 == tiers.size();
+    plan.escalated = plan.escalated || t + 1 == tiers_f.size();
   }
   for (const Plan& x : plans) plan.tests += x.tests;
   plan.guided = false;
@@ -374,7 +389,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   const Node& tip = P.layers[full][0];
   plan.planned = true;
   plan.roll = P.roll;
-  plan.free_roll = jp.free_roll;
+  plan.free_roll = P.free;
   plan.unreached = tip.unreached;
   plan.test_shape_cost = tip.cost;
   for (int j = 1; j < full; ++j) plan.shifts.push_back(curve.arc(end_index[j - 1]) - curve.arc(paper[j]));

@@ -88,6 +88,7 @@ struct JunctionParams {
                              // whole robot (one test per module); the beam search only if one fails
   double guided_accept = 1.5;  // ... accepted outright when its tested shapes cost at most this x
                                // the coarse fits' (else the beam search runs and the better wins)
+  bool compare_shared = true;  // free roll: the beam search also tries the shared-roll frames
   bool free_roll = true;     // a junction frame's roll about the tangent is the one its module
                              // reaches in the test (position and tangent only); false: every
                              // frame is Eq. 1's minimal rotation turned by one shared roll offset
