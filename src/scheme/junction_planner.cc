@@ -247,8 +247,16 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     tiers_f.emplace_back();
     for (double a : t) tiers_f.back().emplace_back(a, jp.free_roll);
   }
-  if (jp.free_roll && jp.compare_shared)
-    for (int r = 0; r < rolls; ++r) tiers_f[0].emplace_back(M_PI * r / rolls, false);
+  // (at the guided plan's roll when it chose the base roll, else at every roll offset)
+  if (jp.free_roll && jp.compare_shared) {
+    if (gs.size() > 1 && roll_matters) {
+      tiers_f[0].emplace_back(tiers[0][0], false);
+      for (int r = 0; r < rolls; ++r)
+        if (M_PI * r / rolls != tiers[0][0]) tiers_f[1].emplace_back(M_PI * r / rolls, false);
+    } else {
+      for (int r = 0; r < rolls; ++r) tiers_f[0].emplace_back(M_PI * r / rolls, false);
+    }
+  }
   std::vector<double> angles;
   std::vector<char> frees;  // per plan: free roll
   std::vector<Plan> plans;
