@@ -12,7 +12,11 @@ With --junctions TOL (the feasibility-aware segmentation of issue 7), every modu
 joints 8, 16, ...) must lie on the curve within TOL with its last link along the curve tangent
 within TOL rad (the frame's roll about the tangent is the main controller's choice).
 
-usage: check_solution.py MODEL.xml SOLVE.json paper_2d|paper_3d [--rms LIMIT] [--junctions TOL]
+With --single SINGLE.json (a `hyperfit solve --method single` answer; SOLVE.json from a solve
+with --bound N, which records the bound's configuration), issue 7's shape test from the three
+configurations: RMS <= 1.1 x single's, or the bound > 1.1 x single's and RMS <= 1.1 x the bound's.
+
+usage: check_solution.py MODEL.xml SOLVE.json paper_2d|paper_3d [--rms LIMIT] [--junctions TOL] [--single SINGLE.json]
 """
 import json
 import math
@@ -153,6 +157,25 @@ def main():
     rms = math.sqrt(sum(d * d for d in ds) / len(ds))
     print(f"shape rms over {len(ds)} link ends {rms:.4f}, max {max(ds):.4f}")
     if rms_limit is not None and rms > rms_limit: failures.append(f"shape rms {rms} > {rms_limit}")
+    if "--single" in sys.argv:
+        # issue 7's shape test: RMS <= 1.1 x the single method's, or, where the bound (the
+        # solve's `bound.q`, same base) shows that impossible, RMS <= 1.1 x the bound
+        single = json.load(open(sys.argv[sys.argv.index("--single") + 1]))
+
+        def rms_of(base, qq):
+            e = forward(robot, base, qq)[0]
+            d = [nearest(x)[0] for x in e[1:]]
+            return math.sqrt(sum(v * v for v in d) / len(d))
+
+        r_s = rms_of(single["base"], single["q"])
+        if "bound" not in sol or "q" not in sol["bound"]:
+            failures.append("--single needs a solve with --bound (its bound.q)")
+        else:
+            r_b = rms_of(sol["base"], sol["bound"]["q"])
+            ok = rms <= 1.1 * r_s or (r_b > 1.1 * r_s and rms <= 1.1 * r_b)
+            print(f"shape test: rms {rms:.4f}, single {r_s:.4f} (x{rms / r_s:.3f}), bound {r_b:.4f} "
+                  f"(x{rms / r_b:.3f}, bound / single {r_b / r_s:.3f}): {'passed' if ok else 'FAILED'}")
+            if not ok: failures.append("shape test")
     for f in failures: print("FAIL:", f)
     print("independent check:", "FAILED" if failures else "passed")
     return 1 if failures else 0

@@ -63,7 +63,7 @@ if(TARGET hyperfit_app AND PYTHON3)
       set(rms 0.65)
     endif()
     add_test(NAME independent_check_paper_${curve}
-             COMMAND sh -c "$<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_${curve}.yaml > solve_paper_${curve}.json && ${PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_solution.py ${PROJECT_SOURCE_DIR}/models/snake24.xml solve_paper_${curve}.json paper_${curve} --rms ${rms} --junctions 1e-6"
+             COMMAND sh -c "$<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_${curve}.yaml --bound 50 > solve_paper_${curve}.json && $<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_${curve}.yaml --method single > single_paper_${curve}.json && ${PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_solution.py ${PROJECT_SOURCE_DIR}/models/snake24.xml solve_paper_${curve}.json paper_${curve} --rms ${rms} --junctions 1e-6 --single single_paper_${curve}.json"
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   endforeach()
   # issue 7 on 100 random reachable curves (seed 1): every junction met and the shape check

@@ -189,7 +189,8 @@ int SolveCommand(const std::string& scenario, const Overrides& o) {
                   {"random_rms", b.random_shape.rms},
                   {"module_cost", finite_or_null(b.module_cost)},
                   {"method_cost", b.method_cost},
-                  {"rms_over_bound", b.shape.rms > 0 ? r.shape.rms / b.shape.rms : 1.0}};
+                  {"rms_over_bound", b.shape.rms > 0 ? r.shape.rms / b.shape.rms : 1.0},
+                  {"q", b.q}};  // the bound's configuration (same base), for an independent check
   }
   if (!o.tip.empty()) {
     const Eigen::Vector3d tip(o.tip[0], o.tip[1], o.tip[2]);
