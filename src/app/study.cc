@@ -295,9 +295,11 @@ int StudyCommand(const StudyOptions& o) {
       else if (r.shape_rms <= kShapeRatio * r.single_rms) ++shape_single;
       else ++shape_bound;
       success += r.all_met && r.shape_ok ? 1 : 0;
-      over_single.push_back(r.shape_rms / r.single_rms);
-      over_bound.push_back(r.shape_rms / r.bound_rms);
-      over_plain.push_back(r.seconds / r.plain_seconds);
+      if (r.shape_error.empty()) {
+        over_single.push_back(r.shape_rms / r.single_rms);
+        over_bound.push_back(r.shape_rms / r.bound_rms);
+        over_plain.push_back(r.seconds / r.plain_seconds);
+      }
     }
   }
   const double rate = static_cast<double>(met) / o.curves;

@@ -86,7 +86,10 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
     ChainData data(chain);
     // 1. the coarse fit of this module from where the previous one ended
     const int last = std::min(curve.size() - 1, curve.IndexAtArc(curve.arc(start) + chain.length()) + 1);
-    if (last <= start + 1) return g;
+    if (last <= start + 1) {
+      g.unreached += full - j;  // the rest is not reached either
+      return g;
+    }
     ModuleVector q(n);
     g.cost += fitter.Fit(chain, curve.Slice(start, last).Transformed(fitted.Inverse()), fp, q.data()).cost;
     ForwardKinematics(chain, fitted, q.data(), &data);
@@ -108,6 +111,8 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
     const Pose X_base = g.frames[j].Inverse();
     WlnSolver wln(chain);
     bool ok = false;
+    g.end_index[j] = paper[j + 1];  // unless a candidate is reached
+    g.frames[j + 1] = NextFrame(curve, end, paper[j + 1]);
     ModuleVector qt(n);
     for (size_t c = 0; c < ends.size() && !ok; ++c) {
       const int idx = ends[c];
@@ -177,7 +182,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     SetJunctions(curve, g.end_index, g.frames, seg);
     plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  if (jp.guided) {
+  if (jp.guided && jp.free_roll) {
     const int nr = jp.base_roll ? rolls : 1;
     gs.resize(nr);
     pool->Run(nr, [&](int, int r) { gs[r] = GuidedPlan(curve, params, *seg, full, paper, M_PI * r / rolls, tip_back); });
@@ -323,7 +328,9 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           }
           c.unreached = p.unreached + (t ? 0 : 1);
           reached += t ? 1 : 0;
-          c.cost = p.cost + ShapeCost(chain, segment, c.q.data(), &data);
+          // (on the segment up to this end, as the guided plan's cost)
+          c.cost = p.cost + ShapeCost(chain, e == far ? segment : curve.Slice(p.index, e).Transformed(X_base),
+                                      c.q.data(), &data);
           // one node per curve point: the best way there
           auto same = std::find_if(layer.begin(), layer.end(), [&](const Node& x) { return x.index == e; });
           if (same == layer.end()) layer.push_back(std::move(c));
@@ -359,7 +366,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     }
     run(from);
     best = best_of();
-    plan.escalated = plan.escalated || t + 1 == tiers_f.size();
+    plan.escalated = plan.escalated || (tiers_f.size() > 1 && t + 1 == tiers_f.size());
   }
   for (const Plan& x : plans) plan.tests += x.tests;
   plan.guided = false;
