@@ -329,8 +329,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           c.unreached = p.unreached + (t ? 0 : 1);
           reached += t ? 1 : 0;
           // (on the segment up to this end, as the guided plan's cost)
-          c.cost = p.cost + ShapeCost(chain, e == far ? segment : curve.Slice(p.index, e).Transformed(X_base),
-                                      c.q.data(), &data);
+          c.cost = p.cost + ShapeCost(chain, segment, c.q.data(), &data, false, e - p.index);
           // one node per curve point: the best way there
           auto same = std::find_if(layer.begin(), layer.end(), [&](const Node& x) { return x.index == e; });
           if (same == layer.end()) layer.push_back(std::move(c));

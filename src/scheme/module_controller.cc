@@ -20,12 +20,13 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-double ShapeCost(const Chain& chain, const Backbone& curve, const double* q, ChainData* data, bool include_end) {
+double ShapeCost(const Chain& chain, const Backbone& curve, const double* q, ChainData* data, bool include_end,
+                 int last) {
   ForwardKinematics(chain, Pose(), q, data);
   const int n = chain.joints() - (include_end ? 0 : 1);
   double cost = 0;
   for (int c = 0; c < n; ++c) {
-    const double d = curve.Nearest(data->frames[c + 1].p).distance;
+    const double d = curve.Nearest(data->frames[c + 1].p, 0, last).distance;
     cost += d * d;
   }
   return cost;

@@ -9,7 +9,9 @@ namespace hf {
 
 /// Sum of squared distances of the chain's link ends (all but the last, which the end
 /// constraint fixes, unless `include_end`) to `curve`; chain based at the identity.
-double ShapeCost(const Chain& chain, const Backbone& curve, const double* q, ChainData* data, bool include_end = false);
+/// `last` >= 0: only the curve's points 0..last count.
+double ShapeCost(const Chain& chain, const Backbone& curve, const double* q, ChainData* data, bool include_end = false,
+                 int last = -1);
 
 /// Solves ModuleTasks. Holds only a workspace: one controller per thread, any task.
 class ModuleController {
