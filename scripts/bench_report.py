@@ -481,7 +481,7 @@ def main():
     if os.path.exists(notes):
         with open(notes) as f:
             text = f.read()
-        # {name:counter} placeholders filled from this run
+        # the notes' {name:counter} fields are filled with this run's counters
         def sub(mo):
             name, _, key = mo.group(1).rpartition(":")
             scale = 1.0

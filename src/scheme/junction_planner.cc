@@ -45,7 +45,6 @@ struct Plan {
 // from its planned base towards its planned end, starting from the coarse fit.
 struct Guided {
   double roll = 0;
-  bool reached = false;
   int unreached = 0;
   double cost = 0;                 // sum of the coarse fits' costs
   double test_cost = 0;            // sum of the tested configurations' shape costs
@@ -139,7 +138,6 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
     fitted = g.frames[j + 1];  // the next coarse fit runs from the planned junction
     start = g.end_index[j];
   }
-  g.reached = g.unreached == 0;
   return g;
 }
 
@@ -189,7 +187,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     int best = -1;
     for (int r = 0; r < nr; ++r) {
       plan.tests += gs[r].tests;
-      if (gs[r].reached && (best < 0 || gs[r].cost < gs[best].cost)) best = r;
+      if (gs[r].unreached == 0 && (best < 0 || gs[r].cost < gs[best].cost)) best = r;
     }
     // accepted when its tested shapes stay near the unconstrained fits' (else the beam search
     // runs too, and the better of the two by tested shape is taken)
@@ -214,56 +212,46 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     return w.pos_error <= jp.test_tol && w.rot_error <= jp.test_tol;
   };
 
-  // the roll offsets: `rolls` first; if none reaches every module, the rest of max_rolls
-  // (free roll without a free base roll: the offset changes nothing, one suffices)
+  // the searches (roll offset, free or shared roll), in tiers: a tier runs only if the ones
+  // before it reach no plan. Tier 0: the guided plan's most promising base roll alone (if it
+  // ran), else every `rolls` offset; then the other `rolls` offsets; then the rest of max_rolls.
+  // Free roll without a free base roll: the offset changes nothing, one search suffices. Free
+  // roll also runs the shared-roll search beside it (on the 3-D paper curve it gives the
+  // better shape); the better plan wins.
+  struct Search {
+    double roll;
+    bool free;
+  };
   const bool roll_matters = !jp.free_roll || jp.base_roll;
-  // tiers of roll offsets, each tried only if the ones before reach no plan: the guided plan's
-  // most promising roll alone (if it ran), the other `rolls`, the rest of max_rolls
-  std::vector<std::vector<double>> tiers(1);
+  std::vector<std::vector<Search>> tiers(1);
+  auto add = [&](size_t tier, double roll) {
+    if (tiers.size() <= tier) tiers.resize(tier + 1);
+    tiers[tier].push_back({roll, jp.free_roll});
+    if (jp.free_roll && jp.compare_shared && tier < 2) tiers[tier].push_back({roll, false});
+  };
   if (!roll_matters) {
-    tiers[0].push_back(0.0);
+    tiers[0].push_back({0.0, true});
+    if (jp.compare_shared)
+      for (int r = 0; r < rolls; ++r) tiers[0].push_back({M_PI * r / rolls, false});
   } else {
-    std::vector<double> first;
-    for (int r = 0; r < rolls; ++r) first.push_back(M_PI * r / rolls);
+    double first = -1;  // the guided plan's most promising roll
     if (gs.size() > 1) {
       int g = 0;
       for (int r = 1; r < static_cast<int>(gs.size()); ++r)
         if (gs[r].unreached < gs[g].unreached || (gs[r].unreached == gs[g].unreached && gs[r].cost < gs[g].cost)) g = r;
-      tiers[0].push_back(gs[g].roll);
-      tiers.emplace_back();
-      for (double a : first)
-        if (a != gs[g].roll) tiers.back().push_back(a);
-    } else {
-      tiers[0] = first;
+      first = gs[g].roll;
+      add(0, first);
     }
-    tiers.emplace_back();
+    for (int r = 0; r < rolls; ++r)
+      if (M_PI * r / rolls != first) add(first < 0 ? 0 : 1, M_PI * r / rolls);
     for (int r = 0; r < jp.max_rolls; ++r) {
       const double a = M_PI * r / jp.max_rolls;
-      bool tried = false;
-      for (const auto& t : tiers)
-        for (double b : t) tried = tried || std::abs(a - b) < 1e-12;
-      if (!tried) tiers.back().push_back(a);
+      bool tried = a == first;
+      for (int k = 0; k < rolls; ++k) tried = tried || std::abs(a - M_PI * k / rolls) < 1e-12;
+      if (!tried) add(2, a);
     }
   }
-  // free roll: the first tier also runs the shared-roll search (every roll offset), and the
-  // better plan wins (on the 3-D paper curve the shared roll gives the better shape)
-  std::vector<std::vector<std::pair<double, bool>>> tiers_f;
-  for (const auto& t : tiers) {
-    tiers_f.emplace_back();
-    for (double a : t) tiers_f.back().emplace_back(a, jp.free_roll);
-  }
-  // (at the guided plan's roll when it chose the base roll, else at every roll offset)
-  if (jp.free_roll && jp.compare_shared) {
-    if (gs.size() > 1 && roll_matters) {
-      tiers_f[0].emplace_back(tiers[0][0], false);
-      for (int r = 0; r < rolls; ++r)
-        if (M_PI * r / rolls != tiers[0][0]) tiers_f[1].emplace_back(M_PI * r / rolls, false);
-    } else {
-      for (int r = 0; r < rolls; ++r) tiers_f[0].emplace_back(M_PI * r / rolls, false);
-    }
-  }
-  std::vector<double> angles;
-  std::vector<char> frees;  // per plan: free roll
+  std::vector<Search> searches;  // one per plan
   std::vector<Plan> plans;
   // one roll: beam search over junctions 1..F
   std::function<void(int)> Expand = [&](int r) {
@@ -271,12 +259,12 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     FitParams fp = params.fit;
     fp.commit = 0;
     Plan& P = plans[r];
-    P.roll = angles[r];
-    P.free = frees[r];
+    P.roll = searches[r].roll;
+    P.free = searches[r].free;
     P.layers.resize(full + 1);
     Node root;
     root.propagate = seg->frames[0];
-    root.propagate.R = root.propagate.R * AxisRotation(Eigen::Vector3d::UnitX(), angles[r]);
+    root.propagate.R = root.propagate.R * AxisRotation(Eigen::Vector3d::UnitX(), P.roll);
     root.frame = jp.base_roll ? root.propagate : seg->frames[0];
     P.layers[0].push_back(root);
     for (int j = 1; j <= full; ++j) {
@@ -342,8 +330,8 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     }
   };
   auto run = [&](size_t from) {
-    plans.resize(angles.size());
-    pool->Run(static_cast<int>(angles.size() - from), [&](int, int i) { Expand(static_cast<int>(from) + i); });
+    plans.resize(searches.size());
+    pool->Run(static_cast<int>(searches.size() - from), [&](int, int i) { Expand(static_cast<int>(from) + i); });
   };
   auto best_of = [&] {
     int best = -1;
@@ -355,17 +343,14 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     return best;
   };
   int best = -1;
-  for (size_t t = 0; t < tiers_f.size(); ++t) {
-    if (tiers_f[t].empty()) continue;
+  for (size_t t = 0; t < tiers.size(); ++t) {
+    if (tiers[t].empty()) continue;
     if (best >= 0 && plans[best].layers[full][0].unreached == 0) break;
-    const size_t from = angles.size();
-    for (const auto& [a, f] : tiers_f[t]) {
-      angles.push_back(a);
-      frees.push_back(f);
-    }
+    const size_t from = searches.size();
+    searches.insert(searches.end(), tiers[t].begin(), tiers[t].end());
     run(from);
     best = best_of();
-    plan.escalated = plan.escalated || (tiers_f.size() > 1 && t + 1 == tiers_f.size());
+    plan.escalated = plan.escalated || t == 2;
   }
   for (const Plan& x : plans) plan.tests += x.tests;
   plan.guided = false;

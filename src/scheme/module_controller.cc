@@ -3,8 +3,6 @@
 #include <chrono>
 #include <cmath>
 #include <random>
-#include <utility>
-#include <vector>
 #include <algorithm>
 #include <stdexcept>
 
@@ -123,14 +121,19 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     sol.pos_error = r.pos_error;
     sol.rot_error = r.rot_error;
     sol.wln_status = r.status;
-    // more starts (each: WLN onto the end constraints, then the refinement); keep the best shape
     double best = sol.wln_status == SolveStatus::kConverged ? ShapeCost(chain, task.segment, sol.q.data(), &data)
                                                              : INFINITY;
-    // a start: refined, kept if its shape is the best so far
+    // more starts, only when the shape is well above the unconstrained fit's: the junction
+    // planner's configuration (which reaches the end), then random ones (deterministic per
+    // module: half anywhere in the limits, half near straight); each is put on the end
+    // constraints by WLN, refined start_iterations and kept if its shape is the best so far
     bool from_start = false;  // the best so far came from one of these starts
     auto try_start = [&](ModuleVector q) {
+      WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
+      sol.wln_iterations += s.iterations;
+      if (s.status != SolveStatus::kConverged) return;
       sol.refine_iterations += Refine(task, false, q.data(), std::min(task.refine_params.iterations, task.refine_params.start_iterations));
-      const WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
+      s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
       sol.wln_iterations += s.iterations;
       if (s.status != SolveStatus::kConverged) return;
       const double c = ShapeCost(chain, task.segment, q.data(), &data);
@@ -143,30 +146,16 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
         sol.wln_status = s.status;
       }
     };
-    // candidate starts, each put onto the end constraints by WLN: the junction planner's
-    // configuration (which reaches the end), then random ones (deterministic per module: half
-    // anywhere in the limits, half near straight); only the `refine_starts` best by shape are refined
-    std::vector<std::pair<double, ModuleVector>> starts;
-    auto add_start = [&](ModuleVector q) {
-      const WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
-      sol.wln_iterations += s.iterations;
-      if (s.status == SolveStatus::kConverged) starts.emplace_back(ShapeCost(chain, task.segment, q.data(), &data), q);
-    };
-    // (only when the shape is well above the unconstrained fit's: a start that is good enough
-    // is kept as it is)
     const bool more = !(best <= task.refine_params.starts_above * sol.shape_cost_fit);
-    if (more && task.refine_params.seed_start && task.q_seed.size() == n) add_start(task.q_seed);
+    if (more && task.refine_params.seed_start && task.q_seed.size() == n) try_start(task.q_seed);
     std::seed_seq seq{0x68667374u, static_cast<unsigned>(task.index)};  // not BoundShape's stream
     std::mt19937 rng(seq);
     for (int k = 0; more && k < task.refine_params.starts; ++k) {
       ModuleVector q(n);
       const double scale = k % 2 ? 1.0 : 0.3;
       for (int i = 0; i < n; ++i) q(i) = scale * std::uniform_real_distribution<double>(chain.lower(i), chain.upper(i))(rng);
-      add_start(q);
+      try_start(q);
     }
-    std::sort(starts.begin(), starts.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (size_t k = 0; k < starts.size() && static_cast<int>(k) < task.refine_params.refine_starts; ++k)
-      try_start(starts[k].second);
     if (from_start && task.refine_params.start_iterations < task.refine_params.iterations) {
       // the winner gets the rest of the refinement
       ModuleVector q = sol.q;

@@ -70,7 +70,6 @@ struct RefineParams {
   double damping = 1e-4;    // Levenberg damping of the shape Hessian
   int search_window = 60;   // nearest-point search +- this many curve points (0: whole segment)
   int starts = 4;           // extra random starts per module (each: WLN, then refinement)
-  int refine_starts = 5;    // ... of which (with the planner's) this many, the best after WLN, are refined
   int start_iterations = 3;   // refinement iterations per extra start (the best gets the rest)
   double starts_above = 1.2;  // ... run only when the shape cost exceeds this x the fit's (0: always)
   bool seed_start = true;   // also refine from the junction planner's configuration (q_seed)
