@@ -42,11 +42,18 @@ for pattern in ("pitch-yaw", "universal"):
 # the planner's stages and the extra starts one at a time (scheme.junctions / scheme.refine keys)
 for curve in ("2d", "3d"):
     for label, keys in (("junctions.guided false: beam search only", "junctions: {guided: false}"),
-                        ("junctions.guided_accept 1e9: guided plan whenever it reaches", "junctions: {guided_accept: 1.0e9}"),
+                        ("junctions.compare_shared true: the shared-roll search beside the free one",
+                         "junctions: {compare_shared: true}"),
+                        ("junctions.compare_shared true, test_iterations 20: the previous defaults' keys",
+                         "junctions: {compare_shared: true, test_iterations: 20}"),
+                        ("grid.end_weight 1: constraint-aware last window", "grid: end_weight 1"),
                         ("refine.starts 0: one start per module", "refine: {starts: 0}"),
                         ("refine.starts 0, --junctions paper: the plain modular scheme", "refine: {starts: 0}")):
         text = open(f"scenarios/paper_{curve}.yaml").read().replace("../models/", os.path.abspath("models") + "/")
-        text = text.replace("  threads: 0", "  threads: 0\n  " + keys)
+        if keys.startswith("grid:"):  # a key of the scenario's own grid mapping
+            text = text.replace("step_deg: 5}", "step_deg: 5, end_weight: 1}")
+        else:
+            text = text.replace("  threads: 0", "  threads: 0\n  " + keys)
         path = os.path.join(tmp, f"{label.split(':')[0].replace(' ', '_').replace(',', '')}_{curve}.yaml")
         open(path, "w").write(text)
         ROWS.append((curve, "--k 2 --junctions paper" if "paper" in label else "--k 2 --bound 50", path, label))

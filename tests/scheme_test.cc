@@ -74,6 +74,35 @@ TEST(Fit, PruningKeepsTheArgmin) {
   }
 }
 
+TEST(Fit, ConstraintAwareLastWindowMovesTheEndTowardsItsFrame) {
+  // the last window scores the module end's distance to an end frame off the curve's end: the
+  // end moves towards it, the earlier windows are untouched, and pruning keeps the argmin
+  const Chain module = Snake24().Sub(0, 8);
+  const Backbone curve = BezierBackbone(kPaper2d, 0.02).Slice(0, 600);
+  Pose end;
+  end.p = curve.point(curve.size() - 1) + Eigen::Vector3d(0, 0, 1.0);
+  end.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(curve.size() - 1));
+  ChainData d(module);
+  auto end_error = [&](const std::vector<double>& q) {
+    ForwardKinematics(module, Pose(), q.data(), &d);
+    return (d.frames[8].p - end.p).norm();
+  };
+  FitParams plain, aware, aware_noprune;
+  plain.k = aware.k = aware_noprune.k = 2;
+  aware.end_weight = aware_noprune.end_weight = 10;
+  aware_noprune.prune = false;
+  GridFitter f;
+  std::vector<double> q0(8), q1(8), q2(8), q3(8);
+  f.Fit(module, curve, plain, q0.data());
+  f.Fit(module, curve, plain, q1.data(), -1, &end);  // end_weight 0: Eq. 3 as written
+  f.Fit(module, curve, aware, q2.data(), -1, &end);
+  f.Fit(module, curve, aware_noprune, q3.data(), -1, &end);
+  EXPECT_EQ(q0, q1);
+  EXPECT_EQ(q2, q3);
+  EXPECT_LT(end_error(q2), end_error(q0) - 0.1);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(q2[i], q0[i]) << i;  // windows before the last
+}
+
 TEST(Scheme, MeetsEveryJunctionOnReachableCurves) {
   const Chain chain = Snake24();
   std::mt19937 rng(21);
@@ -188,8 +217,8 @@ TEST(Scheme, PlannedFramesSitOnTheCurveAlongItsTangent) {
     const Backbone curve = BezierBackbone(*control, 0.02);
     const SchemeResult r = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
     ASSERT_TRUE(r.plan.planned);
-    // 2-D: the guided plan's free rolls; 3-D: the shared-roll beam search gave the better shape
-    EXPECT_EQ(r.plan.free_roll, control == &kPaper2d);
+    // the default search: every frame takes the roll its module reached
+    EXPECT_TRUE(r.plan.free_roll);
     for (int j = 0; j < 3; ++j) {
       const Pose& F = r.segmentation.frames[j + 1];
       const int e = r.segmentation.end_index[j];

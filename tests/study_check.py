@@ -14,7 +14,7 @@ for jobs in (1, 2):
                    check=True, stdout=subprocess.DEVNULL)
     runs.append(json.load(open(out)))
 a, b = runs
-strip = lambda c: {k: v for k, v in c.items() if k != "seconds"}
+strip = lambda c: {k: v for k, v in c.items() if not k.endswith("seconds")}  # wall times
 assert [strip(c) for c in a["curves"]] == [strip(c) for c in b["curves"]], "results depend on the job count"
 g, L = a["settings"]["generator"], a["settings"]["robot_length"]
 for c in a["curves"]:

@@ -77,6 +77,9 @@ struct Outcome {
   double tip_error = NAN, tip_angle_error = NAN, shape_rms = NAN, shape_max = NAN;
   double max_junction_pos = 0, max_junction_rot = 0;
   double seconds = 0;
+  double plan_seconds = 0, modules_seconds = 0;  // main controller (segmentation, planning); module controllers
+  std::string plan;                 // which junction plan was taken (guided, beam free/shared roll, paper)
+  int plan_tests = 0;               // reachability tests of the planner
   std::vector<std::string> status;  // per module
   std::string mode;                 // failure mode ("" when all met)
   // with --shape N: the single controller's shape, the bound (best of N random starts per
@@ -195,6 +198,10 @@ int StudyCommand(const StudyOptions& o) {
         const SchemeResult res = scheme.Solve(curve, base);
         r.solved = true;
         r.seconds = res.seconds;
+        r.plan_seconds = res.segment_seconds;
+        r.modules_seconds = res.modules_seconds;
+        r.plan = !res.plan.planned ? "paper" : res.plan.guided ? "guided" : res.plan.free_roll ? "beam free roll" : "beam shared roll";
+        r.plan_tests = res.plan.tests;
         r.tip_error = res.tip_error;
         r.tip_angle_error = res.tip_angle_error;
         r.shape_rms = res.shape.rms;
@@ -433,6 +440,10 @@ int StudyCommand(const StudyOptions& o) {
         if (!r.shape_error.empty()) c["shape_error"] = r.shape_error;
       }
       c["seconds"] = r.seconds;
+      c["plan_seconds"] = r.plan_seconds;
+      c["modules_seconds"] = r.modules_seconds;
+      c["plan"] = r.plan;
+      c["plan_tests"] = r.plan_tests;
       curves.push_back(c);
     }
     j["curves"] = curves;

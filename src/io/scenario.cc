@@ -278,8 +278,9 @@ Scenario Load(const std::string& path) {
     if (sc["threads"]) p.threads = rd.Int(sc["threads"], "scheme.threads", 0, 256);
     if (sc["repair"]) p.repair = rd.Bool(sc["repair"], "scheme.repair");
     if (const YAML::Node g = sc["grid"]) {
-      rd.Keys(g, "scheme.grid", {"min_deg", "max_deg", "step_deg", "bracket_scale", "prune"});
+      rd.Keys(g, "scheme.grid", {"min_deg", "max_deg", "step_deg", "bracket_scale", "prune", "end_weight"});
       if (g["prune"]) p.fit.prune = rd.Bool(g["prune"], "scheme.grid.prune");
+      if (g["end_weight"]) p.fit.end_weight = rd.Range(g["end_weight"], "scheme.grid.end_weight", 0.0, 1e6);
       if (g["min_deg"]) p.fit.q_min = rd.Range(g["min_deg"], "scheme.grid.min_deg", -180, 180) * kDeg;
       if (g["max_deg"]) p.fit.q_max = rd.Range(g["max_deg"], "scheme.grid.max_deg", -180, 180) * kDeg;
       if (g["step_deg"]) p.fit.step = rd.Range(g["step_deg"], "scheme.grid.step_deg", 0.0, 360, true) * kDeg;

@@ -87,6 +87,16 @@ double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vect
     if (prune_ && cost >= best_) continue;  // costs only grow deeper: exact pruning
     choice_[depth] = c;
     if (last) {
+      if (end_term_) {
+        const Eigen::Vector3d x = R * cands[c].R.col(0);
+        const double e = end_w_ * (pc - end_p_).squaredNorm() + end_wx_ * (x - end_x_).squaredNorm();
+        if (prune_ && cost + e >= best_) continue;
+        if (cost + e < best_) {
+          best_ = cost + e;
+          std::copy(choice_, choice_ + depth_, best_choice_);
+        }
+        continue;
+      }
       if (cost < best_) {
         best_ = cost;
         std::copy(choice_, choice_ + depth_, best_choice_);
@@ -99,7 +109,7 @@ double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vect
 }
 
 FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, const FitParams& params, double* q,
-                         int joints_to_fit) {
+                         int joints_to_fit, const Pose* end_frame) {
   const int n = chain.joints();
   if (joints_to_fit < 0 || joints_to_fit > n) joints_to_fit = n;
   std::fill(q, q + n, 0.0);
@@ -144,7 +154,15 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, const FitPar
       seg_len2_[s] = std::max(seg_dir_[s].squaredNorm(), 1e-300);
     }
     Chunks();
-    // grid search (Eq. 3), depth first with pruning
+    // grid search (Eq. 3), depth first with pruning; the window ending the chain also scores
+    // the end frame (constraint-aware fit)
+    end_term_ = end_frame && params.end_weight > 0 && joints_to_fit == n && i + kk == n;
+    if (end_term_) {
+      end_p_ = end_frame->p;
+      end_x_ = end_frame->R.col(0);
+      end_w_ = params.end_weight;
+      end_wx_ = params.end_weight * chain.link_length(n - 1) * chain.link_length(n - 1);
+    }
     depth_ = kk;
     best_ = std::numeric_limits<double>::infinity();
     evaluations_ = distance_tests_ = bound_tests_ = 0;

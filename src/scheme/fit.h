@@ -22,11 +22,15 @@ struct FitStats {
 /// window cost is the sum over the window's link ends of the squared distance to the
 /// bracketed polyline (Eq. 3); `commit` joints are kept and the next window starts after them.
 /// Joints beyond `joints_to_fit` (default all) are left at 0. Writes q (chain.joints()).
+/// With `end_frame`, the window holding the chain's last joint adds end_weight x (|p_n - p_end|^2 +
+/// l_n^2 |x_n - x_end|^2) (non-negative and added at the last depth: pruning stays exact).
 /// Reuses `scratch` between calls (no allocation once it has grown).
 class GridFitter {
  public:
+  /// `end_frame` (optional, chain base frame): the module's end frame; with params.end_weight > 0 the
+  /// last window also scores the chain end's distance to it (constraint-aware fit).
   FitStats Fit(const Chain& chain, const Backbone& curve, const FitParams& params, double* q,
-               int joints_to_fit = -1);
+               int joints_to_fit = -1, const Pose* end_frame = nullptr);
 
  private:
   struct Candidate {
@@ -54,6 +58,9 @@ class GridFitter {
   double best_ = 0;
   long evaluations_ = 0;
   bool prune_ = true;
+  bool end_term_ = false;       // the current window ends the chain: score the end frame
+  Eigen::Vector3d end_p_, end_x_;  // end frame's origin and x axis
+  double end_w_ = 0, end_wx_ = 0;  // weights of the position and (scaled) axis terms
   int choice_[kMaxModuleJoints] = {};
   int best_choice_[kMaxModuleJoints] = {};
 };

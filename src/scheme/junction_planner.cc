@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <functional>
 
 namespace hf {
 namespace {
@@ -16,8 +15,10 @@ struct Node {
   int unreached = 0;   // modules on the way that failed the test
   double cost = 0;     // sum of the tested modules' shape costs on the way
   int parent = -1;     // node in the previous layer
+  int root = 0;        // the search (root node) this node descends from
+  double roll = 0;     // ... its roll offset (rad)
+  bool free = true;    // ... and its mode: junction frames take the reached roll
   ModuleVector q;      // the tested configuration of the module ending here
-  ModuleVector q_fit;  // coarse fit of the next module from here (empty until computed)
 };
 
 bool Better(const Node& a, const Node& b) {
@@ -31,9 +32,7 @@ bool TipBetter(const Node& a, const Node& b) {
 }
 
 struct Plan {
-  double roll = 0;                        // roll offset of the frames (rad)
-  bool free = true;                       // junction frames take the reached roll
-  std::vector<std::vector<Node>> layers;  // junction 0..F
+  std::vector<std::vector<Node>> layers;  // junction 0..F (0: one root per roll and mode)
   int tests = 0;
 };
 
@@ -68,7 +67,7 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
   fp.commit = 0;
   WlnParams wp = params.wln;
   wp.bounded = true;
-  wp.max_iterations = 5 * jp.test_iterations;  // one test per candidate: let it converge
+  wp.max_iterations = 2 * jp.test_iterations;  // one test per candidate: let it converge
   wp.priority_weight = 0;
   const double spacing = curve.arc(1) - curve.arc(0);
   const int shift_pts = static_cast<int>(std::floor(jp.shift_max / spacing + 1e-9));
@@ -251,27 +250,27 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       if (!tried) add(2, a);
     }
   }
-  std::vector<Search> searches;  // one per plan
-  std::vector<Plan> plans;
-  // one roll: beam search over junctions 1..F
-  std::function<void(int)> Expand = [&](int r) {
-    GridFitter fitter;
-    FitParams fp = params.fit;
-    fp.commit = 0;
-    Plan& P = plans[r];
-    P.roll = searches[r].roll;
-    P.free = searches[r].free;
-    P.layers.resize(full + 1);
-    Node root;
-    root.propagate = seg->frames[0];
-    root.propagate.R = root.propagate.R * AxisRotation(Eigen::Vector3d::UnitX(), P.roll);
-    root.frame = jp.base_roll ? root.propagate : seg->frames[0];
-    P.layers[0].push_back(root);
+  // one beam search per tier: its root layer holds one node per search of the tier (the base
+  // frame turned by the roll; the node's mode is inherited by every junction after it), so the
+  // rolls and modes compete for the same `beam` places at every junction
+  Plan P;
+  P.layers.resize(full + 1);
+  auto Beam = [&](const std::vector<Search>& roots, bool separate) {
+    P.layers[0].clear();
+    for (const Search& s : roots) {
+      Node root;
+      root.root = static_cast<int>(P.layers[0].size());
+      root.roll = s.roll;
+      root.free = s.free;
+      root.propagate = seg->frames[0];
+      root.propagate.R = root.propagate.R * AxisRotation(Eigen::Vector3d::UnitX(), s.roll);
+      root.frame = jp.base_roll ? root.propagate : seg->frames[0];
+      P.layers[0].push_back(root);
+    }
     for (int j = 1; j <= full; ++j) {
       const bool last = j == full;
       const Chain& chain = seg->tasks[j - 1].chain;
       const int n = chain.joints();
-      fp.k = std::min(jp.test_k, n);
       std::vector<int> ends;
       if (last) {
         // the tip: Eq. 1's end first, then back by at most Eq. 1's slack (epsilon per module)
@@ -284,32 +283,41 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
         }
       }
       if (ends.empty()) ends.push_back(paper[j]);  // segments of a few points: Eq. 1's only
-      WlnSolver wln(chain);
-      ChainData data(chain);
       const int far = *std::max_element(ends.begin(), ends.end());
-      std::vector<Node> layer;
-      for (int pi = 0; pi < static_cast<int>(P.layers[j - 1].size()); ++pi) {
-        Node& p = P.layers[j - 1][pi];
-        if (far <= p.index + 1) continue;
+      std::vector<Node>& parents = P.layers[j - 1];
+      const int np = static_cast<int>(parents.size());
+      // the parents expand independently (in parallel on the pool); merged in parent order
+      std::vector<std::vector<Node>> children(np);
+      std::vector<int> tests(np, 0);
+      pool->Run(np, [&](int, int pi) {
+        const Node& p = parents[pi];
+        if (far <= p.index + 1) return;
+        GridFitter fitter;
+        FitParams fp = params.fit;
+        fp.commit = 0;
+        fp.k = std::min(jp.test_k, n);
+        WlnSolver wln(chain);
+        ChainData data(chain);
         // one coarse fit per base serves every end candidate (the fit runs from the base)
         const Pose X_base = p.frame.Inverse();
         const Backbone segment = curve.Slice(p.index, far).Transformed(X_base);
-        if (p.q_fit.size() != n) {
-          p.q_fit.resize(n);
-          fitter.Fit(chain, segment, fp, p.q_fit.data());
-        }
+        ModuleVector q_fit(n);
+        fitter.Fit(chain, segment, fp, q_fit.data());
         int reached = 0;
         for (const int e : ends) {
           if (e <= p.index + 1) continue;
           if (jp.reached_per_base > 0 && reached >= jp.reached_per_base) break;
           Node c;
           c.index = e;
+          c.root = p.root;
+          c.roll = p.roll;
+          c.free = p.free;
           c.frame = c.propagate = NextFrame(curve, p.propagate, e);
           c.parent = pi;
-          c.q = p.q_fit;
-          const bool t = test(wln, chain, X_base * c.frame, p.q_fit, &c.q, P.free);
-          ++P.tests;
-          if (t && P.free) {
+          c.q = q_fit;
+          const bool t = test(wln, chain, X_base * c.frame, q_fit, &c.q, p.free);
+          ++tests[pi];
+          if (t && p.free) {
             // the junction frame takes the reached roll (its x axis put exactly on the tangent)
             ForwardKinematics(chain, p.frame, c.q.data(), &data);
             c.frame = c.propagate = NextFrame(curve, data.frames[n], e);
@@ -318,56 +326,70 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           reached += t ? 1 : 0;
           // (on the segment up to this end, as the guided plan's cost)
           c.cost = p.cost + ShapeCost(chain, segment, c.q.data(), &data, false, e - p.index);
-          // one node per curve point: the best way there
-          auto same = std::find_if(layer.begin(), layer.end(), [&](const Node& x) { return x.index == e; });
+          children[pi].push_back(std::move(c));
+        }
+      });
+      std::vector<Node> layer;
+      for (int pi = 0; pi < np; ++pi) {
+        P.tests += tests[pi];
+        for (Node& c : children[pi]) {
+          // one node per curve point (per search, when separate): the best way there
+          auto same = std::find_if(layer.begin(), layer.end(), [&](const Node& x) {
+            return x.index == c.index && (!separate || x.root == c.root);
+          });
           if (same == layer.end()) layer.push_back(std::move(c));
           else if (Better(c, *same)) *same = std::move(c);
         }
       }
-      std::sort(layer.begin(), layer.end(), last ? TipBetter : Better);
-      if (static_cast<int>(layer.size()) > beam) layer.resize(beam);
-      P.layers[j] = std::move(layer);
+      std::stable_sort(layer.begin(), layer.end(), last ? TipBetter : Better);
+      // keep the `beam` best (of each search, when separate)
+      std::vector<int> kept(roots.size(), 0);
+      std::vector<Node> next;
+      for (Node& c : layer) {
+        int& k = kept[separate ? c.root : 0];
+        if (k < beam) {
+          ++k;
+          next.push_back(std::move(c));
+        }
+      }
+      P.layers[j] = std::move(next);
     }
   };
-  auto run = [&](size_t from) {
-    plans.resize(searches.size());
-    pool->Run(static_cast<int>(searches.size() - from), [&](int, int i) { Expand(static_cast<int>(from) + i); });
-  };
-  auto best_of = [&] {
-    int best = -1;
-    for (size_t r = 0; r < plans.size(); ++r) {
-      const auto& L = plans[r].layers[full];
-      if (L.empty()) continue;
-      if (best < 0 || TipBetter(L[0], plans[best].layers[full][0])) best = static_cast<int>(r);
-    }
-    return best;
-  };
-  int best = -1;
+  // tier 0 first as one search (its searches share the beam), then, if that reaches no plan,
+  // as separate searches (a beam each: more candidates survive), then the later tiers
+  std::vector<std::pair<size_t, bool>> order;
   for (size_t t = 0; t < tiers.size(); ++t) {
+    if (t == 0 && tiers[t].size() > 1) order.push_back({t, false});
+    order.push_back({t, true});
+  }
+  const Node* tip = nullptr;
+  for (const auto& [t, separate] : order) {
     if (tiers[t].empty()) continue;
-    if (best >= 0 && plans[best].layers[full][0].unreached == 0) break;
-    const size_t from = searches.size();
-    searches.insert(searches.end(), tiers[t].begin(), tiers[t].end());
-    run(from);
-    best = best_of();
+    if (tip && tip->unreached == 0) break;
+    // a later pass replaces the search only if it does better
+    Plan keep = P;
+    Beam(tiers[t], separate);
+    if (tip && (P.layers[full].empty() || !TipBetter(P.layers[full][0], keep.layers[full][0]))) {
+      keep.tests = P.tests;
+      P = std::move(keep);
+    }
+    tip = P.layers[full].empty() ? nullptr : &P.layers[full][0];
     plan.escalated = plan.escalated || t == 2;
   }
-  for (const Plan& x : plans) plan.tests += x.tests;
+  plan.tests += P.tests;
   plan.guided = false;
   if (guided_fallback >= 0) {
     // the guided plan reached every module: it stands unless the beam search found a plan
     // reaching as far with a lower tested shape cost
     const Guided& g = gs[guided_fallback];
-    const Node* tip = best >= 0 ? &plans[best].layers[full][0] : nullptr;
     if (!tip || tip->unreached > 0 || tip->index < g.end_index[full - 1] ||
         (tip->index == g.end_index[full - 1] && g.test_cost <= tip->cost)) {
       apply_guided(g);
       return plan;
     }
   }
-  if (best < 0) return plan;  // no candidate at all: keep Eq. 1's junctions
-  const Plan& P = plans[best];
-  plan.unreached = P.layers[full][0].unreached;
+  if (!tip) return plan;  // no candidate at all: keep Eq. 1's junctions
+  plan.unreached = tip->unreached;
   if (plan.unreached > 0) {
     // no plan reaches every module: Eq. 1's junctions and the downstream repair do better
     // (measured on the universal-joint robot), so keep them and say so
@@ -384,13 +406,12 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     seg->tasks[j - 1].q_seed = c.q;
     node = c.parent;
   }
-  frames[0] = P.layers[0][0].frame;
-  const Node& tip = P.layers[full][0];
+  frames[0] = P.layers[0][node].frame;
   plan.planned = true;
-  plan.roll = P.roll;
-  plan.free_roll = P.free;
-  plan.unreached = tip.unreached;
-  plan.test_shape_cost = tip.cost;
+  plan.roll = tip->roll;
+  plan.free_roll = tip->free;
+  plan.unreached = tip->unreached;
+  plan.test_shape_cost = tip->cost;
   for (int j = 1; j < full; ++j) plan.shifts.push_back(curve.arc(end_index[j - 1]) - curve.arc(paper[j]));
   plan.tip_shift = curve.arc(end_index[full - 1]) - curve.arc(paper[full]);
   SetJunctions(curve, end_index, frames, seg);

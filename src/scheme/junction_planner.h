@@ -27,15 +27,20 @@ struct JunctionPlan {
   double seconds = 0;          // wall time of the planning
 };
 
-/// Plans the junctions of `seg` (from Segment) on `curve`. For each roll offset of the
-/// frames (params.junctions.rolls over [0, 180), then the rest of max_rolls if none reaches
-/// every module; the base frame turns too if base_roll), a beam search over junctions 1..m-1
-/// moves each by at most shift_max from Eq. 1's point, frames by Eq. 1's minimal rotation,
-/// keeping the `beam` best candidates by (modules failing a reachability test, sum of tested
-/// shape costs). A test is a coarse grid fit from the candidate base (one per base) and a short
-/// bounded WLN solve. The tip stays at Eq. 1's segmentation end. The best plan rewrites `seg`
-/// (and each module's q_seed) only if it reaches every module; otherwise Eq. 1's junctions
-/// stay and the plan says how many modules failed. Rolls run in parallel on `pool`.
+/// Plans the junctions of `seg` (from Segment) on `curve`: a beam search over junctions
+/// 1..m-1, each moved by at most shift_max from Eq. 1's point, keeping the `beam` best
+/// candidates by (modules failing a reachability test, sum of tested shape costs). Its root
+/// layer holds one base frame per roll offset (params.junctions.rolls over [0, 180); the base
+/// turns too if base_roll) and mode (free roll: each junction frame takes the roll its module
+/// reached; shared: Eq. 1's minimal rotation turned by the offset), all sharing the beam; if no
+/// plan reaches every module, the same roots with a beam each, then the rest of max_rolls. A
+/// test is a coarse grid fit from the candidate base (one per base) and a short bounded WLN
+/// solve; a layer's bases are expanded in parallel on `pool` (merged in order: the plan does not
+/// depend on the thread count). The tip stays at Eq. 1's segmentation end (or within Eq. 1's
+/// slack of it). The best plan rewrites `seg` (and each module's q_seed) only if it reaches
+/// every module; otherwise Eq. 1's junctions stay and the plan says how many modules failed.
+/// Optionally (params.junctions.guided) a coarse greedy fit of the whole robot proposes a plan
+/// first, tested once per module.
 JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, ThreadPool* pool, Segmentation* seg);
 
 }  // namespace hf

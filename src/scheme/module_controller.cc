@@ -57,7 +57,8 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
       while (joints_to_fit < n && l + 0.5 * chain.link_length(joints_to_fit) <= task.segment.length())
         l += chain.link_length(joints_to_fit++);
     }
-    const FitStats fs = fitter_.Fit(chain, task.segment, task.fit_params, sol.q_fit.data(), joints_to_fit);
+    const FitStats fs = fitter_.Fit(chain, task.segment, task.fit_params, sol.q_fit.data(), joints_to_fit,
+                                    task.kind == ModuleKind::kFull && task.wln ? &task.target : nullptr);
     sol.fit_cost = fs.cost;
     sol.fit_evaluations = fs.evaluations;
     sol.fit_seconds = Seconds(tf);

@@ -45,6 +45,10 @@ struct FitParams {
   double step = 5 * kDeg;      // grid increment (rad)
   double bracket_scale = 1.0;  // bracket arc length as a multiple of l_k (Eq. 2: 1)
   bool prune = true;           // branch-and-bound on the partial cost (same argmin, less work)
+  double end_weight = 0.0;     // constraint-aware fit (beyond the paper): the module's last window
+                               // also scores its end's squared distance to the end frame's origin
+                               // and (last link's length x) its x axis's to the frame's x axis,
+                               // times this (0: Eq. 3 as written)
 };
 
 /// Weighted least-norm position control (Eqs. 4-8).
@@ -85,9 +89,11 @@ struct JunctionParams {
   bool feasible = true;      // plan the junctions; false: Eq. 1's frames exactly as the paper
   bool guided = true;        // first try the junctions and rolls of a coarse greedy fit of the
                              // whole robot (one test per module); the beam search only if one fails
+                             // (it also picks the beam's first base roll; docs/scheme.md 16)
   double guided_accept = 1.5;  // ... accepted outright when its tested shapes cost at most this x
                                // the coarse fits' (else the beam search runs and the better wins)
-  bool compare_shared = true;  // free roll: the beam search also tries the shared-roll frames
+  bool compare_shared = false;  // free roll: the beam search also tries the shared-roll frames
+                                // (off: better on the 3-D paper curve, worse on random ones, and slower)
   bool free_roll = true;     // a junction frame's roll about the tangent is the one its module
                              // reaches in the test (position and tangent only); false: every
                              // frame is Eq. 1's minimal rotation turned by one shared roll offset
@@ -99,11 +105,12 @@ struct JunctionParams {
   double shift_step = 0.04;  // ... in steps of this (model units, rounded to curve points)
   bool tip_slack = true;     // the tip may end short of Eq. 1's end by Eq. 1's own slack
                              // (epsilon per module), when no plan reaches that end
-  int beam = 4;              // junction candidates kept per junction (beam search)
+  int beam = 4;              // junction candidates kept per junction (beam search; the searches
+                             // of a tier share them, then, if no plan reaches, a beam each)
   int reached_per_base = 5;  // stop testing a base's end candidates (nearest Eq. 1's first)
                              // after this many reached (0: test all)
   int test_k = 1;            // grid fit k of the reachability test
-  int test_iterations = 20;  // WLN iterations of the reachability test
+  int test_iterations = 12;  // WLN iterations of the reachability test
   double test_tol = 1e-6;    // a test reaches its end frame within this (position and rad)
 };
 
