@@ -16,7 +16,7 @@ ROWS = []
 for curve in ("2d", "3d"):
     for k in (1, 2, 3):
         ROWS.append((curve, f"--k {k} --bound 50"))
-    ROWS.append((curve, "--k 2 --beam 2"))
+    ROWS.append((curve, "--k 2 --beam 4"))
     ROWS.append((curve, "--k 2 --beam 8"))
     ROWS.append((curve, "--k 2 --rolls 1"))
     ROWS.append((curve, "--k 2 --junctions shared-roll"))

@@ -66,6 +66,9 @@ int main(int argc, char** argv) {
   study->add_option("--shape", st.shape_starts,
                     "also check each shape against the single method and the bound of N random starts per module")
       ->check(CLI::Range(0, 10000));
+  study->add_option("--repeat", st.repeat, "with --shape: time each curve's solve and the plain scheme's this many times, alternately, and keep the fastest of each")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   study->add_option("--jobs", st.jobs, "curves solved at the same time (0: all cores)")->capture_default_str();
   study->add_option("--json", st.json, "write every curve's result here");
   study->add_option("--degree", st.generator.degree, "Bezier degree")->capture_default_str();

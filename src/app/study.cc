@@ -77,7 +77,8 @@ struct Outcome {
   double tip_error = NAN, tip_angle_error = NAN, shape_rms = NAN, shape_max = NAN;
   double max_junction_pos = 0, max_junction_rot = 0;
   double seconds = 0;
-  double plan_seconds = 0, modules_seconds = 0;  // main controller (segmentation, planning); module controllers
+  double plan_seconds = 0, modules_seconds = 0;
+  double stage_seconds[3] = {0, 0, 0};  // module controllers' fit, WLN, refinement (sums)  // main controller (segmentation, planning); module controllers
   std::string plan;                 // which junction plan was taken (guided, beam free/shared roll, paper)
   int plan_tests = 0;               // reachability tests of the planner
   std::vector<std::string> status;  // per module
@@ -200,6 +201,11 @@ int StudyCommand(const StudyOptions& o) {
         r.seconds = res.seconds;
         r.plan_seconds = res.segment_seconds;
         r.modules_seconds = res.modules_seconds;
+        for (const ModuleReport& m : res.modules) {
+          r.stage_seconds[0] += m.solution.fit_seconds;
+          r.stage_seconds[1] += m.solution.wln_seconds;
+          r.stage_seconds[2] += m.solution.refine_seconds;
+        }
         r.plan = !res.plan.planned ? "paper" : res.plan.guided ? "guided" : res.plan.free_roll ? "beam free roll" : "beam shared roll";
         r.plan_tests = res.plan.tests;
         r.tip_error = res.tip_error;
@@ -228,7 +234,19 @@ int StudyCommand(const StudyOptions& o) {
         r.all_met = met && r.finite;
         if (single) {
           try {
-            r.plain_seconds = plain->Solve(curve, base).seconds;
+            // the times side by side: the fastest of `repeat` alternating runs of each
+            r.plain_seconds = INFINITY;
+            for (int k = 0; k < o.repeat; ++k) {
+              if (k > 0) {
+                const SchemeResult again = scheme.Solve(curve, base);
+                if (again.seconds < r.seconds) {
+                  r.seconds = again.seconds;
+                  r.plan_seconds = again.segment_seconds;
+                  r.modules_seconds = again.modules_seconds;
+                }
+              }
+              r.plain_seconds = std::min(r.plain_seconds, plain->Solve(curve, base).seconds);
+            }
             const SchemeResult rs = single->Solve(curve, base);
             r.single_rms = rs.shape.rms;
             r.single_q = rs.q;
@@ -442,6 +460,7 @@ int StudyCommand(const StudyOptions& o) {
       c["seconds"] = r.seconds;
       c["plan_seconds"] = r.plan_seconds;
       c["modules_seconds"] = r.modules_seconds;
+      c["stage_seconds"] = {{"fit", r.stage_seconds[0]}, {"wln", r.stage_seconds[1]}, {"refine", r.stage_seconds[2]}};
       c["plan"] = r.plan;
       c["plan_tests"] = r.plan_tests;
       curves.push_back(c);

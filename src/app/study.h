@@ -49,6 +49,8 @@ struct StudyOptions {
   std::string junctions;   // paper | feasible | shared-roll; empty: the scenario's
   int shape_starts = 0;    // > 0: also check the shape against the single method and the bound
                            // (best of this many random starts per module, same junctions)
+  int repeat = 3;          // with shape_starts: each curve's solve and the plain scheme's timed
+                           // this many times, alternately; the fastest of each is kept
   int jobs = 0;            // curves solved at the same time (0: all cores); each solve is serial
   std::string json;        // write the full report (every curve) here
   CurveGenerator generator;

@@ -67,7 +67,7 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
   fp.commit = 0;
   WlnParams wp = params.wln;
   wp.bounded = true;
-  wp.max_iterations = 2 * jp.test_iterations;  // one test per candidate: let it converge
+  wp.max_iterations = jp.test_iterations;
   wp.priority_weight = 0;
   const double spacing = curve.arc(1) - curve.arc(0);
   const int shift_pts = static_cast<int>(std::floor(jp.shift_max / spacing + 1e-9));

@@ -73,8 +73,8 @@ struct RefineParams {
   int iterations = 10;      // outer iterations (0: off)
   double damping = 1e-4;    // Levenberg damping of the shape Hessian
   int search_window = 60;   // nearest-point search +- this many curve points (0: whole segment)
-  int starts = 4;           // extra random starts per module (each: WLN, then refinement)
-  int start_iterations = 3;   // refinement iterations per extra start (the best gets the rest)
+  int starts = 3;           // extra random starts per module (each: WLN, then refinement)
+  int start_iterations = 2;   // refinement iterations per extra start (the best gets the rest)
   double starts_above = 1.2;  // ... run only when the shape cost exceeds this x the fit's (0: always)
   bool seed_start = true;   // also refine from the junction planner's configuration (q_seed)
                             // and keep the better shape
@@ -105,9 +105,9 @@ struct JunctionParams {
   double shift_step = 0.04;  // ... in steps of this (model units, rounded to curve points)
   bool tip_slack = true;     // the tip may end short of Eq. 1's end by Eq. 1's own slack
                              // (epsilon per module), when no plan reaches that end
-  int beam = 4;              // junction candidates kept per junction (beam search; the searches
+  int beam = 2;              // junction candidates kept per junction (beam search; the searches
                              // of a tier share them, then, if no plan reaches, a beam each)
-  int reached_per_base = 5;  // stop testing a base's end candidates (nearest Eq. 1's first)
+  int reached_per_base = 4;  // stop testing a base's end candidates (nearest Eq. 1's first)
                              // after this many reached (0: test all)
   int test_k = 1;            // grid fit k of the reachability test
   int test_iterations = 12;  // WLN iterations of the reachability test
