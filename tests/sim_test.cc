@@ -120,6 +120,24 @@ RunOutcome RunIt(Solved& p, const std::string& out, bool render) {
 
 double Final(const RunOutcome& r, const std::string& col) { return r.summary["final"][col].get<double>(); }
 
+// A scenario `name` in `tmp` with the given sim duration, move time and one fault (YAML flow
+// mapping), solved and run without rendering into tmp/out.
+struct FaultRun {
+  Solved p;
+  RunOutcome r;
+};
+FaultRun RunWithFault(const TempDir& tmp, const std::string& name, const std::string& duration,
+                      const std::string& move_time, const std::string& fault) {
+  const std::string path = tmp / (name + ".yaml");
+  WriteText(path, ScenarioYaml(name, kSource + "/models/scene.xml",
+                               "  duration: " + duration + "\n  move_time: " + move_time +
+                                   "\n  log_every: 10\n  faults: [" + fault + "]\n",
+                               kSmallRender));
+  FaultRun f{LoadAndSolve(path), {}};
+  f.r = RunIt(f.p, tmp / "out", false);
+  return f;
+}
+
 TEST(SimulationTest, ColumnsAreAsDocumented) {
   const std::vector<std::string> want{"time",
                                       "tip_error",
@@ -297,12 +315,9 @@ TEST(RunTest, DivergenceIsReported) {
 // previous target, the log and the summary say so, the simulation goes on to the end.
 TEST(FaultTest, ControllerFaultKeepsThePreviousTargetAndTheRunGoesOn) {
   TempDir tmp;
-  WriteText(tmp / "f.yaml", ScenarioYaml("f", kSource + "/models/scene.xml",
-                                         "  duration: 2.0\n  move_time: 0.5\n  log_every: 10\n"
-                                         "  faults: [{time: 0.6, kind: controller, module: 2}]\n",
-                                         kSmallRender));
-  Solved p = LoadAndSolve(tmp / "f.yaml");
-  const RunOutcome r = RunIt(p, tmp / "out", false);
+  FaultRun f = RunWithFault(tmp, "f", "2.0", "0.5", "{time: 0.6, kind: controller, module: 2}");
+  Solved& p = f.p;
+  const RunOutcome& r = f.r;
   EXPECT_FALSE(r.diverged);
   EXPECT_NEAR(r.log.sim_time, 2.0, 1e-9);  // the simulation continued
   ASSERT_EQ(r.log.faults.size(), 1u);
@@ -334,12 +349,8 @@ TEST(FaultTest, ControllerFaultKeepsThePreviousTargetAndTheRunGoesOn) {
 // NaN actuator commands: MuJoCo's BADCTRL warning is counted and reported, not unseen.
 TEST(FaultTest, NanCommandsAreAWarningInTheSummary) {
   TempDir tmp;
-  WriteText(tmp / "w.yaml", ScenarioYaml("w", kSource + "/models/scene.xml",
-                                         "  duration: 0.5\n  move_time: 0.2\n  log_every: 10\n"
-                                         "  faults: [{time: 0.3, kind: nan_ctrl, module: 1}]\n",
-                                         kSmallRender));
-  Solved p = LoadAndSolve(tmp / "w.yaml");
-  const RunOutcome r = RunIt(p, tmp / "out", false);
+  FaultRun f = RunWithFault(tmp, "w", "0.5", "0.2", "{time: 0.3, kind: nan_ctrl, module: 1}");
+  const RunOutcome& r = f.r;
   const Json s = Json::parse(ReadText(tmp / "out/summary.json"));
   EXPECT_GE(s["warnings"]["BADCTRL"].get<int>(), 1) << s["warnings"].dump();
   EXPECT_GE(s["warnings"]["reported"].get<int>(), 1) << s["warnings"].dump();
@@ -350,12 +361,8 @@ TEST(FaultTest, NanCommandsAreAWarningInTheSummary) {
 // A non-finite state: the run stops at once, keeps its log up to there, says "diverged".
 TEST(FaultTest, NanStateStopsTheRunAndKeepsTheLog) {
   TempDir tmp;
-  WriteText(tmp / "n.yaml", ScenarioYaml("n", kSource + "/models/scene.xml",
-                                         "  duration: 1.0\n  move_time: 0.5\n  log_every: 10\n"
-                                         "  faults: [{time: 0.4, kind: nan_state, module: 3}]\n",
-                                         kSmallRender));
-  Solved p = LoadAndSolve(tmp / "n.yaml");
-  const RunOutcome r = RunIt(p, tmp / "out", false);
+  FaultRun f = RunWithFault(tmp, "n", "1.0", "0.5", "{time: 0.4, kind: nan_state, module: 3}");
+  const RunOutcome& r = f.r;
   EXPECT_TRUE(r.diverged);
   EXPECT_NE(r.log.divergence.find("BADQVEL"), std::string::npos) << r.log.divergence;
   EXPECT_NEAR(r.log.sim_time, 0.401, 1e-6);
