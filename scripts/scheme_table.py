@@ -44,8 +44,10 @@ for curve in ("2d", "3d"):
     for label, keys in (("junctions.guided false: beam search only", "junctions: {guided: false}"),
                         ("junctions.compare_shared true: the shared-roll search beside the free one",
                          "junctions: {compare_shared: true}"),
-                        ("junctions.compare_shared true, test_iterations 20: the previous defaults' keys",
-                         "junctions: {compare_shared: true, test_iterations: 20}"),
+                        ("the previous defaults: compare_shared true, test_iterations 20, beam 4, reached_per_base 5, "
+                         "refine.starts 4 of 3 iterations",
+                         "junctions: {compare_shared: true, test_iterations: 20, beam: 4, reached_per_base: 5}\n"
+                         "  refine: {starts: 4, start_iterations: 3}"),
                         ("grid.end_weight 1: constraint-aware last window", "grid: end_weight 1"),
                         ("refine.starts 0: one start per module", "refine: {starts: 0}"),
                         ("refine.starts 0, --junctions paper: the plain modular scheme", "refine: {starts: 0}")):

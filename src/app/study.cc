@@ -77,8 +77,8 @@ struct Outcome {
   double tip_error = NAN, tip_angle_error = NAN, shape_rms = NAN, shape_max = NAN;
   double max_junction_pos = 0, max_junction_rot = 0;
   double seconds = 0;
-  double plan_seconds = 0, modules_seconds = 0;
-  double stage_seconds[3] = {0, 0, 0};  // module controllers' fit, WLN, refinement (sums)  // main controller (segmentation, planning); module controllers
+  double plan_seconds = 0, modules_seconds = 0;  // main controller (segmentation, planning); module controllers
+  double stage_seconds[3] = {0, 0, 0};  // module controllers' fit, WLN, refinement (sums)
   std::string plan;                 // which junction plan was taken (guided, beam free/shared roll, paper)
   int plan_tests = 0;               // reachability tests of the planner
   std::vector<std::string> status;  // per module
@@ -198,14 +198,18 @@ int StudyCommand(const StudyOptions& o) {
         const Pose base = BuildBase(s, curve, p.chain.model_base());
         const SchemeResult res = scheme.Solve(curve, base);
         r.solved = true;
-        r.seconds = res.seconds;
-        r.plan_seconds = res.segment_seconds;
-        r.modules_seconds = res.modules_seconds;
-        for (const ModuleReport& m : res.modules) {
-          r.stage_seconds[0] += m.solution.fit_seconds;
-          r.stage_seconds[1] += m.solution.wln_seconds;
-          r.stage_seconds[2] += m.solution.refine_seconds;
-        }
+        auto record_times = [&r](const SchemeResult& x) {
+          r.seconds = x.seconds;
+          r.plan_seconds = x.segment_seconds;
+          r.modules_seconds = x.modules_seconds;
+          std::fill(r.stage_seconds, r.stage_seconds + 3, 0.0);
+          for (const ModuleReport& m : x.modules) {
+            r.stage_seconds[0] += m.solution.fit_seconds;
+            r.stage_seconds[1] += m.solution.wln_seconds;
+            r.stage_seconds[2] += m.solution.refine_seconds;
+          }
+        };
+        record_times(res);
         r.plan = !res.plan.planned ? "paper" : res.plan.guided ? "guided" : res.plan.free_roll ? "beam free roll" : "beam shared roll";
         r.plan_tests = res.plan.tests;
         r.tip_error = res.tip_error;
@@ -239,11 +243,7 @@ int StudyCommand(const StudyOptions& o) {
             for (int k = 0; k < o.repeat; ++k) {
               if (k > 0) {
                 const SchemeResult again = scheme.Solve(curve, base);
-                if (again.seconds < r.seconds) {
-                  r.seconds = again.seconds;
-                  r.plan_seconds = again.segment_seconds;
-                  r.modules_seconds = again.modules_seconds;
-                }
+                if (again.seconds < r.seconds) record_times(again);
               }
               r.plain_seconds = std::min(r.plain_seconds, plain->Solve(curve, base).seconds);
             }
@@ -292,7 +292,9 @@ int StudyCommand(const StudyOptions& o) {
   // aggregate
   int met = 0, solved = 0, nonfinite = 0, rejected = 0;
   int shape_single = 0, shape_bound = 0, shape_fail = 0, success = 0;
-  std::vector<double> over_single, over_bound, over_plain;
+  std::vector<double> over_single, over_bound, over_plain, plan_secs, module_secs, plain_secs;
+  int within_2x = 0;
+  double sum_seconds = 0, sum_plain = 0;
   std::map<std::string, int> modes, module_status;
   std::vector<double> tip, tip_angle, rms, shape_max, secs, length, kappa, jpos, jrot;
   for (const Outcome& r : out) {
@@ -313,6 +315,8 @@ int StudyCommand(const StudyOptions& o) {
     rms.push_back(r.shape_rms);
     shape_max.push_back(r.shape_max);
     secs.push_back(r.seconds);
+    plan_secs.push_back(r.plan_seconds);
+    module_secs.push_back(r.modules_seconds);
     jpos.push_back(r.max_junction_pos);
     jrot.push_back(r.max_junction_rot);
     if (o.shape_starts > 0) {
@@ -324,6 +328,10 @@ int StudyCommand(const StudyOptions& o) {
         over_single.push_back(r.shape_rms / r.single_rms);
         over_bound.push_back(r.shape_rms / r.bound_rms);
         over_plain.push_back(r.seconds / r.plain_seconds);
+        within_2x += r.seconds <= 2 * r.plain_seconds ? 1 : 0;
+        sum_seconds += r.seconds;
+        sum_plain += r.plain_seconds;
+        plain_secs.push_back(r.plain_seconds);
       }
     }
   }
@@ -344,6 +352,8 @@ int StudyCommand(const StudyOptions& o) {
   summary["shape_rms"] = Distribution(rms);
   summary["shape_max"] = Distribution(shape_max);
   summary["solve_seconds"] = Distribution(secs);
+  summary["plan_seconds"] = Distribution(plan_secs);
+  summary["modules_seconds"] = Distribution(module_secs);
   summary["wall_seconds"] = wall;
   summary["curve_length"] = Distribution(length);
   summary["curve_max_curvature"] = Distribution(kappa);
@@ -355,7 +365,10 @@ int StudyCommand(const StudyOptions& o) {
                               {"failed", shape_fail},
                               {"rms_over_single", Distribution(over_single)},
                               {"rms_over_bound", Distribution(over_bound)},
-                              {"seconds_over_plain", Distribution(over_plain)}};
+                              {"seconds_over_plain", Distribution(over_plain)},
+                              {"plain_seconds", Distribution(plain_secs)},
+                              {"within_2x_plain", within_2x},
+                              {"sum_seconds_over_sum_plain", sum_plain > 0 ? sum_seconds / sum_plain : NAN}};
     summary["success"] = success;  // every junction met and the shape check passed
   }
 
@@ -382,12 +395,17 @@ int StudyCommand(const StudyOptions& o) {
   line("junction rot (rad)", jrot);
   line("shape rms", rms);
   line("solve seconds", secs);
+  line("  planning", plan_secs);
+  line("  module controllers", module_secs);
   if (o.shape_starts > 0) {
     std::printf("  shape vs single (%d curves): rms <= 1.1 x single: %d; bound (best of %d starts) > 1.1 x single and rms <= 1.1 x bound: %d; neither: %d\n",
                 solved, shape_single, o.shape_starts, shape_bound, shape_fail);
     line("rms / single rms", over_single);
     line("rms / bound rms", over_bound);
+    line("plain scheme seconds", plain_secs);
     line("time / plain time", over_plain);
+    std::printf("  time within 2 x plain: %d / %zu curves; sum of times / sum of plain times %.3f\n", within_2x,
+                over_plain.size(), sum_plain > 0 ? sum_seconds / sum_plain : NAN);
     std::printf("  success (every junction met and the shape check passed): %d / %d = %.1f%%\n", success, o.curves,
                 100.0 * success / o.curves);
   }

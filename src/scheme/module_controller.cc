@@ -1,9 +1,9 @@
 #include "scheme/module_controller.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
-#include <algorithm>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
