@@ -108,8 +108,26 @@ double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vect
   return best_;
 }
 
-FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, const FitParams& params, double* q,
-                         int joints_to_fit, const Pose* end_frame) {
+double GridFitter::WindowCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& p0, const int* choice) {
+  Eigen::Matrix3d R = R0;
+  Eigen::Vector3d p = p0;
+  double cost = 0;
+  for (int d = 0; d < depth_; ++d) {
+    const Candidate& c = table_[d][choice[d]];
+    p = p + R * c.p;
+    ++evaluations_;
+    cost += Dist2(p, std::numeric_limits<double>::infinity());
+    if (d + 1 == depth_ && end_term_) {
+      const Eigen::Vector3d x = R * c.R.col(0);
+      cost += end_w_ * (p - end_p_).squaredNorm() + end_wx_ * (x - end_x_).squaredNorm();
+    }
+    R = R * c.R;
+  }
+  return cost;
+}
+
+FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, int last, const Pose& base,
+                         const FitParams& params, double* q, int joints_to_fit, const Pose* end_frame) {
   const int n = chain.joints();
   if (joints_to_fit < 0 || joints_to_fit > n) joints_to_fit = n;
   std::fill(q, q + n, 0.0);
@@ -119,8 +137,9 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, const FitPar
   prune_ = params.prune;
   if (static_cast<int>(table_.size()) < k) table_.resize(k);
 
-  Pose F;          // frame before the window's first joint
-  int start = 0;   // first curve point the bracket may use (forward-only search)
+  last = std::clamp(last, 0, curve.size() - 1);
+  Pose F = base;                           // frame before the window's first joint
+  int start = std::clamp(first, 0, last);  // first curve point the bracket may use (forward only)
   int i = 0;
   while (i < joints_to_fit) {
     const int kk = std::min(k, joints_to_fit - i);
@@ -141,11 +160,11 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, const FitPar
       if (t.empty()) t.push_back(Candidate{chain.link(j).R, chain.link(j).p, 0.0});
     }
     // bracketing (Eq. 2): from the point nearest the window base until arc >= l_k
-    const NearestPoint np = curve.Nearest(F.p, start);
+    const NearestPoint np = curve.Nearest(F.p, start, last);
     start = np.segment;
     const double s_end = np.arc + params.bracket_scale * l_k;
-    int end = std::min(curve.size() - 1, curve.IndexAtArc(s_end) + 1);
-    end = std::max(end, std::min(start + 1, curve.size() - 1));
+    int end = std::min(last, curve.IndexAtArc(s_end) + 1);
+    end = std::max(end, std::min(start + 1, last));
     bracket_.assign(curve.points().begin() + start, curve.points().begin() + end + 1);
     seg_dir_.resize(bracket_.size() - 1);
     seg_len2_.resize(bracket_.size() - 1);
@@ -167,6 +186,28 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, const FitPar
     best_ = std::numeric_limits<double>::infinity();
     evaluations_ = distance_tests_ = bound_tests_ = 0;
     std::fill(best_choice_, best_choice_ + kk, 0);
+    if (prune_) {
+      // an incumbent before the search, a hair above its cost: branch-and-bound prunes from the
+      // first node, and the search still returns the first candidate (in its order) of the least
+      // cost, as from an infinite bound. The incumbent: each joint at the angle of the previous
+      // joint about the same axis, snapped to the grid (a smooth curve bends evenly). Measured:
+      // the paper's 2-D curve 1416 instead of 5568 evaluations; 100 random curves (hyperfit
+      // study) the fit stage 5x faster, every fit identical (docs/scheme.md decision 18)
+      for (int d = 0; d < kk; ++d) {
+        const int j = i + d;
+        double v = 0;  // no such joint yet: straight
+        for (int b = j - 1; b >= 0; --b)
+          if (chain.axis(b).dot(chain.axis(j)) > 1 - 1e-9) {
+            v = b < i ? q[b] : table_[b - i][best_choice_[b - i]].value;
+            break;
+          }
+        const std::vector<Candidate>& t = table_[d];
+        const int s = static_cast<int>(std::lround((v - t.front().value) / params.step));
+        best_choice_[d] = std::clamp(s, 0, static_cast<int>(t.size()) - 1);
+      }
+      const double c = WindowCost(F.R, F.p, best_choice_);
+      best_ = c + 1e-9 * std::max(c, 1e-12);
+    }
     Search(0, F.R, F.p, 0.0);
     stats.evaluations += evaluations_;
     stats.distance_tests += distance_tests_;

@@ -30,7 +30,13 @@ class GridFitter {
   /// `end_frame` (optional, chain base frame): the module's end frame; with params.end_weight > 0 the
   /// last window also scores the chain end's distance to it (constraint-aware fit).
   FitStats Fit(const Chain& chain, const Backbone& curve, const FitParams& params, double* q,
-               int joints_to_fit = -1, const Pose* end_frame = nullptr);
+               int joints_to_fit = -1, const Pose* end_frame = nullptr) {
+    return Fit(chain, curve, 0, curve.size() - 1, Pose(), params, q, joints_to_fit, end_frame);
+  }
+  /// The same fit with the chain based at `base` (curve frame) along the curve's points
+  /// [first, last] only (no copy of the curve; `end_frame` in the curve frame too).
+  FitStats Fit(const Chain& chain, const Backbone& curve, int first, int last, const Pose& base,
+               const FitParams& params, double* q, int joints_to_fit = -1, const Pose* end_frame = nullptr);
 
  private:
   struct Candidate {
@@ -38,6 +44,8 @@ class GridFitter {
     Eigen::Vector3d p;  // translation part
     double value;       // joint angle
   };
+  // the window cost of the candidates `choice` (one per window joint), Search's objective
+  double WindowCost(const Eigen::Matrix3d& R, const Eigen::Vector3d& p, const int* choice);
   double Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double partial);
   // squared distance to the bracket polyline, exact when below `bound`; +inf when it is
   // proven to be >= bound (the caller discards such a candidate)

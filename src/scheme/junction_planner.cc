@@ -89,7 +89,7 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
       return g;
     }
     ModuleVector q(n);
-    g.cost += fitter.Fit(chain, curve.Slice(start, last).Transformed(fitted.Inverse()), fp, q.data()).cost;
+    g.cost += fitter.Fit(chain, curve, start, last, fitted, fp, q.data()).cost;
     ForwardKinematics(chain, fitted, q.data(), &data);
     const Pose end = data.frames[n];
     // 2. the junction candidates, tested in turn until one is reached: Eq. 1's point, then
@@ -130,9 +130,9 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
     g.q[j] = qt;
     g.unreached += ok ? 0 : 1;
     {
-      const Backbone segment = curve.Slice(start, std::max(g.end_index[j], start + 1)).Transformed(X_base);
-      g.test_cost += ShapeCost(chain, segment, qt.data(), &data);
-      g.fit_shape_cost += ShapeCost(chain, segment, q.data(), &data);
+      const int end_point = std::max(g.end_index[j], start + 1);
+      g.test_cost += ShapeCost(chain, g.frames[j], curve, start, end_point, qt.data(), &data);
+      g.fit_shape_cost += ShapeCost(chain, g.frames[j], curve, start, end_point, q.data(), &data);
     }
     fitted = g.frames[j + 1];  // the next coarse fit runs from the planned junction
     start = g.end_index[j];
@@ -300,9 +300,8 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
         ChainData data(chain);
         // one coarse fit per base serves every end candidate (the fit runs from the base)
         const Pose X_base = p.frame.Inverse();
-        const Backbone segment = curve.Slice(p.index, far).Transformed(X_base);
         ModuleVector q_fit(n);
-        fitter.Fit(chain, segment, fp, q_fit.data());
+        fitter.Fit(chain, curve, p.index, far, p.frame, fp, q_fit.data());
         int reached = 0;
         for (const int e : ends) {
           if (e <= p.index + 1) continue;
@@ -325,7 +324,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           c.unreached = p.unreached + (t ? 0 : 1);
           reached += t ? 1 : 0;
           // (on the segment up to this end, as the guided plan's cost)
-          c.cost = p.cost + ShapeCost(chain, segment, c.q.data(), &data, false, e - p.index);
+          c.cost = p.cost + ShapeCost(chain, p.frame, curve, p.index, e, c.q.data(), &data);
           children[pi].push_back(std::move(c));
         }
       });

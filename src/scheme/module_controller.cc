@@ -20,11 +20,16 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
 
 double ShapeCost(const Chain& chain, const Backbone& curve, const double* q, ChainData* data, bool include_end,
                  int last) {
-  ForwardKinematics(chain, Pose(), q, data);
+  return ShapeCost(chain, Pose(), curve, 0, last, q, data, include_end);
+}
+
+double ShapeCost(const Chain& chain, const Pose& base, const Backbone& curve, int first, int last, const double* q,
+                 ChainData* data, bool include_end) {
+  ForwardKinematics(chain, base, q, data);
   const int n = chain.joints() - (include_end ? 0 : 1);
   double cost = 0;
   for (int c = 0; c < n; ++c) {
-    const double d = curve.Nearest(data->frames[c + 1].p, 0, last).distance;
+    const double d = curve.Nearest(data->frames[c + 1].p, first, last).distance;
     cost += d * d;
   }
   return cost;

@@ -12,6 +12,10 @@ namespace hf {
 /// `last` >= 0: only the curve's points 0..last count.
 double ShapeCost(const Chain& chain, const Backbone& curve, const double* q, ChainData* data, bool include_end = false,
                  int last = -1);
+/// The same with the chain based at `base` (curve frame), against the curve's points
+/// [first, last] only (no copy of the curve).
+double ShapeCost(const Chain& chain, const Pose& base, const Backbone& curve, int first, int last, const double* q,
+                 ChainData* data, bool include_end = false);
 
 /// Solves ModuleTasks. Holds only a workspace: one controller per thread, any task.
 class ModuleController {
