@@ -73,7 +73,7 @@ double GridFitter::Dist2(const Eigen::Vector3d& p, double bound) {
 }
 
 double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double partial) {
-  const std::vector<Candidate>& cands = table_[depth];
+  const std::vector<Candidate>& cands = *table_[depth];
   const bool last = depth + 1 == depth_;
   for (int c = 0; c < static_cast<int>(cands.size()); ++c) {
     const Eigen::Vector3d pc = p + R * cands[c].p;
@@ -108,12 +108,32 @@ double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vect
   return best_;
 }
 
+const std::vector<GridFitter::Candidate>& GridFitter::Candidates(const Chain& chain, int j, const FitParams& params) {
+  const double lo = std::max(params.q_min, chain.lower(j)), hi = std::min(params.q_max, chain.upper(j));
+  const Pose& L = chain.link(j);
+  for (const Table& t : tables_)
+    if (t.axis == chain.axis(j) && t.link.R == L.R && t.link.p == L.p && t.lo == lo && t.hi == hi && t.step == params.step)
+      return t.candidates;
+  Table t{chain.axis(j), L, lo, hi, params.step, {}};
+  const int steps = static_cast<int>(std::floor((hi - lo) / params.step + 1e-9));
+  for (int s = 0; s <= steps; ++s) {
+    const double v = lo + s * params.step;
+    const Eigen::Matrix3d Rj = AxisRotation(chain.axis(j), v);
+    t.candidates.push_back(Candidate{Rj * L.R, Rj * L.p, v});
+  }
+  if (t.candidates.empty()) t.candidates.push_back(Candidate{L.R, L.p, 0.0});
+  // (a workspace, not a registry: a fitter that has seen many different joints starts over)
+  if (tables_.size() >= 64) tables_.clear();
+  tables_.push_back(std::move(t));
+  return tables_.back().candidates;
+}
+
 double GridFitter::WindowCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& p0, const int* choice) {
   Eigen::Matrix3d R = R0;
   Eigen::Vector3d p = p0;
   double cost = 0;
   for (int d = 0; d < depth_; ++d) {
-    const Candidate& c = table_[d][choice[d]];
+    const Candidate& c = (*table_[d])[choice[d]];
     p = p + R * c.p;
     ++evaluations_;
     cost += Dist2(p, std::numeric_limits<double>::infinity());
@@ -135,7 +155,6 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
   const int k = std::max(1, std::min(params.k, kMaxModuleJoints));
   const int commit = params.commit > 0 ? std::min(params.commit, k) : k;
   prune_ = params.prune;
-  if (static_cast<int>(table_.size()) < k) table_.resize(k);
 
   last = std::clamp(last, 0, curve.size() - 1);
   Pose F = base;                           // frame before the window's first joint
@@ -148,16 +167,7 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
     for (int d = 0; d < kk; ++d) {
       const int j = i + d;
       l_k += chain.link_length(j);
-      const double lo = std::max(params.q_min, chain.lower(j)), hi = std::min(params.q_max, chain.upper(j));
-      std::vector<Candidate>& t = table_[d];
-      t.clear();
-      const int steps = static_cast<int>(std::floor((hi - lo) / params.step + 1e-9));
-      for (int s = 0; s <= steps; ++s) {
-        const double v = lo + s * params.step;
-        const Eigen::Matrix3d Rj = AxisRotation(chain.axis(j), v);
-        t.push_back(Candidate{Rj * chain.link(j).R, Rj * chain.link(j).p, v});
-      }
-      if (t.empty()) t.push_back(Candidate{chain.link(j).R, chain.link(j).p, 0.0});
+      table_[d] = &Candidates(chain, j, params);
     }
     // bracketing (Eq. 2): from the point nearest the window base until arc >= l_k
     const NearestPoint np = curve.Nearest(F.p, start, last);
@@ -198,10 +208,10 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
         double v = 0;  // no such joint yet: straight
         for (int b = j - 1; b >= 0; --b)
           if (chain.axis(b).dot(chain.axis(j)) > 1 - 1e-9) {
-            v = b < i ? q[b] : table_[b - i][best_choice_[b - i]].value;
+            v = b < i ? q[b] : (*table_[b - i])[best_choice_[b - i]].value;
             break;
           }
-        const std::vector<Candidate>& t = table_[d];
+        const std::vector<Candidate>& t = *table_[d];
         const int s = static_cast<int>(std::lround((v - t.front().value) / params.step));
         best_choice_[d] = std::clamp(s, 0, static_cast<int>(t.size()) - 1);
       }
@@ -217,7 +227,7 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
     // commit the first joints of the window (all of them in the last window)
     const int keep = (i + kk >= joints_to_fit) ? kk : std::min(commit, kk);
     for (int d = 0; d < keep; ++d) {
-      const Candidate& c = table_[d][best_choice_[d]];
+      const Candidate& c = (*table_[d])[best_choice_[d]];
       q[i + d] = c.value;
       F = F * Pose{c.R, c.p};
     }

@@ -53,7 +53,17 @@ class GridFitter {
   void Chunks();  // bounding spheres of runs of kChunk bracket segments
 
   static constexpr int kChunk = 8;
-  std::vector<std::vector<Candidate>> table_;  // per joint of the window: grid candidates
+  // the grid candidates of a joint (its axis, link and grid), kept across windows and fits:
+  // joints alike (a snake's yaw joints, say) share one table
+  struct Table {
+    Eigen::Vector3d axis;
+    Pose link;
+    double lo, hi, step;
+    std::vector<Candidate> candidates;
+  };
+  const std::vector<Candidate>& Candidates(const Chain& chain, int j, const FitParams& params);
+  std::vector<Table> tables_;
+  const std::vector<Candidate>* table_[kMaxModuleJoints] = {};  // per joint of the window
   std::vector<Eigen::Vector3d> bracket_;       // bracket polyline points
   std::vector<Eigen::Vector3d> seg_dir_;       // bracket segment vectors
   std::vector<double> seg_len2_;               // their squared lengths

@@ -55,14 +55,13 @@ struct Guided {
 };
 
 Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segmentation& seg, int full,
-                  const std::vector<int>& paper, double roll, double tip_back) {
+                  const std::vector<int>& paper, double roll, double tip_back, GridFitter& fitter) {
   const JunctionParams& jp = params.junctions;
   Guided g;
   g.roll = roll;
   g.end_index.resize(full);
   g.frames.resize(full + 1);
   g.q.resize(full);
-  GridFitter fitter;
   FitParams fp = params.fit;
   fp.commit = 0;
   WlnParams wp = params.wln;
@@ -163,6 +162,8 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   wp.max_iterations = jp.test_iterations;
   wp.priority_weight = 0;  // a failed test needs no position-first pass
 
+  std::vector<GridFitter> fitters(pool->threads());  // one per worker (they keep their grid tables)
+
   // stage 1, the guided plan: one coarse fit per base roll, one test per module
   std::vector<Guided> gs;
   int guided_fallback = -1;  // a guided plan that reached every module but was not accepted
@@ -182,7 +183,9 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   if (jp.guided && jp.free_roll) {
     const int nr = jp.base_roll ? rolls : 1;
     gs.resize(nr);
-    pool->Run(nr, [&](int, int r) { gs[r] = GuidedPlan(curve, params, *seg, full, paper, M_PI * r / rolls, tip_back); });
+    pool->Run(nr, [&](int worker, int r) {
+      gs[r] = GuidedPlan(curve, params, *seg, full, paper, M_PI * r / rolls, tip_back, fitters[worker]);
+    });
     int best = -1;
     for (int r = 0; r < nr; ++r) {
       plan.tests += gs[r].tests;
@@ -289,10 +292,10 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       // the parents expand independently (in parallel on the pool); merged in parent order
       std::vector<std::vector<Node>> children(np);
       std::vector<int> tests(np, 0);
-      pool->Run(np, [&](int, int pi) {
+      pool->Run(np, [&](int worker, int pi) {
         const Node& p = parents[pi];
         if (far <= p.index + 1) return;
-        GridFitter fitter;
+        GridFitter& fitter = fitters[worker];
         FitParams fp = params.fit;
         fp.commit = 0;
         fp.k = std::min(jp.test_k, n);
