@@ -108,12 +108,14 @@ double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vect
   return best_;
 }
 
-const std::vector<GridFitter::Candidate>& GridFitter::Candidates(const Chain& chain, int j, const FitParams& params) {
+int GridFitter::TableIndex(const Chain& chain, int j, const FitParams& params) {
   const double lo = std::max(params.q_min, chain.lower(j)), hi = std::min(params.q_max, chain.upper(j));
   const Pose& L = chain.link(j);
-  for (const Table& t : tables_)
+  for (size_t i = 0; i < tables_.size(); ++i) {
+    const Table& t = tables_[i];
     if (t.axis == chain.axis(j) && t.link.R == L.R && t.link.p == L.p && t.lo == lo && t.hi == hi && t.step == params.step)
-      return t.candidates;
+      return static_cast<int>(i);
+  }
   Table t{chain.axis(j), L, lo, hi, params.step, {}};
   const int steps = static_cast<int>(std::floor((hi - lo) / params.step + 1e-9));
   for (int s = 0; s <= steps; ++s) {
@@ -122,10 +124,8 @@ const std::vector<GridFitter::Candidate>& GridFitter::Candidates(const Chain& ch
     t.candidates.push_back(Candidate{Rj * L.R, Rj * L.p, v});
   }
   if (t.candidates.empty()) t.candidates.push_back(Candidate{L.R, L.p, 0.0});
-  // (a workspace, not a registry: a fitter that has seen many different joints starts over)
-  if (tables_.size() >= 64) tables_.clear();
   tables_.push_back(std::move(t));
-  return tables_.back().candidates;
+  return static_cast<int>(tables_.size()) - 1;
 }
 
 double GridFitter::WindowCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& p0, const int* choice) {
@@ -163,12 +163,16 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
   while (i < joints_to_fit) {
     const int kk = std::min(k, joints_to_fit - i);
     // grid candidates per window joint: A = Rot(u, v) * L for each grid value v
+    // (indices first: adding a table may move the others; a workspace, not a registry, so a
+    // fitter that has seen many different joints starts over)
     double l_k = 0.0;
+    if (tables_.size() + kk > kMaxTables) tables_.clear();
+    int index[kMaxModuleJoints];
     for (int d = 0; d < kk; ++d) {
-      const int j = i + d;
-      l_k += chain.link_length(j);
-      table_[d] = &Candidates(chain, j, params);
+      l_k += chain.link_length(i + d);
+      index[d] = TableIndex(chain, i + d, params);
     }
+    for (int d = 0; d < kk; ++d) table_[d] = &tables_[index[d]].candidates;
     // bracketing (Eq. 2): from the point nearest the window base until arc >= l_k
     const NearestPoint np = curve.Nearest(F.p, start, last);
     start = np.segment;

@@ -61,7 +61,8 @@ class GridFitter {
     double lo, hi, step;
     std::vector<Candidate> candidates;
   };
-  const std::vector<Candidate>& Candidates(const Chain& chain, int j, const FitParams& params);
+  int TableIndex(const Chain& chain, int j, const FitParams& params);  // finds or adds joint j's
+  static constexpr size_t kMaxTables = 64;
   std::vector<Table> tables_;
   const std::vector<Candidate>* table_[kMaxModuleJoints] = {};  // per joint of the window
   std::vector<Eigen::Vector3d> bracket_;       // bracket polyline points
