@@ -82,6 +82,34 @@ TEST(Fit, PruningKeepsTheArgmin) {
   }
 }
 
+TEST(Fit, AFitterReusedAcrossManyJointsFitsAsAFreshOne) {
+  // the fitter keeps its grid tables between fits (at most 64, then it starts over): a fitter
+  // that has filled its tables with 64 pitch-joint grids (one step each) must fit a yaw-pitch
+  // module exactly as a fresh one does, across the start-over inside a window's set-up
+  SnakeSpec planar_spec;
+  planar_spec.pattern = "planar";
+  planar_spec.name = "planar";
+  const MjModelPtr m = LoadModelFromString(SnakeXml(planar_spec));
+  const Chain planar = Chain::FromModel(m.get(), "planar").Sub(0, 8);  // pitch joints only
+  const Chain snake = Snake24().Sub(1, 8);                             // pitch, yaw, pitch, ...
+  const Backbone curve = BezierBackbone(kPaper2d, 0.02).Slice(0, 600);
+  for (int k : {1, 2, 3}) {
+    FitParams fp;
+    fp.k = k;
+    GridFitter fresh, used;
+    std::vector<double> q_fresh(8), q_used(8), q(8);
+    const double c_fresh = fresh.Fit(snake, curve, fp, q_fresh.data()).cost;
+    for (int s = 0; s < 64; ++s) {
+      FitParams f = fp;
+      f.step = fp.step + s * 1e-7;
+      used.Fit(planar, curve, f, q.data());
+    }
+    const double c_used = used.Fit(snake, curve, fp, q_used.data()).cost;
+    EXPECT_EQ(q_used, q_fresh) << "k " << k;
+    EXPECT_EQ(c_used, c_fresh) << "k " << k;
+  }
+}
+
 TEST(Fit, ConstraintAwareLastWindowMovesTheEndTowardsItsFrame) {
   // the last window scores the module end's distance to an end frame off the curve's end: the
   // end moves towards it, the earlier windows are untouched, and pruning keeps the argmin

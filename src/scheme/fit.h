@@ -16,7 +16,8 @@ struct FitStats {
   int windows = 0;        // windows fitted
 };
 
-/// Grid fit of a chain (based at the identity) to `curve` (same frame), k joints at a time.
+/// Grid fit of a chain (based at the identity, or at a given base pose) to `curve` (same frame),
+/// k joints at a time.
 /// Each window: the bracket starts at the curve point nearest the window's base (searching
 /// forward only) and extends until its arc length reaches bracket_scale * l_k (Eq. 2); the
 /// window cost is the sum over the window's link ends of the squared distance to the
@@ -24,7 +25,9 @@ struct FitStats {
 /// Joints beyond `joints_to_fit` (default all) are left at 0. Writes q (chain.joints()).
 /// With `end_frame`, the window holding the chain's last joint adds end_weight x (|p_n - p_end|^2 +
 /// l_n^2 |x_n - x_end|^2) (non-negative and added at the last depth: pruning stays exact).
-/// Reuses `scratch` between calls (no allocation once it has grown).
+/// Branch-and-bound (params.prune) starts each window from an incumbent and returns the same fit
+/// as the exhaustive search. Keeps its buffers and grid tables between calls (no allocation
+/// once they have grown; one fitter per thread).
 class GridFitter {
  public:
   /// `end_frame` (optional, chain base frame): the module's end frame; with params.end_weight > 0 the
