@@ -12,7 +12,6 @@ struct Node {
   int index = 0;       // curve point
   Pose frame;          // desired frame (world); the next module's base
   Pose propagate;      // frame the next junction's minimal rotation starts from
-  int unreached = 0;   // modules on the way that failed the test
   double cost = 0;     // sum of the tested modules' shape costs on the way
   int parent = -1;     // node in the previous layer
   int root = 0;        // the search (root node) this node descends from
@@ -21,15 +20,12 @@ struct Node {
   ModuleVector q;      // the tested configuration of the module ending here
 };
 
-bool Better(const Node& a, const Node& b) {
-  return a.unreached != b.unreached ? a.unreached < b.unreached : a.cost < b.cost;
-}
+// (every node's modules passed their tests: a candidate that fails ends its path, as no plan
+// through it could be applied)
+bool Better(const Node& a, const Node& b) { return a.cost < b.cost; }
 
-// the tip: the fewest failed modules, then the longest covered curve, then the shape
-bool TipBetter(const Node& a, const Node& b) {
-  if (a.unreached != b.unreached) return a.unreached < b.unreached;
-  return a.index != b.index ? a.index > b.index : a.cost < b.cost;
-}
+// the tip: the longest covered curve, then the shape
+bool TipBetter(const Node& a, const Node& b) { return a.index != b.index ? a.index > b.index : a.cost < b.cost; }
 
 struct Plan {
   std::vector<std::vector<Node>> layers;  // junction 0..F (0: one root per roll and mode)
@@ -324,8 +320,8 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
             ForwardKinematics(chain, p.frame, c.q.data(), &data);
             c.frame = c.propagate = NextFrame(curve, data.frames[n], e);
           }
-          c.unreached = p.unreached + (t ? 0 : 1);
-          reached += t ? 1 : 0;
+          if (!t) continue;
+          ++reached;
           // (on the segment up to this end, as the guided plan's cost)
           c.cost = p.cost + ShapeCost(chain, p.frame, curve, p.index, e, c.q.data(), &data);
           children[pi].push_back(std::move(c));
@@ -365,18 +361,20 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     order.push_back({t, true});
   }
   const Node* tip = nullptr;
+  int deepest = 0;  // the deepest junction any pass reached
   for (const auto& [t, separate] : order) {
     if (tiers[t].empty()) continue;
-    if (tip && tip->unreached == 0) break;
-    // a later pass replaces the search only if it does better
-    Plan keep = P;
     Beam(tiers[t], separate);
-    if (tip && (P.layers[full].empty() || !TipBetter(P.layers[full][0], keep.layers[full][0]))) {
-      keep.tests = P.tests;
-      P = std::move(keep);
-    }
-    tip = P.layers[full].empty() ? nullptr : &P.layers[full][0];
     plan.escalated = plan.escalated || t == 2;
+    for (int j = full; j > deepest; --j)
+      if (!P.layers[j].empty()) {
+        deepest = j;
+        break;
+      }
+    if (!P.layers[full].empty()) {
+      tip = &P.layers[full][0];
+      break;
+    }
   }
   plan.tests += P.tests;
   plan.guided = false;
@@ -384,17 +382,17 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     // the guided plan reached every module: it stands unless the beam search found a plan
     // reaching as far with a lower tested shape cost
     const Guided& g = gs[guided_fallback];
-    if (!tip || tip->unreached > 0 || tip->index < g.end_index[full - 1] ||
+    if (!tip || tip->index < g.end_index[full - 1] ||
         (tip->index == g.end_index[full - 1] && g.test_cost <= tip->cost)) {
       apply_guided(g);
       return plan;
     }
   }
-  if (!tip) return plan;  // no candidate at all: keep Eq. 1's junctions
-  plan.unreached = tip->unreached;
-  if (plan.unreached > 0) {
+  if (!tip) {
     // no plan reaches every module: Eq. 1's junctions and the downstream repair do better
-    // (measured on the universal-joint robot), so keep them and say so
+    // (measured on the universal-joint robot), so keep them and say from which module on no
+    // candidate was reached
+    plan.unreached = full - deepest;
     plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return plan;
   }
@@ -412,7 +410,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   plan.planned = true;
   plan.roll = tip->roll;
   plan.free_roll = tip->free;
-  plan.unreached = tip->unreached;
+  plan.unreached = 0;
   plan.test_shape_cost = tip->cost;
   for (int j = 1; j < full; ++j) plan.shifts.push_back(curve.arc(end_index[j - 1]) - curve.arc(paper[j]));
   plan.tip_shift = curve.arc(end_index[full - 1]) - curve.arc(paper[full]);

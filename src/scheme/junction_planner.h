@@ -14,7 +14,7 @@ namespace hf {
 /// What the planner chose and what it cost.
 struct JunctionPlan {
   bool planned = false;        // false: Eq. 1's junctions were kept (planning off, or no plan
-                               // reached every module: then `unreached` says how many failed)
+                               // reached every module: then `unreached` says from which module on)
   double roll = 0;             // roll offset of every junction frame about the tangent (rad)
   std::vector<double> shifts;  // arc-length shift of each junction 1..m-1 from Eq. 1's place
   bool guided = false;         // the guided plan (coarse whole fit) reached every module
@@ -22,14 +22,16 @@ struct JunctionPlan {
   double tip_shift = 0;        // arc-length shift of the tip from Eq. 1's end (<= 0)
   int tests = 0;               // reachability tests run (all candidates)
   bool escalated = false;      // the first rolls reached no plan: max_rolls were tried
-  int unreached = 0;           // modules whose chosen junctions failed the test
+  int unreached = 0;           // no plan: the modules from the first one that no candidate
+                               // reached to the last (0 when planned)
   double test_shape_cost = 0;  // shape cost of the chosen plan's tests
   double seconds = 0;          // wall time of the planning
 };
 
 /// Plans the junctions of `seg` (from Segment) on `curve`: a beam search over junctions
 /// 1..m-1, each moved by at most shift_max from Eq. 1's point, keeping the `beam` best
-/// candidates by (modules failing a reachability test, sum of tested shape costs). Its root
+/// candidates that pass a reachability test by the sum of tested shape costs (a candidate that
+/// fails ends its path: no plan through it could be applied). Its root
 /// layer holds one base frame per roll offset (params.junctions.rolls over [0, 180); the base
 /// turns too if base_roll) and mode (free roll: each junction frame takes the roll its module
 /// reached; shared: Eq. 1's minimal rotation turned by the offset), all sharing the beam; if no
@@ -38,7 +40,8 @@ struct JunctionPlan {
 /// solve; a layer's bases are expanded in parallel on `pool` (merged in order: the plan does not
 /// depend on the thread count). The tip stays at Eq. 1's segmentation end (or within Eq. 1's
 /// slack of it). The best plan rewrites `seg` (and each module's q_seed) only if it reaches
-/// every module; otherwise Eq. 1's junctions stay and the plan says how many modules failed.
+/// every module; otherwise Eq. 1's junctions stay and the plan says from which module on no
+/// candidate was reached.
 /// Optionally (params.junctions.guided) a coarse greedy fit of the whole robot proposes a plan
 /// first, tested once per module.
 JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, ThreadPool* pool, Segmentation* seg);
