@@ -14,9 +14,7 @@ struct Node {
   Pose propagate;      // frame the next junction's minimal rotation starts from
   double cost = 0;     // sum of the tested modules' shape costs on the way
   int parent = -1;     // node in the previous layer
-  int root = 0;        // the search (root node) this node descends from
-  double roll = 0;     // ... its roll offset (rad)
-  bool free = true;    // ... and its mode: junction frames take the reached roll
+  int root = 0;        // the search (root node) this node descends from: its roll and mode
   ModuleVector q;      // the tested configuration of the module ending here
 };
 
@@ -259,8 +257,6 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     for (const Search& s : roots) {
       Node root;
       root.root = static_cast<int>(P.layers[0].size());
-      root.roll = s.roll;
-      root.free = s.free;
       root.propagate = seg->frames[0];
       root.propagate.R = root.propagate.R * AxisRotation(Eigen::Vector3d::UnitX(), s.roll);
       root.frame = jp.base_roll ? root.propagate : seg->frames[0];
@@ -288,13 +284,14 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       // the parents expand independently (in parallel on the pool); merged in parent order
       std::vector<std::vector<Node>> children(np);
       std::vector<int> tests(np, 0);
+      FitParams fp = params.fit;
+      fp.commit = 0;
+      fp.k = std::min(jp.test_k, n);
       pool->Run(np, [&](int worker, int pi) {
         const Node& p = parents[pi];
         if (far <= p.index + 1) return;
+        const bool free = roots[p.root].free;
         GridFitter& fitter = fitters[worker];
-        FitParams fp = params.fit;
-        fp.commit = 0;
-        fp.k = std::min(jp.test_k, n);
         WlnSolver wln(chain);
         ChainData data(chain);
         // one coarse fit per base serves every end candidate (the fit runs from the base)
@@ -308,14 +305,12 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           Node c;
           c.index = e;
           c.root = p.root;
-          c.roll = p.roll;
-          c.free = p.free;
           c.frame = c.propagate = NextFrame(curve, p.propagate, e);
           c.parent = pi;
           c.q = q_fit;
-          const bool t = test(wln, chain, X_base * c.frame, q_fit, &c.q, p.free);
+          const bool t = test(wln, chain, X_base * c.frame, q_fit, &c.q, free);
           ++tests[pi];
-          if (t && p.free) {
+          if (t && free) {
             // the junction frame takes the reached roll (its x axis put exactly on the tangent)
             ForwardKinematics(chain, p.frame, c.q.data(), &data);
             c.frame = c.propagate = NextFrame(curve, data.frames[n], e);
@@ -361,6 +356,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     order.push_back({t, true});
   }
   const Node* tip = nullptr;
+  const Search* tip_search = nullptr;  // the tip's root: roll and mode
   int deepest = 0;  // the deepest junction any pass reached
   for (const auto& [t, separate] : order) {
     if (tiers[t].empty()) continue;
@@ -373,6 +369,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       }
     if (!P.layers[full].empty()) {
       tip = &P.layers[full][0];
+      tip_search = &tiers[t][tip->root];
       break;
     }
   }
@@ -408,8 +405,8 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   }
   frames[0] = P.layers[0][node].frame;
   plan.planned = true;
-  plan.roll = tip->roll;
-  plan.free_roll = tip->free;
+  plan.roll = tip_search->roll;
+  plan.free_roll = tip_search->free;
   plan.unreached = 0;
   plan.test_shape_cost = tip->cost;
   for (int j = 1; j < full; ++j) plan.shifts.push_back(curve.arc(end_index[j - 1]) - curve.arc(paper[j]));
