@@ -62,6 +62,29 @@ TEST(Curve, TransformAndSlice) {
   EXPECT_NEAR(s.length(), b.arc(20) - b.arc(10), 1e-12);
 }
 
+// The planner's coarse curve: every m-th point with its tangent, the last point always kept,
+// and nearest points on it within a chord's sagitta of the full curve's.
+TEST(Curve, ThinnedKeepsEveryMthPointAndTheEnd) {
+  const Backbone b = BezierBackbone(kPaper2d, 0.02);
+  for (const int m : {1, 2, 4, 7}) {
+    const Backbone t = b.Thinned(m);
+    ASSERT_EQ(t.size(), (b.size() - 1 + m - 1) / m + 1) << m;
+    for (int i = 0; i < t.size(); ++i) {
+      const int j = std::min(i * m, b.size() - 1);
+      EXPECT_EQ(t.point(i), b.point(j)) << m << " " << i;
+      EXPECT_EQ(t.tangent(i), b.tangent(j)) << m << " " << i;
+    }
+    EXPECT_EQ(t.point(t.size() - 1), b.point(b.size() - 1));
+    EXPECT_LE(t.length(), b.length() + 1e-12);
+    for (int i = 0; i < b.size(); i += 37) {
+      const Eigen::Vector3d p = b.point(i) + Eigen::Vector3d(0.1, -0.2, 0.3);
+      // curvature <= 0.3 here: a chord of length h lies within 0.3 h^2 / 8 of the curve
+      const double h = 0.02 * m;
+      EXPECT_NEAR(t.Nearest(p).distance, b.Nearest(p).distance, 0.3 * h * h / 8 + 1e-9) << m << " " << i;
+    }
+  }
+}
+
 TEST(Curve, HelixHasTheRightLength) {
   const Backbone h = HelixBackbone(2, 1, 3, Eigen::Vector3d::Zero(), 0.01);
   EXPECT_NEAR(h.length(), 3 * std::sqrt(std::pow(2 * M_PI * 2, 2) + 1), 1e-3);

@@ -248,6 +248,21 @@ Backbone Backbone::Slice(int first, int last) const {
   return b;
 }
 
+Backbone Backbone::Thinned(int m) const {
+  if (m <= 1) return *this;
+  Backbone b;
+  const int n = size();
+  for (int i = 0;; i = std::min(i + m, n - 1)) {
+    b.points_.push_back(points_[i]);
+    b.tangent_.push_back(tangent_[i]);
+    if (i == n - 1) break;
+  }
+  b.arc_.assign(b.points_.size(), 0.0);
+  for (size_t i = 1; i < b.points_.size(); ++i) b.arc_[i] = b.arc_[i - 1] + (b.points_[i] - b.points_[i - 1]).norm();
+  b.Balls();
+  return b;
+}
+
 Eigen::Vector3d BezierPoint(const std::vector<Eigen::Vector3d>& control, double t) {
   // de Casteljau on a small stack copy for the common degrees
   const int n = static_cast<int>(control.size());

@@ -310,7 +310,7 @@ Scenario Load(const std::string& path) {
         p.refine.orientation_weight = rd.Range(r["orientation_weight"], "scheme.refine.orientation_weight", 0.0, 1e6, true);
     }
     if (const YAML::Node jn = sc["junctions"]) {
-      rd.Keys(jn, "scheme.junctions", {"feasible", "guided", "guided_accept", "compare_shared", "free_roll", "tip_slack", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations"});
+      rd.Keys(jn, "scheme.junctions", {"feasible", "guided", "guided_accept", "compare_shared", "free_roll", "tip_slack", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations", "shape_spacing"});
       JunctionParams& q = p.junctions;
       if (jn["feasible"]) q.feasible = rd.Bool(jn["feasible"], "scheme.junctions.feasible");
       if (jn["guided"]) q.guided = rd.Bool(jn["guided"], "scheme.junctions.guided");
@@ -326,6 +326,7 @@ Scenario Load(const std::string& path) {
       if (jn["reached_per_base"]) q.reached_per_base = rd.Int(jn["reached_per_base"], "scheme.junctions.reached_per_base", 0, 100000);
       if (jn["test_k"]) q.test_k = rd.Int(jn["test_k"], "scheme.junctions.test_k", 1, 6);
       if (jn["test_iterations"]) q.test_iterations = rd.Int(jn["test_iterations"], "scheme.junctions.test_iterations", 1, 100000);
+      if (jn["shape_spacing"]) q.shape_spacing = rd.Range(jn["shape_spacing"], "scheme.junctions.shape_spacing", 0.0, 1e3);
     }
     if (p.fit.commit > p.fit.k) rd.Fail(sc["commit"], "scheme.commit", "cannot commit more joints than k");
     if (p.fit.k > p.module_joints) rd.Fail(sc["k"] ? sc["k"] : sc, "scheme.k", "k larger than a module");

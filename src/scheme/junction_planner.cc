@@ -25,6 +25,18 @@ bool Better(const Node& a, const Node& b) { return a.cost < b.cost; }
 // the tip: the longest covered curve, then the shape
 bool TipBetter(const Node& a, const Node& b) { return a.index != b.index ? a.index > b.index : a.cost < b.cost; }
 
+// The curve the planner measures shapes on: every m-th point of the curve (its coarse fits
+// and shape costs need no more; junctions and their frames stay on the full curve's points).
+struct Coarse {
+  Coarse(const Backbone& full, int every) : m(std::max(1, every)), owned(m > 1 ? full.Thinned(m) : Backbone()),
+                                            curve(m > 1 ? owned : full) {}
+  int m;
+  Backbone owned;
+  const Backbone& curve;
+  int Lo(int i) const { return i / m; }  // the coarse range covering full points [Lo, Hi]
+  int Hi(int i) const { return std::min((i + m - 1) / m, curve.size() - 1); }
+};
+
 struct Plan {
   std::vector<std::vector<Node>> layers;  // junction 0..F (0: one root per roll and mode)
   int tests = 0;
@@ -48,8 +60,9 @@ struct Guided {
   int tests = 0;
 };
 
-Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segmentation& seg, int full,
-                  const std::vector<int>& paper, double roll, double tip_back, GridFitter& fitter) {
+Guided GuidedPlan(const Backbone& curve, const Coarse& cs, const SchemeParams& params, const Segmentation& seg, int full,
+                  const std::vector<int>& paper, double roll, double tip_back, GridFitter& fitter,
+                  double bound = INFINITY) {
   const JunctionParams& jp = params.junctions;
   Guided g;
   g.roll = roll;
@@ -82,7 +95,12 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
       return g;
     }
     ModuleVector q(n);
-    g.cost += fitter.Fit(chain, curve, start, last, fitted, fp, q.data()).cost;
+    g.cost += fitter.Fit(chain, cs.curve, cs.Lo(start), cs.Hi(last), fitted, fp, q.data()).cost;
+    if (g.cost >= bound) {
+      // it can no longer be the best guided plan (its cost only grows): not worth finishing
+      g.unreached += full - j;
+      return g;
+    }
     ForwardKinematics(chain, fitted, q.data(), &data);
     const Pose end = data.frames[n];
     // 2. the junction candidates, tested in turn until one is reached: Eq. 1's point, then
@@ -92,7 +110,7 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
     if (j + 1 < full) {
       const int lo = std::max(paper[j] + 2, paper[j + 1] - shift_pts), hi = std::min(paper[j + 2] - 2, paper[j + 1] + shift_pts);
       if (lo <= hi) {
-        const int near = std::clamp(curve.Nearest(end.p, lo, hi).segment, lo, hi);
+        const int near = std::clamp(cs.curve.Nearest(end.p, cs.Lo(lo), cs.Hi(hi)).segment * cs.m, lo, hi);
         for (int c = 1; c <= 2; ++c) ends.push_back(paper[j + 1] + (near - paper[j + 1]) * c / 2);
       }
     } else {
@@ -124,8 +142,8 @@ Guided GuidedPlan(const Backbone& curve, const SchemeParams& params, const Segme
     g.unreached += ok ? 0 : 1;
     {
       const int end_point = std::max(g.end_index[j], start + 1);
-      g.test_cost += ShapeCost(chain, g.frames[j], curve, start, end_point, qt.data(), &data);
-      g.fit_shape_cost += ShapeCost(chain, g.frames[j], curve, start, end_point, q.data(), &data);
+      g.test_cost += ShapeCost(chain, g.frames[j], cs.curve, cs.Lo(start), cs.Hi(end_point), qt.data(), &data);
+      g.fit_shape_cost += ShapeCost(chain, g.frames[j], cs.curve, cs.Lo(start), cs.Hi(end_point), q.data(), &data);
     }
     fitted = g.frames[j + 1];  // the next coarse fit runs from the planned junction
     start = g.end_index[j];
@@ -156,6 +174,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   wp.max_iterations = jp.test_iterations;
   wp.priority_weight = 0;  // a failed test needs no position-first pass
 
+  const Coarse cs(curve, static_cast<int>(std::floor(jp.shape_spacing / spacing + 1e-9)));
   std::vector<GridFitter> fitters(pool->threads());  // one per worker (they keep their grid tables)
 
   // stage 1, the guided plan: one coarse fit per base roll, one test per module
@@ -177,9 +196,19 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   if (jp.guided && jp.free_roll) {
     const int nr = jp.base_roll ? rolls : 1;
     gs.resize(nr);
-    pool->Run(nr, [&](int worker, int r) {
-      gs[r] = GuidedPlan(curve, params, *seg, full, paper, M_PI * r / rolls, tip_back, fitters[worker]);
-    });
+    if (pool->threads() > 1) {
+      pool->Run(nr, [&](int worker, int r) {
+        gs[r] = GuidedPlan(curve, cs, params, *seg, full, paper, M_PI * r / rolls, tip_back, fitters[worker]);
+      });
+    } else {
+      // one after the other, each stopped once its coarse fits cost as much as the cheapest
+      // plan so far that reached every module: the same choice as running all to the end
+      double bound = INFINITY;
+      for (int r = 0; r < nr; ++r) {
+        gs[r] = GuidedPlan(curve, cs, params, *seg, full, paper, M_PI * r / rolls, tip_back, fitters[0], bound);
+        if (gs[r].unreached == 0) bound = std::min(bound, gs[r].cost);
+      }
+    }
     int best = -1;
     for (int r = 0; r < nr; ++r) {
       plan.tests += gs[r].tests;
@@ -250,6 +279,14 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   // one beam search per tier: its root layer holds one node per search of the tier (the base
   // frame turned by the roll; the node's mode is inherited by every junction after it), so the
   // rolls and modes compete for the same `beam` places at every junction
+  // The guided plan that reached every module stands unless the beam search finds a plan
+  // reaching as far with a lower tested shape cost. A path's cost only grows junction by
+  // junction, so when no plan can reach farther than the guided tip (it is at Eq. 1's end), a
+  // candidate costing as much is dropped: no plan through it could win.
+  double bound = INFINITY;
+  if (guided_fallback >= 0 && gs[guided_fallback].end_index[full - 1] >= paper[full])
+    bound = gs[guided_fallback].test_cost;
+  bool dropped_any = false;
   Plan P;
   P.layers.resize(full + 1);
   auto Beam = [&](const std::vector<Search>& roots, bool separate) {
@@ -284,6 +321,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       // the parents expand independently (in parallel on the pool); merged in parent order
       std::vector<std::vector<Node>> children(np);
       std::vector<int> tests(np, 0);
+      std::vector<char> dropped(np, 0);
       FitParams fp = params.fit;
       fp.commit = 0;
       fp.k = std::min(jp.test_k, n);
@@ -297,11 +335,13 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
         // one coarse fit per base serves every end candidate (the fit runs from the base)
         const Pose X_base = p.frame.Inverse();
         ModuleVector q_fit(n);
-        fitter.Fit(chain, curve, p.index, far, p.frame, fp, q_fit.data());
+        fitter.Fit(chain, cs.curve, cs.Lo(p.index), cs.Hi(far), p.frame, fp, q_fit.data());
         int reached = 0;
         for (const int e : ends) {
           if (e <= p.index + 1) continue;
-          if (jp.reached_per_base > 0 && reached >= jp.reached_per_base) break;
+          // (the tip's candidates run from Eq. 1's end backwards and the tip is the farthest
+          // reached: past a base's first reached end, its others can never be the tip)
+          if ((jp.reached_per_base > 0 && reached >= jp.reached_per_base) || (last && reached > 0)) break;
           Node c;
           c.index = e;
           c.root = p.root;
@@ -318,13 +358,18 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           if (!t) continue;
           ++reached;
           // (on the segment up to this end, as the guided plan's cost)
-          c.cost = p.cost + ShapeCost(chain, p.frame, curve, p.index, e, c.q.data(), &data);
+          c.cost = p.cost + ShapeCost(chain, p.frame, cs.curve, cs.Lo(p.index), cs.Hi(e), c.q.data(), &data);
+          if (c.cost >= bound) {
+            dropped[pi] = 1;
+            continue;
+          }
           children[pi].push_back(std::move(c));
         }
       });
       std::vector<Node> layer;
       for (int pi = 0; pi < np; ++pi) {
         P.tests += tests[pi];
+        dropped_any = dropped_any || dropped[pi];
         for (Node& c : children[pi]) {
           // one node per curve point (per search, when separate): the best way there
           auto same = std::find_if(layer.begin(), layer.end(), [&](const Node& x) {
@@ -372,6 +417,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       tip_search = &tiers[t][tip->root];
       break;
     }
+    if (dropped_any) break;  // what it dropped cost more than the guided plan, which stands
   }
   plan.tests += P.tests;
   plan.guided = false;

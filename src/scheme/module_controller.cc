@@ -157,6 +157,8 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     std::seed_seq seq{0x68667374u, static_cast<unsigned>(task.index)};  // not BoundShape's stream
     std::mt19937 rng(seq);
     for (int k = 0; more && k < task.refine_params.starts; ++k) {
+      // enough once a start has brought the shape within starts_above of the fit's
+      if (best <= task.refine_params.starts_above * sol.shape_cost_fit) break;
       ModuleVector q(n);
       const double scale = k % 2 ? 1.0 : 0.3;
       for (int i = 0; i < n; ++i) q(i) = scale * std::uniform_real_distribution<double>(chain.lower(i), chain.upper(i))(rng);

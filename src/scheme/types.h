@@ -76,8 +76,9 @@ struct RefineParams {
   int starts = 3;           // extra random starts per module (each: WLN, then refinement)
   int start_iterations = 2;   // refinement iterations per extra start (the best gets the rest)
   double starts_above = 1.2;  // ... run only when the shape cost exceeds this x the fit's (0: always)
-  bool seed_start = true;   // also refine from the junction planner's configuration (q_seed)
-                            // and keep the better shape
+  bool seed_start = false;  // also refine from the junction planner's configuration (q_seed)
+                            // and keep the better shape (off: it won 6 of 136 modules that ran
+                            // starts and costs a start; docs/scheme.md decision 19)
   double orientation_weight = 1.0;  // unreachable end frame: weight of its orientation error, in
                                     // lengths of the module's last link
 };
@@ -111,6 +112,9 @@ struct JunctionParams {
                              // after this many reached (0: test all)
   int test_k = 1;            // grid fit k of the reachability test
   int test_iterations = 12;  // WLN iterations of the reachability test
+  double shape_spacing = 0.04;  // the planner's coarse fits and shape costs use the curve thinned
+                                // to points about this far apart (whole points of the curve; 0:
+                                // every point); junctions and their frames stay on the full curve
   double test_tol = 1e-6;    // a test reaches its end frame within this (position and rad)
 };
 
