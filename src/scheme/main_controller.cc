@@ -4,7 +4,8 @@
 
 namespace hf {
 
-Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB, const SchemeParams& params) {
+Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB, const SchemeParams& params,
+                     bool segments) {
   const int n = chain.joints();
   const int nm = params.module_joints;
   if (nm < 1 || n % nm != 0)
@@ -50,7 +51,7 @@ Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB
     // frame j: minimal rotation of frame j-1 taking its x axis onto the end tangent
     const Pose Fj = NextFrame(curve, F, end);
     const Pose X_base = F.Inverse();
-    t.segment = curve.Slice(start, end).Transformed(X_base);
+    if (segments) t.segment = curve.Slice(start, end).Transformed(X_base);
     t.target = X_base * Fj;
     seg.end_index.push_back(end);
     seg.segment_length.push_back(seg_len);

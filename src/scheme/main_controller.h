@@ -33,7 +33,10 @@ Pose NextFrame(const Backbone& curve, const Pose& prev, int index);
 /// axis onto the curve tangent; frame 0 is the robot base E_{-1} = X_WB * root offset.
 /// Throws std::invalid_argument if the point spacing exceeds epsilon or the modules do not
 /// tile the chain.
-Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB, const SchemeParams& params);
+/// `segments` false: the tasks' segments are left empty (the junction planner rebuilds them;
+/// SetJunctions with the segmentation's own junctions builds Eq. 1's).
+Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB, const SchemeParams& params,
+                     bool segments = true);
 
 /// Re-expresses task `task` for a module whose base actually sits at `X_W_base` (world):
 /// the same world segment and the same world target, seen from the reached frame.

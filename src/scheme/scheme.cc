@@ -32,11 +32,18 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   SchemeResult r;
   r.method = params_.method;
   r.base = X_WB;
-  r.segmentation = Segment(chain_, curve, X_WB, params_);
+  const bool plan = params_.method == Method::kModular && params_.junctions.feasible;
+  r.segmentation = Segment(chain_, curve, X_WB, params_, !plan);  // the planner builds the segments
   Segmentation& seg = r.segmentation;
-  if (params_.method == Method::kModular && params_.junctions.feasible) {
+  if (plan) {
     r.plan = PlanJunctions(curve, params_, pool_.get(), &seg);
     r.base = seg.frames[0] * chain_.root_offset().Inverse();  // the base roll may have turned
+    if (!r.plan.planned) {
+      // no plan: Eq. 1's junctions, so their segments
+      const std::vector<int> end_index = seg.end_index;
+      const std::vector<Pose> frames = seg.frames;
+      SetJunctions(curve, end_index, frames, &seg);
+    }
   }
   r.segment_seconds = Seconds(t0);
   const int n = chain_.joints();
