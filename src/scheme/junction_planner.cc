@@ -196,18 +196,13 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   if (jp.guided && jp.free_roll) {
     const int nr = jp.base_roll ? rolls : 1;
     gs.resize(nr);
-    if (pool->threads() > 1) {
-      pool->Run(nr, [&](int worker, int r) {
-        gs[r] = GuidedPlan(curve, cs, params, *seg, full, paper, M_PI * r / rolls, tip_back, fitters[worker]);
-      });
-    } else {
-      // one after the other, each stopped once its coarse fits cost as much as the cheapest
-      // plan so far that reached every module: the same choice as running all to the end
-      double bound = INFINITY;
-      for (int r = 0; r < nr; ++r) {
-        gs[r] = GuidedPlan(curve, cs, params, *seg, full, paper, M_PI * r / rolls, tip_back, fitters[0], bound);
-        if (gs[r].unreached == 0) bound = std::min(bound, gs[r].cost);
-      }
+    // one after the other, each stopped once its coarse fits cost as much as the cheapest plan
+    // so far that reached every module: the same choice as running all to the end, in less
+    // work than running them in parallel (and the same tests on any number of threads)
+    double bound = INFINITY;
+    for (int r = 0; r < nr; ++r) {
+      gs[r] = GuidedPlan(curve, cs, params, *seg, full, paper, M_PI * r / rolls, tip_back, fitters[0], bound);
+      if (gs[r].unreached == 0) bound = std::min(bound, gs[r].cost);
     }
     int best = -1;
     for (int r = 0; r < nr; ++r) {
