@@ -30,6 +30,8 @@ bool TipBetter(const Node& a, const Node& b) { return a.index != b.index ? a.ind
 struct Coarse {
   Coarse(const Backbone& full, int every) : m(std::max(1, every)), owned(m > 1 ? full.Thinned(m) : Backbone()),
                                             curve(m > 1 ? owned : full) {}
+  Coarse(const Coarse&) = delete;  // `curve` may refer to `owned`
+  Coarse& operator=(const Coarse&) = delete;
   int m;
   Backbone owned;
   const Backbone& curve;
@@ -271,9 +273,6 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       if (!tried) add(2, a);
     }
   }
-  // one beam search per tier: its root layer holds one node per search of the tier (the base
-  // frame turned by the roll; the node's mode is inherited by every junction after it), so the
-  // rolls and modes compete for the same `beam` places at every junction
   // The guided plan that reached every module stands unless the beam search finds a plan
   // reaching as far with a lower tested shape cost. A path's cost only grows junction by
   // junction, so when no plan can reach farther than the guided tip (it is at Eq. 1's end), a
@@ -282,6 +281,9 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   if (guided_fallback >= 0 && gs[guided_fallback].end_index[full - 1] >= paper[full])
     bound = gs[guided_fallback].test_cost;
   bool dropped_any = false;
+  // one beam search per tier: its root layer holds one node per search of the tier (the base
+  // frame turned by the roll; the node's mode is inherited by every junction after it), so the
+  // rolls and modes compete for the same `beam` places at every junction
   Plan P;
   P.layers.resize(full + 1);
   auto Beam = [&](const std::vector<Search>& roots, bool separate) {
