@@ -73,9 +73,10 @@ TEST(Curve, ThinnedKeepsEveryMthPointAndTheEnd) {
       const int j = std::min(i * m, b.size() - 1);
       EXPECT_EQ(t.point(i), b.point(j)) << m << " " << i;
       EXPECT_EQ(t.tangent(i), b.tangent(j)) << m << " " << i;
+      EXPECT_EQ(t.arc(i), b.arc(j)) << m << " " << i;
     }
     EXPECT_EQ(t.point(t.size() - 1), b.point(b.size() - 1));
-    EXPECT_LE(t.length(), b.length() + 1e-12);
+    EXPECT_EQ(t.length(), b.length());
     for (int i = 0; i < b.size(); i += 37) {
       const Eigen::Vector3d p = b.point(i) + Eigen::Vector3d(0.1, -0.2, 0.3);
       // curvature <= 0.3 here: a chord of length h lies within 0.3 h^2 / 8 of the curve

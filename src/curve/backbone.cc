@@ -255,10 +255,9 @@ Backbone Backbone::Thinned(int m) const {
   for (int i = 0;; i = std::min(i + m, n - 1)) {
     b.points_.push_back(points_[i]);
     b.tangent_.push_back(tangent_[i]);
+    b.arc_.push_back(arc_[i]);  // the curve's own arc length, not the chords'
     if (i == n - 1) break;
   }
-  b.arc_.assign(b.points_.size(), 0.0);
-  for (size_t i = 1; i < b.points_.size(); ++i) b.arc_[i] = b.arc_[i - 1] + (b.points_[i] - b.points_[i - 1]).norm();
   b.Balls();
   return b;
 }

@@ -55,8 +55,8 @@ class Backbone {
   Backbone Transformed(const Pose& X) const;
   /// Points [first, last] as a Backbone of their own.
   Backbone Slice(int first, int last) const;
-  /// Every m-th point (0, m, 2m, ..., and the last), with their tangents; point i of the
-  /// result is point min(i m, size - 1) of this curve. m = 1: a copy.
+  /// Every m-th point (0, m, 2m, ..., and the last), with their tangents and arc lengths;
+  /// point i of the result is point min(i m, size - 1) of this curve. m = 1: a copy.
   Backbone Thinned(int m) const;
 
  private:

@@ -76,26 +76,30 @@ Pose NextFrame(const Backbone& curve, const Pose& prev, int index) {
 
 void SetJunctions(const Backbone& curve, const std::vector<int>& end_index, const std::vector<Pose>& frames,
                   Segmentation* seg) {
-  int start = 0;
   for (size_t j = 0; j < seg->tasks.size(); ++j) {
-    ModuleTask& t = seg->tasks[j];
+    const ModuleTask& t = seg->tasks[j];
     if (t.kind == ModuleKind::kUncontrolled) {
       seg->frames[j + 1] = seg->frames[j];  // never a target
       continue;
     }
     seg->frames[j] = frames[j];
-    const Pose X_base = frames[j].Inverse();
     if (t.kind == ModuleKind::kFull) {
       seg->end_index[j] = end_index[j];
       seg->frames[j + 1] = frames[j + 1];
     } else {  // partial: same end point, its base may have moved
       seg->frames[j + 1] = NextFrame(curve, frames[j], seg->end_index[j]);
     }
-    const int end = seg->end_index[j];
-    seg->segment_length[j] = curve.arc(end) - curve.arc(start);
-    t.segment = curve.Slice(start, end).Transformed(X_base);
-    t.target = X_base * seg->frames[j + 1];
-    start = end;
+  }
+  BuildSegments(curve, seg);
+}
+
+void BuildSegments(const Backbone& curve, Segmentation* seg) {
+  for (size_t j = 0; j < seg->tasks.size(); ++j) {
+    ModuleTask& t = seg->tasks[j];
+    if (t.kind == ModuleKind::kUncontrolled) continue;
+    const int start = j == 0 ? 0 : seg->end_index[j - 1];
+    seg->segment_length[j] = curve.arc(seg->end_index[j]) - curve.arc(start);
+    RebaseTask(curve, *seg, seg->frames[j], &t);
   }
 }
 

@@ -23,6 +23,10 @@ struct Segmentation {
 void SetJunctions(const Backbone& curve, const std::vector<int>& end_index, const std::vector<Pose>& frames,
                   Segmentation* seg);
 
+/// Builds every controlled module's task (segment, target, segment length) from the junctions
+/// `seg` already holds (its end indices and frames).
+void BuildSegments(const Backbone& curve, Segmentation* seg);
+
 /// Frame at curve point `index` turned from `prev` by the minimal rotation taking its x axis
 /// onto the curve tangent there (Eq. 1's frame construction).
 Pose NextFrame(const Backbone& curve, const Pose& prev, int index);
@@ -34,7 +38,7 @@ Pose NextFrame(const Backbone& curve, const Pose& prev, int index);
 /// Throws std::invalid_argument if the point spacing exceeds epsilon or the modules do not
 /// tile the chain.
 /// `segments` false: the tasks' segments are left empty (the junction planner rebuilds them;
-/// SetJunctions with the segmentation's own junctions builds Eq. 1's).
+/// BuildSegments builds Eq. 1's).
 Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB, const SchemeParams& params,
                      bool segments = true);
 

@@ -38,12 +38,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   if (plan) {
     r.plan = PlanJunctions(curve, params_, pool_.get(), &seg);
     r.base = seg.frames[0] * chain_.root_offset().Inverse();  // the base roll may have turned
-    if (!r.plan.planned) {
-      // no plan: Eq. 1's junctions, so their segments
-      const std::vector<int> end_index = seg.end_index;
-      const std::vector<Pose> frames = seg.frames;
-      SetJunctions(curve, end_index, frames, &seg);
-    }
+    if (!r.plan.planned) BuildSegments(curve, &seg);  // no plan: Eq. 1's junctions
   }
   r.segment_seconds = Seconds(t0);
   const int n = chain_.joints();
