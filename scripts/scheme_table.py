@@ -41,7 +41,7 @@ for pattern in ("pitch-yaw", "universal"):
 
 # the planner's stages and the extra starts one at a time (scheme.junctions / scheme.refine keys)
 for curve in ("2d", "3d"):
-    for label, keys in (("junctions.guided false: beam search only", "junctions: {guided: false}"),
+    for label, keys in (("junctions.guided true: the guided plan first", "junctions: {guided: true}"),
                         ("junctions.compare_shared true: the shared-roll search beside the free one",
                          "junctions: {compare_shared: true}"),
                         ("the previous defaults: compare_shared true, test_iterations 20, beam 4, reached_per_base 5, "

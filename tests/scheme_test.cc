@@ -266,21 +266,21 @@ TEST(Scheme, PlannedFramesSitOnTheCurveAlongItsTangent) {
 }
 
 TEST(Scheme, GuidedPlanAndBeamSearchBothReachThePaperCurves) {
-  // 2-D: the guided plan (one coarse fit, a test per module) suffices; 3-D: its last module
-  // misses the tip and the beam search takes over; with the guided plan off the beam search
-  // alone reaches both
+  // With the guided plan on, 2-D: it suffices (one coarse fit, a test per module); 3-D: its
+  // last module misses the tip and the beam search takes over. With it off (the default) the
+  // beam search alone reaches both
   const Chain chain = Snake24();
   for (const auto* control : {&kPaper2d, &kPaper3d}) {
     const Backbone curve = BezierBackbone(*control, 0.02);
-    const SchemeResult r = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
+    SchemeParams guided;
+    guided.junctions.guided = true;
+    const SchemeResult r = Scheme(chain, guided).Solve(curve, TangentBase(curve));
     EXPECT_TRUE(r.all_met);
     EXPECT_EQ(r.plan.guided, control == &kPaper2d);
     if (r.plan.guided) {
       EXPECT_LT(r.plan.tests, 20);
     }
-    SchemeParams beam;
-    beam.junctions.guided = false;
-    const SchemeResult rb = Scheme(chain, beam).Solve(curve, TangentBase(curve));
+    const SchemeResult rb = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
     EXPECT_TRUE(rb.all_met);
     EXPECT_FALSE(rb.plan.guided);
     EXPECT_GT(rb.plan.tests, r.plan.guided ? r.plan.tests : 0);

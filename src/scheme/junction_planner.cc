@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <utility>
 
 namespace hf {
 namespace {
@@ -15,6 +17,7 @@ struct Node {
   double cost = 0;     // sum of the tested modules' shape costs on the way
   int parent = -1;     // node in the previous layer
   int root = 0;        // the search (root node) this node descends from: its roll and mode
+  int path = -1;       // its path from the root (Expansions' key: equal paths, equal nodes)
   ModuleVector q;      // the tested configuration of the module ending here
 };
 
@@ -281,16 +284,30 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   if (guided_fallback >= 0 && gs[guided_fallback].end_index[full - 1] >= paper[full])
     bound = gs[guided_fallback].test_cost;
   bool dropped_any = false;
+  // A node is a function of its path (root, then the curve point of each junction), and so is
+  // its expansion (the candidates it reaches, their costs, its tests): the passes over a tier
+  // (shared beam, then a beam per root) reuse the expansions of the paths they share.
+  struct Expansion {
+    std::vector<Node> children;
+    int tests = 0;
+    bool dropped = false;
+  };
+  std::map<std::pair<int, int>, int> paths;  // (parent path, curve point) -> path
+  std::map<int, Expansion> expanded;          // path -> its expansion
+  auto path_of = [&paths](int parent, int index) {
+    return paths.emplace(std::make_pair(parent, index), static_cast<int>(paths.size())).first->second;
+  };
   // one beam search per tier: its root layer holds one node per search of the tier (the base
   // frame turned by the roll; the node's mode is inherited by every junction after it), so the
   // rolls and modes compete for the same `beam` places at every junction
   Plan P;
   P.layers.resize(full + 1);
-  auto Beam = [&](const std::vector<Search>& roots, bool separate) {
+  auto Beam = [&](size_t tier, const std::vector<Search>& roots, bool separate) {
     P.layers[0].clear();
     for (const Search& s : roots) {
       Node root;
       root.root = static_cast<int>(P.layers[0].size());
+      root.path = path_of(-1 - static_cast<int>(tier), root.root);
       root.propagate = seg->frames[0];
       root.propagate.R = root.propagate.R * AxisRotation(Eigen::Vector3d::UnitX(), s.roll);
       root.frame = jp.base_roll ? root.propagate : seg->frames[0];
@@ -322,9 +339,18 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       FitParams fp = params.fit;
       fp.commit = 0;
       fp.k = std::min(jp.test_k, n);
+      std::vector<char> cached(np, 0);
+      for (int pi = 0; pi < np; ++pi) {
+        const auto e = expanded.find(parents[pi].path);
+        if (e == expanded.end()) continue;
+        cached[pi] = 1;
+        children[pi] = e->second.children;
+        for (Node& c : children[pi]) c.parent = pi;
+        dropped[pi] = e->second.dropped;
+      }
       pool->Run(np, [&](int worker, int pi) {
         const Node& p = parents[pi];
-        if (far <= p.index + 1) return;
+        if (cached[pi] || far <= p.index + 1) return;
         const bool free = roots[p.root].free;
         GridFitter& fitter = fitters[worker];
         WlnSolver wln(chain);
@@ -365,6 +391,10 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       });
       std::vector<Node> layer;
       for (int pi = 0; pi < np; ++pi) {
+        if (!cached[pi]) {
+          for (Node& c : children[pi]) c.path = path_of(parents[pi].path, c.index);
+          expanded[parents[pi].path] = {children[pi], tests[pi], dropped[pi] != 0};
+        }
         P.tests += tests[pi];
         dropped_any = dropped_any || dropped[pi];
         for (Node& c : children[pi]) {
@@ -402,7 +432,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   int deepest = 0;  // the deepest junction any pass reached
   for (const auto& [t, separate] : order) {
     if (tiers[t].empty()) continue;
-    Beam(tiers[t], separate);
+    Beam(t, tiers[t], separate);
     plan.escalated = plan.escalated || t == 2;
     for (int j = full; j > deepest; --j)
       if (!P.layers[j].empty()) {

@@ -88,9 +88,11 @@ struct RefineParams {
 /// runs so that every module's end frame is reachable.
 struct JunctionParams {
   bool feasible = true;      // plan the junctions; false: Eq. 1's frames exactly as the paper
-  bool guided = true;        // first try the junctions and rolls of a coarse greedy fit of the
+  bool guided = false;       // first try the junctions and rolls of a coarse greedy fit of the
                              // whole robot (one test per module); the beam search only if one fails
-                             // (it also picks the beam's first base roll; docs/scheme.md 16)
+                             // (it also picks the beam's first base roll). Off: on random curves the
+                             // beam alone is faster and as good; on, it is better on planar_wave and
+                             // snake48_helix, which turn it on (docs/scheme.md 16, 20)
   double guided_accept = 1.5;  // ... accepted outright when its tested shapes cost at most this x
                                // the coarse fits' (else the beam search runs and the better wins)
   bool compare_shared = false;  // free roll: the beam search also tries the shared-roll frames
