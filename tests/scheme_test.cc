@@ -287,6 +287,28 @@ TEST(Scheme, GuidedPlanAndBeamSearchBothReachThePaperCurves) {
   }
 }
 
+TEST(Scheme, EveryPlannedFrameIsMetToTheModulesOwnTolerance) {
+  // curve 860 of `hyperfit study --curves 1000 --seed 1`: module 3 is nearly straight at its
+  // end, where the planner's position + axis test reached the frame to its 1e-6 but the module
+  // controller stalled at 4e-6 rad (then refined position-only to 0.012 rad) until the planner
+  // confirmed each reached frame with a pose solve to the modules' tolerance
+  const std::vector<Eigen::Vector3d> control = {{0.0, 0.0, 0.0},
+                                                {11.107085825046328, 0.0, 0.0},
+                                                {18.439388815609973, -3.3422192686654952, -0.12741295981851197},
+                                                {21.01276317748634, -6.909493716271394, -1.5782870585325242},
+                                                {22.859603411460856, -12.158418626670052, -2.605058523229275},
+                                                {28.690343458128467, -17.67578175466872, -6.685243506178611},
+                                                {31.392812241863503, -22.111141947744194, -5.993637281056553}};
+  const Backbone curve = BezierBackbone(control, 0.02);
+  const SchemeResult r = Scheme(Snake24(), SchemeParams()).Solve(curve, TangentBase(curve));
+  ASSERT_TRUE(r.plan.planned);
+  EXPECT_TRUE(r.all_met);
+  for (const ModuleReport& m : r.modules) {
+    EXPECT_EQ(m.solution.status, SolveStatus::kConverged) << "module " << m.solution.index + 1;
+    EXPECT_LE(m.junction_rot_error, 1e-6);
+  }
+}
+
 TEST(Scheme, ExtraStartsNeverWorsenAModulesShape) {
   // the same junctions (Eq. 1's, no planner seed), with and without random starts
   const Chain chain = Snake24();

@@ -371,12 +371,17 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           c.frame = c.propagate = NextFrame(curve, p.propagate, e);
           c.parent = pi;
           c.q = q_fit;
-          const bool t = test(wln, chain, X_base * c.frame, q_fit, &c.q, free);
+          bool t = test(wln, chain, X_base * c.frame, q_fit, &c.q, free);
           ++tests[pi];
           if (t && free) {
-            // the junction frame takes the reached roll (its x axis put exactly on the tangent)
+            // the junction frame takes the reached roll (its x axis put exactly on the tangent),
+            // and the module must meet that frame to its own tolerance: near the workspace's
+            // edge (a nearly straight module) a frame reached to test_tol may not be (a curve of
+            // 1000 had a module stall at 4e-6 rad), so a short pose solve from the tested
+            // configuration confirms it
             ForwardKinematics(chain, p.frame, c.q.data(), &data);
             c.frame = c.propagate = NextFrame(curve, data.frames[n], e);
+            t = wln.Solve(chain, X_base * c.frame, wp, q_fit.data(), c.q.data()).status == SolveStatus::kConverged;
           }
           if (!t) continue;
           ++reached;
