@@ -440,3 +440,33 @@ TEST(Shape, FrechetOfIdenticalPolylinesIsZero) {
 
 }  // namespace
 }  // namespace hf
+
+namespace hf {
+namespace {
+
+TEST(ThreadPool, EveryBatchRunsEachIndexExactlyOnce) {
+  // batches back to back (a late worker must never run an index of another batch), of 1 to
+  // more than one packed batch (65535) jobs, on more threads than cores, spinning or blocking
+  for (const int spin_us : {0, 100}) {
+    for (const int threads : {2, 3, 5}) {
+      ThreadPool pool(threads, std::chrono::microseconds(spin_us));
+      for (const int count : {1, 2, 3, 7, 64, 1000, 70000}) {
+        for (int rep = 0; rep < (count > 1000 ? 2 : 200); ++rep) {
+          std::vector<std::atomic<int>> hits(count);
+          std::atomic<int> bad_worker{0};
+          pool.Run(count, [&](int worker, int i) {
+            if (worker < 0 || worker >= threads) ++bad_worker;
+            hits[i].fetch_add(1 + rep % 3, std::memory_order_relaxed);
+          });
+          int wrong = 0;
+          for (int i = 0; i < count; ++i) wrong += hits[i].load() != 1 + rep % 3;
+          ASSERT_EQ(wrong, 0) << count << " jobs, " << threads << " threads, spin " << spin_us;
+          ASSERT_EQ(bad_worker.load(), 0);
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hf

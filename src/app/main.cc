@@ -70,6 +70,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   study->add_option("--jobs", st.jobs, "curves solved at the same time (0: all cores)")->capture_default_str();
+  study->add_option("--threads", st.threads, "module-controller threads of each solve, the plain scheme's too (0: all cores)")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
   study->add_option("--json", st.json, "write every curve's result here");
   study->add_option("--degree", st.generator.degree, "Bezier degree")->capture_default_str();
   study->add_option("--max-curvature", st.generator.max_curvature, "reject curves bending tighter (1/model units)")->capture_default_str();

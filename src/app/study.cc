@@ -163,7 +163,7 @@ int StudyCommand(const StudyOptions& o) {
   Scenario& s = p.scenario;
   s.base.has_pos = false;  // the root body at each curve's start
   SchemeParams params = s.scheme;
-  params.threads = 1;  // parallel over curves instead
+  params.threads = o.threads;  // 1 by default: parallel over curves instead
   const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
   const double L = p.chain.length();
 
@@ -372,9 +372,10 @@ int StudyCommand(const StudyOptions& o) {
     summary["success"] = success;  // every junction met and the shape check passed
   }
 
-  std::printf("study: %d random degree-%d Bezier curves, seed %llu, method %s, k %d, %s (%d joints, modules of %d), %d jobs\n",
+  std::printf("study: %d random degree-%d Bezier curves, seed %llu, method %s, k %d, %s (%d joints, modules of %d), %d jobs, %d threads per solve\n",
               o.curves, g.degree, static_cast<unsigned long long>(o.seed), ToString(params.method), params.fit.k,
-              s.model.c_str(), p.chain.joints(), params.module_joints, jobs);
+              s.model.c_str(), p.chain.joints(), params.module_joints, jobs,
+              params.threads > 0 ? params.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   std::printf("  curves: arc length %.3g..%.3g (robot %.3g), max curvature <= %.3g (%d walks rejected)\n",
               Percentile(length, 0), Percentile(length, 1), L, g.max_curvature, rejected);
   std::printf("  all junction constraints met (%.0e, %.0e rad): %d / %d = %.1f%%\n", kPosTol, kRotTol, met, o.curves,
@@ -423,6 +424,7 @@ int StudyCommand(const StudyOptions& o) {
                      {"epsilon", params.epsilon},
                      {"spacing", s.curve.spacing},
                      {"jobs", jobs},
+                     {"threads", o.threads},
                      {"robot_length", L},
                      {"generator",
                       {{"degree", g.degree},

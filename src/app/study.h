@@ -51,7 +51,8 @@ struct StudyOptions {
                            // (best of this many random starts per module, same junctions)
   int repeat = 3;          // with shape_starts: each curve's solve and the plain scheme's timed
                            // this many times, alternately; the fastest of each is kept
-  int jobs = 0;            // curves solved at the same time (0: all cores); each solve is serial
+  int jobs = 0;            // curves solved at the same time (0: all cores)
+  int threads = 1;         // module-controller threads of each solve (the plain scheme's too)
   std::string json;        // write the full report (every curve) here
   CurveGenerator generator;
   bool progress = false;

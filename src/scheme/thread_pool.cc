@@ -1,8 +1,32 @@
 #include "scheme/thread_pool.h"
 
-namespace hf {
+#include <algorithm>
+#include <chrono>
 
-ThreadPool::ThreadPool(int threads) {
+namespace hf {
+namespace {
+
+std::uint32_t Batch(std::uint64_t t) { return static_cast<std::uint32_t>(t >> 32); }
+int Count(std::uint64_t t) { return static_cast<int>((t >> 16) & 0xffffu); }
+int Index(std::uint64_t t) { return static_cast<int>(t & 0xffffu); }
+
+// spins until `ready()` or `spin` has passed; true if ready
+template <class F>
+bool SpinFor(std::chrono::microseconds spin, F ready) {
+  if (spin.count() <= 0) return ready();
+  const auto until = std::chrono::steady_clock::now() + spin;
+  for (int k = 0;; ++k) {
+    if (ready()) return true;
+    if ((k & 63) == 63) {
+      if (std::chrono::steady_clock::now() >= until) return ready();
+      std::this_thread::yield();
+    }
+  }
+}
+
+}  // namespace
+
+ThreadPool::ThreadPool(int threads, std::chrono::microseconds spin) : spin_(spin) {
   for (int w = 1; w < threads; ++w) workers_.emplace_back([this, w] { Work(w); });
 }
 
@@ -15,44 +39,74 @@ ThreadPool::~ThreadPool() {
   for (auto& t : workers_) t.join();
 }
 
+bool ThreadPool::Claim(std::uint32_t batch, int* index, int* count) {
+  std::uint64_t t = ticket_.load(std::memory_order_acquire);
+  while (Batch(t) == batch && Index(t) < Count(t)) {
+    if (ticket_.compare_exchange_weak(t, t + 1, std::memory_order_acq_rel, std::memory_order_acquire)) {
+      *index = Index(t);
+      *count = Count(t);
+      return true;
+    }
+  }
+  return false;
+}
+
+void ThreadPool::Finish(int count) {
+  if (finished_.fetch_add(1, std::memory_order_acq_rel) + 1 == count) {
+    std::lock_guard<std::mutex> lock(mutex_);  // the caller may be about to block
+    done_.notify_all();
+  }
+}
+
 void ThreadPool::Run(int count, const std::function<void(int, int)>& job) {
   if (workers_.empty() || count <= 1) {
     for (int i = 0; i < count; ++i) job(0, i);
     return;
   }
-  std::unique_lock<std::mutex> lock(mutex_);
-  job_ = &job;
-  count_ = count;
-  next_ = 0;
-  finished_ = 0;
-  ++generation_;
+  for (int first = 0; first < count; first += kMaxBatch) RunBatch(first, std::min(kMaxBatch, count - first), job);
+}
+
+void ThreadPool::RunBatch(int first, int count, const std::function<void(int, int)>& job) {
+  std::uint32_t batch;
+  {
+    // publish: the job first, then the batch with its count (no worker can claim before)
+    std::lock_guard<std::mutex> lock(mutex_);
+    batch = Batch(ticket_.load(std::memory_order_relaxed)) + 1;
+    finished_.store(0, std::memory_order_relaxed);
+    job_.store(&job, std::memory_order_relaxed);
+    first_.store(first, std::memory_order_relaxed);
+    ticket_.store((static_cast<std::uint64_t>(batch) << 32) | (static_cast<std::uint64_t>(count) << 16),
+                  std::memory_order_release);
+  }
   wake_.notify_all();
   // the caller works too
-  while (next_ < count_) {
-    const int i = next_++;
-    lock.unlock();
-    job(0, i);
-    lock.lock();
-    ++finished_;
+  int i, n;
+  while (Claim(batch, &i, &n)) {
+    job(0, first + i);
+    Finish(n);
   }
-  done_.wait(lock, [&] { return finished_ == count_; });
-  job_ = nullptr;
+  auto done = [&] { return finished_.load(std::memory_order_acquire) == count; };
+  if (!SpinFor(spin_, done)) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, done);
+  }
 }
 
 void ThreadPool::Work(int worker) {
-  long seen = 0;
-  std::unique_lock<std::mutex> lock(mutex_);
+  std::uint32_t seen = 0;
+  auto arrived = [&] { return stop_.load(std::memory_order_acquire) || Batch(ticket_.load(std::memory_order_acquire)) != seen; };
   while (true) {
-    wake_.wait(lock, [&] { return stop_ || (generation_ != seen && job_ && next_ < count_); });
-    if (stop_) return;
-    seen = generation_;
-    while (job_ && next_ < count_) {
-      const int i = next_++;
-      const auto* job = job_;
-      lock.unlock();
-      (*job)(worker, i);
-      lock.lock();
-      if (++finished_ == count_) done_.notify_all();
+    if (!SpinFor(spin_, arrived)) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, arrived);
+    }
+    if (stop_.load(std::memory_order_acquire)) return;
+    seen = Batch(ticket_.load(std::memory_order_acquire));
+    int i, n;
+    while (Claim(seen, &i, &n)) {
+      // the claimed index keeps its batch (and so job_ and first_) alive until Finish
+      (*job_.load(std::memory_order_acquire))(worker, first_.load(std::memory_order_acquire) + i);
+      Finish(n);
     }
   }
 }
