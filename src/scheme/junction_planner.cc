@@ -17,7 +17,7 @@ struct Node {
   double cost = 0;     // sum of the tested modules' shape costs on the way
   int parent = -1;     // node in the previous layer
   int root = 0;        // the search (root node) this node descends from: its roll and mode
-  int path = -1;       // its path from the root (Expansions' key: equal paths, equal nodes)
+  int path = -1;       // its path from the root (equal paths, equal nodes: see `expanded`)
   ModuleVector q;      // the tested configuration of the module ending here
 };
 
@@ -285,11 +285,11 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     bound = gs[guided_fallback].test_cost;
   bool dropped_any = false;
   // A node is a function of its path (root, then the curve point of each junction), and so is
-  // its expansion (the candidates it reaches, their costs, its tests): the passes over a tier
-  // (shared beam, then a beam per root) reuse the expansions of the paths they share.
+  // its expansion (the candidates it reaches and their costs): the passes over a tier (shared
+  // beam, then a beam per root) reuse the expansions of the paths they share (their tests are
+  // not run, nor counted, again).
   struct Expansion {
     std::vector<Node> children;
-    int tests = 0;
     bool dropped = false;
   };
   std::map<std::pair<int, int>, int> paths;  // (parent path, curve point) -> path
@@ -398,7 +398,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       for (int pi = 0; pi < np; ++pi) {
         if (!cached[pi]) {
           for (Node& c : children[pi]) c.path = path_of(parents[pi].path, c.index);
-          expanded[parents[pi].path] = {children[pi], tests[pi], dropped[pi] != 0};
+          expanded[parents[pi].path] = {children[pi], dropped[pi] != 0};
         }
         P.tests += tests[pi];
         dropped_any = dropped_any || dropped[pi];
