@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "model/snake_generator.h"
+#include "scheme/junction_planner.h"
 #include "scheme/scheme.h"
 #include "test_util.h"
 
@@ -464,6 +465,38 @@ TEST(ThreadPool, EveryBatchRunsEachIndexExactlyOnce) {
           ASSERT_EQ(bad_worker.load(), 0);
         }
       }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hf
+
+namespace hf {
+namespace {
+
+TEST(JunctionPlanner, WristTestPassesEveryReachedFrameAndRejectsAWristOutOfReach) {
+  // necessary only: every frame a module actually reaches, with any roll, passes; a frame whose
+  // position is within the module's length but whose axis points back at the base fails
+  for (const std::string pattern : {"yaw-pitch", "pitch-yaw", "universal", "yaw-pitch-roll"}) {
+    MjModelPtr model = test::Snake(pattern);
+    const Chain robot = Chain::FromModel(model.get(), pattern);
+    for (const Chain& chain : {robot.Sub(0, 8), robot.Sub(8, 8)}) {
+      std::mt19937 rng(7);
+      ChainData data(chain);
+      for (int k = 0; k < 2000; ++k) {
+        const std::vector<double> q = test::RandomQ(chain, rng, k % 2 ? 1.0 : 0.2);
+        ForwardKinematics(chain, Pose(), q.data(), &data);
+        Pose target = data.frames[chain.joints()];
+        target.R = target.R * AxisRotation(Eigen::Vector3d::UnitX(), 0.37 * k);  // any roll
+        ASSERT_TRUE(WristWithinReach(chain, target)) << pattern << " sample " << k;
+      }
+      ForwardKinematics(chain, Pose(), std::vector<double>(chain.joints(), 0.0).data(), &data);
+      Pose back = data.frames[chain.joints()];  // straight: the end at the module's length
+      back.p = chain.root_offset().p + 0.97 * (back.p - chain.root_offset().p);
+      back.R = back.R * AxisRotation(Eigen::Vector3d::UnitZ(), M_PI);  // x axis back to the base
+      EXPECT_LT((back.p - chain.root_offset().p).norm(), chain.length()) << pattern;
+      EXPECT_FALSE(WristWithinReach(chain, back)) << pattern;
     }
   }
 }

@@ -158,6 +158,19 @@ Guided GuidedPlan(const Backbone& curve, const Coarse& cs, const SchemeParams& p
 
 }  // namespace
 
+bool WristWithinReach(const Chain& chain, const Pose& target) {
+  const int n = chain.joints();
+  if (n == 0) return false;
+  // end = wrist + R_last L.p and R_end = R_last L.R, so wrist = end - R_end v with v = L.R^T L.p:
+  // its component along the end's x axis is fixed, the rest turns with the roll
+  const Pose& L = chain.link(n - 1);
+  const Eigen::Vector3d v = L.R.transpose() * L.p;
+  double reach = 0;
+  for (int i = 0; i + 1 < n; ++i) reach += chain.link_length(i);
+  const Eigen::Vector3d on_axis = target.p - v.x() * target.R.col(0) - chain.root_offset().p;
+  return on_axis.norm() - std::hypot(v.y(), v.z()) <= reach + 1e-9;
+}
+
 JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, ThreadPool* pool, Segmentation* seg) {
   const auto t0 = std::chrono::steady_clock::now();
   const JunctionParams& jp = params.junctions;
@@ -231,7 +244,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   // (free roll: the end's position and x axis only; the roll is whatever the module reaches)
   auto test = [&](WlnSolver& wln, const Chain& chain, const Pose& target, const ModuleVector& q_fit,
                   ModuleVector* q, bool free) {
-    if (target.p.norm() >= chain.length()) return false;
+    if (target.p.norm() >= chain.length() || !WristWithinReach(chain, target)) return false;
     const WlnResult w =
         wln.Solve(chain, target, wp, q_fit.data(), q->data(), free ? TaskMode::kPositionAxis : TaskMode::kPose);
     return w.pos_error <= jp.test_tol && w.rot_error <= jp.test_tol;

@@ -28,6 +28,12 @@ struct JunctionPlan {
   double seconds = 0;          // wall time of the planning
 };
 
+/// A necessary condition for `chain` (from its base frame) to put its end on `target`'s
+/// position with its x axis on `target`'s, whatever the roll about it: the start of the last
+/// link stays within reach of the links before it. The planner skips the reachability test of
+/// a candidate that fails it (the test could not pass).
+bool WristWithinReach(const Chain& chain, const Pose& target);
+
 /// Plans the junctions of `seg` (from Segment) on `curve`: a beam search over junctions
 /// 1..m-1, each moved by at most shift_max from Eq. 1's point, keeping the `beam` best
 /// candidates that pass a reachability test by the sum of tested shape costs (a candidate that
