@@ -163,8 +163,9 @@ int StudyCommand(const StudyOptions& o) {
   Scenario& s = p.scenario;
   s.base.has_pos = false;  // the root body at each curve's start
   SchemeParams params = s.scheme;
-  params.threads = o.threads;  // 1 by default: parallel over curves instead
-  const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  params.threads = o.threads > 0 ? o.threads : cores;  // 1 by default: parallel over curves instead
+  const int jobs = o.jobs > 0 ? o.jobs : cores;
   const double L = p.chain.length();
 
   // the curves first (serial, one generator per curve: independent of the job count)
@@ -374,8 +375,7 @@ int StudyCommand(const StudyOptions& o) {
 
   std::printf("study: %d random degree-%d Bezier curves, seed %llu, method %s, k %d, %s (%d joints, modules of %d), %d jobs, %d threads per solve\n",
               o.curves, g.degree, static_cast<unsigned long long>(o.seed), ToString(params.method), params.fit.k,
-              s.model.c_str(), p.chain.joints(), params.module_joints, jobs,
-              params.threads > 0 ? params.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+              s.model.c_str(), p.chain.joints(), params.module_joints, jobs, params.threads);
   std::printf("  curves: arc length %.3g..%.3g (robot %.3g), max curvature <= %.3g (%d walks rejected)\n",
               Percentile(length, 0), Percentile(length, 1), L, g.max_curvature, rejected);
   std::printf("  all junction constraints met (%.0e, %.0e rad): %d / %d = %.1f%%\n", kPosTol, kRotTol, met, o.curves,
@@ -424,7 +424,7 @@ int StudyCommand(const StudyOptions& o) {
                      {"epsilon", params.epsilon},
                      {"spacing", s.curve.spacing},
                      {"jobs", jobs},
-                     {"threads", o.threads},
+                     {"threads", params.threads},
                      {"robot_length", L},
                      {"generator",
                       {{"degree", g.degree},

@@ -42,6 +42,16 @@ struct Coarse {
   int Hi(int i) const { return std::min((i + m - 1) / m, curve.size() - 1); }
 };
 
+// The reachability test of both stages: a short bounded WLN solve from `q_start` towards
+// `target` (module base frame), after two necessary conditions that need no solve (the end
+// within the module's length, the last link's start within the reach of the links before it).
+bool Reaches(WlnSolver& wln, const Chain& chain, const Pose& target, const WlnParams& wp, double tol,
+             const ModuleVector& q_start, ModuleVector* q, TaskMode mode) {
+  if (target.p.norm() >= chain.length() || !WristWithinReach(chain, target)) return false;
+  const WlnResult w = wln.Solve(chain, target, wp, q_start.data(), q->data(), mode);
+  return w.pos_error <= tol && w.rot_error <= tol;
+}
+
 struct Plan {
   std::vector<std::vector<Node>> layers;  // junction 0..F (0: one root per roll and mode)
   int tests = 0;
@@ -135,9 +145,7 @@ Guided GuidedPlan(const Backbone& curve, const Coarse& cs, const SchemeParams& p
       const Pose target = X_base * F;
       qt = q;
       ++g.tests;
-      if (target.p.norm() >= chain.length()) continue;
-      const WlnResult w = wln.Solve(chain, target, wp, q.data(), qt.data());
-      ok = w.pos_error <= jp.test_tol && w.rot_error <= jp.test_tol;
+      ok = Reaches(wln, chain, target, wp, jp.test_tol, q, &qt, TaskMode::kPose);
       if (ok || c == 0) {
         g.end_index[j] = idx;
         g.frames[j + 1] = F;
@@ -165,8 +173,7 @@ bool WristWithinReach(const Chain& chain, const Pose& target) {
   // its component along the end's x axis is fixed, the rest turns with the roll
   const Pose& L = chain.link(n - 1);
   const Eigen::Vector3d v = L.R.transpose() * L.p;
-  double reach = 0;
-  for (int i = 0; i + 1 < n; ++i) reach += chain.link_length(i);
+  const double reach = chain.length() - chain.link_length(n - 1);  // the links before the last
   const Eigen::Vector3d on_axis = target.p - v.x() * target.R.col(0) - chain.root_offset().p;
   return on_axis.norm() - std::hypot(v.y(), v.z()) <= reach + 1e-9;
 }
@@ -240,15 +247,6 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   }
 
   // stage 2, the beam search (the guided plan missed a module, or is off)
-  // a reachability test: bounded WLN from the coarse fit towards `target` (module base frame)
-  // (free roll: the end's position and x axis only; the roll is whatever the module reaches)
-  auto test = [&](WlnSolver& wln, const Chain& chain, const Pose& target, const ModuleVector& q_fit,
-                  ModuleVector* q, bool free) {
-    if (target.p.norm() >= chain.length() || !WristWithinReach(chain, target)) return false;
-    const WlnResult w =
-        wln.Solve(chain, target, wp, q_fit.data(), q->data(), free ? TaskMode::kPositionAxis : TaskMode::kPose);
-    return w.pos_error <= jp.test_tol && w.rot_error <= jp.test_tol;
-  };
 
   // the searches (roll offset, free or shared roll), in tiers: a tier runs only if the ones
   // before it reach no plan. Tier 0: the guided plan's most promising base roll alone (if it
@@ -384,7 +382,9 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           c.frame = c.propagate = NextFrame(curve, p.propagate, e);
           c.parent = pi;
           c.q = q_fit;
-          bool t = test(wln, chain, X_base * c.frame, q_fit, &c.q, free);
+          // (free roll: the end's position and x axis only; the roll is whatever the module reaches)
+          bool t = Reaches(wln, chain, X_base * c.frame, wp, jp.test_tol, q_fit, &c.q,
+                           free ? TaskMode::kPositionAxis : TaskMode::kPose);
           ++tests[pi];
           if (t && free) {
             // the junction frame takes the reached roll (its x axis put exactly on the tangent),

@@ -156,8 +156,9 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     if (more && task.refine_params.seed_start && task.q_seed.size() == n) try_start(task.q_seed);
     std::seed_seq seq{0x68667374u, static_cast<unsigned>(task.index)};  // not BoundShape's stream
     std::mt19937 rng(seq);
-    for (int k = 0; more && k < task.refine_params.starts; ++k) {
-      // enough once a start has brought the shape within starts_above of the fit's
+    for (int k = 0; k < task.refine_params.starts; ++k) {
+      // none when the shape already is, and enough once a start has brought it, within
+      // starts_above of the fit's
       if (best <= task.refine_params.starts_above * sol.shape_cost_fit) break;
       ModuleVector q(n);
       const double scale = k % 2 ? 1.0 : 0.3;
