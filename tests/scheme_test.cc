@@ -334,6 +334,72 @@ TEST(Scheme, ExtraStartsNeverWorsenAModulesShape) {
   }
 }
 
+// The paper's curves and a few random control polygons (legs of 7, turning up to 40 degrees)
+std::vector<Backbone> StartTestCurves() {
+  std::vector<Backbone> curves{BezierBackbone(kPaper2d, 0.02), BezierBackbone(kPaper3d, 0.02)};
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int c = 0; c < 6; ++c) {
+    std::vector<Eigen::Vector3d> control{Eigen::Vector3d::Zero()};
+    Eigen::Vector3d dir = Eigen::Vector3d::UnitX();
+    for (int i = 0; i < 6; ++i) {
+      control.push_back(control.back() + 7.0 * dir);
+      const Eigen::Vector3d axis = dir.cross(Eigen::Vector3d(u(rng), u(rng), u(rng))).normalized();
+      dir = Eigen::AngleAxisd(40 * kDeg * std::abs(u(rng)), axis) * dir;
+    }
+    curves.push_back(BezierBackbone(control, 0.02));
+  }
+  return curves;
+}
+
+TEST(Scheme, DeferredStartsGiveTheModulesOwnStartsBitForBit) {
+  // the extra starts run after every module's first pass (decision 22) or inside each module
+  // controller: the same starts from the same state, so the same q
+  const Chain chain = Snake24();
+  SchemeParams inside, deferred;
+  inside.refine.starts_above = deferred.refine.starts_above = 0;  // every module runs them
+  inside.refine.starts_within = 0;                                 // inside the module controller
+  deferred.refine.starts_within = 1e-9;                            // the whole-robot test always fails
+  Scheme a(chain, inside), b(chain, deferred);
+  for (const Backbone& curve : StartTestCurves()) {
+    const SchemeResult ra = a.Solve(curve, TangentBase(curve));
+    const SchemeResult rb = b.Solve(curve, TangentBase(curve));
+    EXPECT_EQ(ra.q, rb.q);
+    EXPECT_EQ(ra.start_modules, 0);  // not counted inside the controllers
+    EXPECT_TRUE(std::isnan(ra.reference_rms));
+    int full = 0;
+    for (const ModuleReport& m : rb.modules) full += m.kind == ModuleKind::kFull && m.solution.status != SolveStatus::kFailed;
+    EXPECT_EQ(rb.start_modules, full);
+    EXPECT_GT(rb.reference_rms, 0);
+  }
+}
+
+TEST(Scheme, StartsAreSkippedOnlyWhenTheWholeShapeIsWithinTheSingleControllers) {
+  const Chain chain = Snake24();
+  SchemeParams p, single;
+  single.method = Method::kSingle;
+  Scheme scheme(chain, p), reference(chain, single);
+  int tested = 0, skipped = 0;
+  for (const Backbone& curve : StartTestCurves()) {
+    const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
+    if (std::isnan(r.reference_rms)) {
+      EXPECT_EQ(r.start_modules, 0);  // no module asked for starts
+      continue;
+    }
+    ++tested;
+    // the whole-robot test's reference is the single controller's shape (its fit on the
+    // thinned curve picks the same grid angles)
+    const double single_rms = reference.Solve(curve, TangentBase(curve)).shape.rms;
+    EXPECT_NEAR(r.reference_rms, single_rms, 1e-9 * single_rms);
+    if (r.start_modules == 0) {
+      ++skipped;
+      EXPECT_LE(r.shape.rms, p.refine.starts_within * r.reference_rms);
+    }
+  }
+  EXPECT_GT(tested, 0);
+  EXPECT_GT(skipped, 0);
+}
+
 TEST(Scheme, PaperMethodAsWrittenMissesTheTip) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper2d, 0.02);

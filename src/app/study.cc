@@ -81,6 +81,9 @@ struct Outcome {
   double stage_seconds[3] = {0, 0, 0};  // module controllers' fit, WLN, refinement (sums)
   std::string plan;                 // which junction plan was taken (guided, beam free/shared roll, paper)
   int plan_tests = 0;               // reachability tests of the planner
+  int start_modules = 0;            // modules that ran extra starts
+  double reference_rms = NAN;       // the whole-robot test's single-controller RMS (if it ran)
+  double starts_seconds = 0;        // the whole-robot test and the extra starts
   std::vector<std::string> status;  // per module
   std::string mode;                 // failure mode ("" when all met)
   // with --shape N: the single controller's shape, the bound (best of N random starts per
@@ -203,6 +206,7 @@ int StudyCommand(const StudyOptions& o) {
           r.seconds = x.seconds;
           r.plan_seconds = x.segment_seconds;
           r.modules_seconds = x.modules_seconds;
+          r.starts_seconds = x.starts_seconds;
           std::fill(r.stage_seconds, r.stage_seconds + 3, 0.0);
           for (const ModuleReport& m : x.modules) {
             r.stage_seconds[0] += m.solution.fit_seconds;
@@ -213,6 +217,8 @@ int StudyCommand(const StudyOptions& o) {
         record_times(res);
         r.plan = !res.plan.planned ? "paper" : res.plan.guided ? "guided" : res.plan.free_roll ? "beam free roll" : "beam shared roll";
         r.plan_tests = res.plan.tests;
+        r.start_modules = res.start_modules;
+        r.reference_rms = res.reference_rms;
         r.tip_error = res.tip_error;
         r.tip_angle_error = res.tip_angle_error;
         r.shape_rms = res.shape.rms;
@@ -483,6 +489,9 @@ int StudyCommand(const StudyOptions& o) {
       c["stage_seconds"] = {{"fit", r.stage_seconds[0]}, {"wln", r.stage_seconds[1]}, {"refine", r.stage_seconds[2]}};
       c["plan"] = r.plan;
       c["plan_tests"] = r.plan_tests;
+      c["start_modules"] = r.start_modules;
+      c["reference_rms"] = num(r.reference_rms);
+      c["starts_seconds"] = r.starts_seconds;
       curves.push_back(c);
     }
     j["curves"] = curves;

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -51,6 +52,8 @@ Json SolveReport(const SchemeResult& r, const Chain& chain) {
   j["all_constraints_met"] = r.all_met;
   j["repaired_modules"] = r.repaired;
   j["escalations"] = r.escalations;
+  j["start_modules"] = r.start_modules;
+  if (std::isfinite(r.reference_rms)) j["reference_rms"] = r.reference_rms;
   j["shape"] = {{"rms", r.shape.rms}, {"mean", r.shape.mean}, {"max", r.shape.max}, {"frechet", r.shape.frechet},
                 {"points", r.shape.points}};
   j["tip_error"] = r.tip_error;
@@ -61,7 +64,8 @@ Json SolveReport(const SchemeResult& r, const Chain& chain) {
   j["fit_evaluations"] = r.fit_evaluations;
   j["max_module_evaluations"] = r.max_module_evaluations;
   j["time"] = {{"total", r.seconds},           {"segment", r.segment_seconds}, {"modules_wall", r.modules_seconds},
-               {"repair", r.repair_seconds},   {"cpu", r.cpu_seconds},         {"max_module", r.max_module_seconds}};
+               {"repair", r.repair_seconds},   {"cpu", r.cpu_seconds},         {"max_module", r.max_module_seconds},
+               {"starts", r.starts_seconds}};
   return j;
 }
 

@@ -127,65 +127,91 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     sol.pos_error = r.pos_error;
     sol.rot_error = r.rot_error;
     sol.wln_status = r.status;
-    double best = sol.wln_status == SolveStatus::kConverged ? ShapeCost(chain, task.segment, sol.q.data(), &data)
-                                                             : INFINITY;
-    // more starts, only when the shape is well above the unconstrained fit's: the junction
-    // planner's configuration (which reaches the end), then random ones (deterministic per
-    // module: half anywhere in the limits, half near straight); each is put on the end
-    // constraints by WLN, refined start_iterations and kept if its shape is the best so far
-    bool from_start = false;  // the best so far came from one of these starts
-    auto try_start = [&](ModuleVector q) {
-      WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
-      sol.wln_iterations += s.iterations;
-      if (s.status != SolveStatus::kConverged) return;
-      sol.refine_iterations += Refine(task, false, q.data(), std::min(task.refine_params.iterations, task.refine_params.start_iterations));
-      s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
-      sol.wln_iterations += s.iterations;
-      if (s.status != SolveStatus::kConverged) return;
-      const double c = ShapeCost(chain, task.segment, q.data(), &data);
-      if (c < best) {
-        best = c;
-        from_start = true;
-        sol.q = q;
-        sol.pos_error = s.pos_error;
-        sol.rot_error = s.rot_error;
-        sol.wln_status = s.status;
-      }
-    };
-    const bool more = !(best <= task.refine_params.starts_above * sol.shape_cost_fit);
-    if (more && task.refine_params.seed_start && task.q_seed.size() == n) try_start(task.q_seed);
-    std::seed_seq seq{0x68667374u, static_cast<unsigned>(task.index)};  // not BoundShape's stream
-    std::mt19937 rng(seq);
-    for (int k = 0; k < task.refine_params.starts; ++k) {
-      // none when the shape already is, and enough once a start has brought it, within
-      // starts_above of the fit's
-      if (best <= task.refine_params.starts_above * sol.shape_cost_fit) break;
-      ModuleVector q(n);
-      const double scale = k % 2 ? 1.0 : 0.3;
-      for (int i = 0; i < n; ++i) q(i) = scale * std::uniform_real_distribution<double>(chain.lower(i), chain.upper(i))(rng);
-      try_start(q);
-    }
-    if (from_start && task.refine_params.start_iterations < task.refine_params.iterations) {
-      // the winner gets the rest of the refinement
-      ModuleVector q = sol.q;
-      sol.refine_iterations += Refine(task, false, q.data(), task.refine_params.iterations - task.refine_params.start_iterations);
-      const WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
-      if (s.status == SolveStatus::kConverged && ShapeCost(chain, task.segment, q.data(), &data) <= best) {
-        sol.q = q;
-        sol.pos_error = s.pos_error;
-        sol.rot_error = s.rot_error;
-      }
-    }
     sol.refine_seconds = Seconds(tr);
+    if (!task.defer_starts) ExtraStarts(task, &sol);
   }
-  sol.status = sol.wln_status;
-  sol.shape_cost = ShapeCost(chain, task.segment, sol.q.data(), &data);
-  if (sol.status != SolveStatus::kConverged) {
-    sol.message = std::string("end constraints ") + ToString(sol.status) + ": position error " +
-                  std::to_string(sol.pos_error) + ", orientation error " + std::to_string(sol.rot_error) + " rad";
-  }
+  Conclude(task, &sol, &data);
   sol.seconds = Seconds(t0);
   return sol;
+}
+
+void ModuleController::Conclude(const ModuleTask& task, ModuleSolution* sol, ChainData* data) {
+  sol->status = sol->wln_status;
+  sol->shape_cost = ShapeCost(task.chain, task.segment, sol->q.data(), data);
+  sol->message.clear();
+  if (sol->status != SolveStatus::kConverged) {
+    sol->message = std::string("end constraints ") + ToString(sol->status) + ": position error " +
+                   std::to_string(sol->pos_error) + ", orientation error " + std::to_string(sol->rot_error) + " rad";
+  }
+}
+
+bool ModuleController::NeedsStarts(const ModuleTask& task, const ModuleSolution& sol) {
+  if (task.kind != ModuleKind::kFull || !task.wln || !task.refine || task.refine_params.iterations <= 0 ||
+      task.chain.joints() <= 6 || task.refine_params.starts <= 0 || sol.status == SolveStatus::kFailed)
+    return false;
+  const double best = sol.wln_status == SolveStatus::kConverged ? sol.shape_cost : INFINITY;
+  return !(best <= task.refine_params.starts_above * sol.shape_cost_fit);
+}
+
+void ModuleController::ExtraStarts(const ModuleTask& task, ModuleSolution* out) {
+  const auto tr = std::chrono::steady_clock::now();
+  const Chain& chain = task.chain;
+  const int n = chain.joints();
+  ModuleSolution& sol = *out;
+  ChainData data(chain);
+  WlnSolver wln(chain);
+  double best = sol.wln_status == SolveStatus::kConverged ? ShapeCost(chain, task.segment, sol.q.data(), &data)
+                                                           : INFINITY;
+  // more starts, only when the shape is well above the unconstrained fit's: the junction
+  // planner's configuration (which reaches the end), then random ones (deterministic per
+  // module: half anywhere in the limits, half near straight); each is put on the end
+  // constraints by WLN, refined start_iterations and kept if its shape is the best so far
+  bool from_start = false;  // the best so far came from one of these starts
+  auto try_start = [&](ModuleVector q) {
+    WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
+    sol.wln_iterations += s.iterations;
+    if (s.status != SolveStatus::kConverged) return;
+    sol.refine_iterations += Refine(task, false, q.data(), std::min(task.refine_params.iterations, task.refine_params.start_iterations));
+    s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
+    sol.wln_iterations += s.iterations;
+    if (s.status != SolveStatus::kConverged) return;
+    const double c = ShapeCost(chain, task.segment, q.data(), &data);
+    if (c < best) {
+      best = c;
+      from_start = true;
+      sol.q = q;
+      sol.pos_error = s.pos_error;
+      sol.rot_error = s.rot_error;
+      sol.wln_status = s.status;
+    }
+  };
+  const bool more = !(best <= task.refine_params.starts_above * sol.shape_cost_fit);
+  if (more && task.refine_params.seed_start && task.q_seed.size() == n) try_start(task.q_seed);
+  std::seed_seq seq{0x68667374u, static_cast<unsigned>(task.index)};  // not BoundShape's stream
+  std::mt19937 rng(seq);
+  for (int k = 0; k < task.refine_params.starts; ++k) {
+    // none when the shape already is, and enough once a start has brought it, within
+    // starts_above of the fit's
+    if (best <= task.refine_params.starts_above * sol.shape_cost_fit) break;
+    ModuleVector q(n);
+    const double scale = k % 2 ? 1.0 : 0.3;
+    for (int i = 0; i < n; ++i) q(i) = scale * std::uniform_real_distribution<double>(chain.lower(i), chain.upper(i))(rng);
+    try_start(q);
+  }
+  if (from_start && task.refine_params.start_iterations < task.refine_params.iterations) {
+    // the winner gets the rest of the refinement
+    ModuleVector q = sol.q;
+    sol.refine_iterations += Refine(task, false, q.data(), task.refine_params.iterations - task.refine_params.start_iterations);
+    const WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
+    if (s.status == SolveStatus::kConverged && ShapeCost(chain, task.segment, q.data(), &data) <= best) {
+      sol.q = q;
+      sol.pos_error = s.pos_error;
+      sol.rot_error = s.rot_error;
+    }
+  }
+  sol.refine_seconds += Seconds(tr);
+  sol.seconds += Seconds(tr);
+  Conclude(task, &sol, &data);
 }
 
 int ModuleController::Refine(const ModuleTask& task, bool position_only, double* q, int iterations) {

@@ -24,11 +24,22 @@ class ModuleController {
   /// task with inject_fault throws std::runtime_error (for fault-handling tests).
   ModuleSolution Solve(const ModuleTask& task);
 
+  /// Whether `sol` (a solution of `task`, its extra starts deferred) is one the extra starts
+  /// would run for: a full module whose shape cost is above starts_above x its fit's, or whose
+  /// end constraints were not met.
+  static bool NeedsStarts(const ModuleTask& task, const ModuleSolution& sol);
+  /// The extra starts (RefineParams::starts) on `sol`, as Solve runs them unless
+  /// task.defer_starts: random in-limit starts put on the end constraints and refined, the best
+  /// shape kept. Deterministic per module index.
+  void ExtraStarts(const ModuleTask& task, ModuleSolution* sol);
+
  private:
   // Gauss-Newton on the shape cost in the null space of the end constraints
   // (position_only: the end frame is out of reach; keep the position, weigh the orientation)
   // at most `iterations` outer iterations (-1: task.refine_params.iterations)
   int Refine(const ModuleTask& task, bool position_only, double* q, int iterations = -1);
+  // status, shape cost and message from the solution's end errors
+  static void Conclude(const ModuleTask& task, ModuleSolution* sol, ChainData* data);
 
   GridFitter fitter_;
 };

@@ -46,6 +46,10 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   r.q.assign(n, 0.0);
   r.modules.resize(m);
 
+  // the extra starts wait for the whole robot's shape (decision 22), unless it is not measurable
+  // against the single controller's (more joints than one grid fit takes)
+  const bool defer_starts = params_.method == Method::kModular && params_.refine.starts > 0 &&
+                            params_.refine.starts_within > 0 && n <= kMaxModuleJoints;
   // configure the module tasks for the method
   for (ModuleTask& t : seg.tasks) {
     t.fit_params = params_.fit;
@@ -57,6 +61,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
     if (params_.method == Method::kPaper) t.wln_params.bounded = false;
     t.q_start.setZero(t.chain.joints());
     t.inject_fault = t.index == inject_fault_module;
+    t.defer_starts = defer_starts;
   }
 
   std::vector<ModuleSolution> sols(m);
@@ -80,32 +85,19 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
 
   const auto tm = std::chrono::steady_clock::now();
   if (params_.method == Method::kSingle) {
-    if (n > kMaxModuleJoints)
-      throw std::invalid_argument("method single fits all " + std::to_string(n) +
-                                  " joints as one controller: at most " + std::to_string(kMaxModuleJoints) +
-                                  " joints are supported");
     // the heavy baseline: one grid fit of every joint along the whole covered curve
-    ModuleTask whole;
-    whole.chain = chain_.Sub(0, n);
-    const int last = std::min(curve.size() - 1, curve.IndexAtArc(chain_.length()) + 1);
-    whole.segment = curve.Slice(0, last).Transformed(seg.frames[0].Inverse());
-    whole.kind = ModuleKind::kPartial;  // no end constraint
-    whole.wln = whole.refine = false;
-    whole.fit_params = params_.fit;
-    ModuleSolution s = solve_one(controllers_[0], whole);
-    for (int i = 0; i < n; ++i) r.q[i] = s.q(i);
+    r.q = FitWhole(curve, seg.frames[0]);
     for (int j = 0; j < m; ++j) {
       ModuleSolution& mj = sols[j];
       mj.index = j;
       const int nm = seg.tasks[j].chain.joints();
-      mj.q = s.q.segment(seg.tasks[j].first_joint, nm);
+      mj.q = Eigen::Map<const Eigen::VectorXd>(r.q.data() + seg.tasks[j].first_joint, nm);
       mj.q_fit = mj.q;
       mj.status = SolveStatus::kNotRun;
     }
-    sols[0].fit_evaluations = s.fit_evaluations;
-    sols[0].fit_cost = s.fit_cost;
-    sols[0].seconds = s.seconds;
-    sols[0].fit_seconds = s.fit_seconds;
+    sols[0].fit_evaluations = whole_fit_.evaluations;
+    sols[0].fit_cost = whole_fit_.cost;
+    sols[0].seconds = sols[0].fit_seconds = Seconds(tm);
     r.modules_seconds = Seconds(tm);
   } else {
     // module controllers: independent tasks, in parallel
@@ -165,6 +157,48 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
       for (const ModuleSolution& s : sols) r.repaired += s.repaired ? 1 : 0;
       r.repair_seconds = Seconds(tr);
     }
+
+    // the extra starts, where a module's shape is well above its fit's, but only if the whole
+    // robot's shape is not already within starts_within of the single controller's: a module's
+    // fit is a poor reference for what its end constraints allow, the whole robot's is the
+    // issue's own (decision 22)
+    if (defer_starts) {
+      const auto ts = std::chrono::steady_clock::now();
+      std::vector<int> need;
+      double cost = 0;  // the modules' shape costs
+      int links = 0;
+      for (int j = 0; j < m; ++j) {
+        const ModuleTask& t = seg.tasks[j];
+        if (t.kind == ModuleKind::kUncontrolled) continue;
+        if (ModuleController::NeedsStarts(t, sols[j])) need.push_back(j);
+        cost += sols[j].shape_cost;
+        links = t.first_joint + t.chain.joints();
+      }
+      bool run = !need.empty();
+      if (run && links > 0) {
+        // each link end's distance to its own segment is at least its distance to the curve,
+        // so this RMS is at least the whole robot's
+        const double ours = std::sqrt(cost / links);
+        // the single controller's fit, on the curve thinned as for the planner's coarse fits
+        // (the same RMS as on the full curve on the 100 study curves, at less cost)
+        const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 0.0;
+        const int every = spacing > 0 ? static_cast<int>(std::floor(params_.junctions.shape_spacing / spacing + 1e-9)) : 1;
+        const std::vector<double> whole =
+            FitWhole(every > 1 ? curve.Thinned(every) : curve, X_WB * chain_.root_offset());
+        r.reference_rms = ShapeRms(chain_, X_WB, whole.data(), curve, seg.covered_length, links);
+        run = !(ours <= params_.refine.starts_within * r.reference_rms);
+      }
+      if (run) {
+        pool_->Run(static_cast<int>(need.size()), [&](int worker, int i) {
+          controllers_[worker].ExtraStarts(seg.tasks[need[i]], &sols[need[i]]);
+        });
+        for (int j : need)
+          for (int i = 0; i < seg.tasks[j].chain.joints(); ++i) r.q[seg.tasks[j].first_joint + i] = sols[j].q(i);
+        r.start_modules = static_cast<int>(need.size());
+      }
+      r.starts_seconds = Seconds(ts);
+      r.modules_seconds += r.starts_seconds;
+    }
   }
   for (int j = 0; j < m; ++j) {
     r.modules[j].kind = seg.tasks[j].kind;
@@ -173,6 +207,18 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   r.seconds = Seconds(t0);  // the metrics below are not part of the controller's work
   Finish(curve, &r);
   return r;
+}
+
+std::vector<double> Scheme::FitWhole(const Backbone& curve, const Pose& frame0) {
+  const int n = chain_.joints();
+  if (n > kMaxModuleJoints)
+    throw std::invalid_argument("method single fits all " + std::to_string(n) +
+                                " joints as one controller: at most " + std::to_string(kMaxModuleJoints) +
+                                " joints are supported");
+  const int last = std::min(curve.size() - 1, curve.IndexAtArc(chain_.length()) + 1);
+  std::vector<double> q(n, 0.0);
+  whole_fit_ = whole_fitter_.Fit(chain_.Sub(0, n), curve, 0, last, frame0, params_.fit, q.data());
+  return q;
 }
 
 void Scheme::Finish(const Backbone& curve, SchemeResult* r) const {
@@ -302,6 +348,19 @@ ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeR
   b.shape = MeasureShape(scheme.chain(), r.base, b.q.data(), curve, seg.covered_length, links);
   b.random_shape = MeasureShape(scheme.chain(), r.base, q_random.data(), curve, seg.covered_length, links);
   return b;
+}
+
+double ShapeRms(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve, double covered, int links) {
+  if (links <= 0) return 0.0;
+  ChainData data(chain);
+  ForwardKinematics(chain, X_WB, q, &data);
+  const int last = std::min(curve.size() - 1, curve.IndexAtArc(covered + 1e-12));
+  double sum2 = 0;
+  for (int c = 0; c < links; ++c) {
+    const double d = curve.Nearest(data.frames[c + 1].p, 0, std::max(last, 1)).distance;
+    sum2 += d * d;
+  }
+  return std::sqrt(sum2 / links);
 }
 
 ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve, double covered,

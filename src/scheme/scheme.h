@@ -1,6 +1,7 @@
 // The whole modular control scheme (paper section 2) and its comparison methods.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -40,7 +41,8 @@ struct SchemeResult {
   double tip_error = 0;            // tip vs the end of the last segment
   double tip_angle_error = 0;      // last link's x axis vs the curve tangent there (rad)
   double segment_seconds = 0;      // main controller (segmentation and junction planning)
-  double modules_seconds = 0;      // wall time of the module controllers (parallel section)
+  double modules_seconds = 0;      // wall time of the module controllers (their parallel passes)
+  double starts_seconds = 0;       // ... of which the whole-robot shape test and the extra starts
   double repair_seconds = 0;       // wall time of downstream repairs
   double seconds = 0;              // whole solve, wall
   double cpu_seconds = 0;          // sum over module controllers
@@ -50,6 +52,9 @@ struct SchemeResult {
   int repaired = 0;                // modules re-solved from the reached upstream frame
   int escalations = 0;             // repair passes with a raised orientation weight
   bool all_met = false;            // every controlled module met its end constraints
+  double reference_rms = NAN;      // the single controller's shape RMS, when the extra starts
+                                   // needed the whole-robot test (decision 22)
+  int start_modules = 0;           // modules that ran extra starts
 };
 
 /// Result of repositioning the tip with the last module only (paper section 2.4).
@@ -80,10 +85,15 @@ class Scheme {
 
  private:
   void Finish(const Backbone& curve, SchemeResult* r) const;
+  // the single controller's grid fit of every joint along the curve from the root's frame
+  // (curve frame of the first joint); throws std::invalid_argument above kMaxModuleJoints
+  std::vector<double> FitWhole(const Backbone& curve, const Pose& frame0);
   Chain chain_;
   SchemeParams params_;
   std::unique_ptr<ThreadPool> pool_;
   std::vector<ModuleController> controllers_;
+  GridFitter whole_fitter_;  // FitWhole's (the single method's and the whole-robot shape test's)
+  FitStats whole_fit_;
 };
 
 /// A measured reference for the shape with the junctions of a solve (issue 7's lower bound):
@@ -107,6 +117,9 @@ ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeR
 
 /// Shape metrics of link ends [0, links) of the full chain against `curve` up to arc length
 /// `covered` (world).
+/// The RMS distance of the first `links` link ends to the curve's first `covered` of arc.
+double ShapeRms(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve, double covered, int links);
+
 ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve,
                           double covered, int links);
 

@@ -76,6 +76,10 @@ struct RefineParams {
   int starts = 3;           // extra random starts per module (each: WLN, then refinement)
   int start_iterations = 2;   // refinement iterations per extra start (the best gets the rest)
   double starts_above = 1.2;  // ... run only when the shape cost exceeds this x the fit's (0: always)
+  double starts_within = 1.08;  // ... and the whole robot's shape RMS (after every module's first
+                                // pass) exceeds this x the single controller's (a grid fit of the
+                                // whole robot, computed only then; 0: no whole-robot test, the
+                                // starts run inside each module controller; docs/scheme.md 22)
   bool seed_start = false;  // also refine from the junction planner's configuration (q_seed)
                             // and keep the better shape (off: it won 6 of 136 modules that ran
                             // starts and costs a start; docs/scheme.md decision 19)
@@ -159,6 +163,7 @@ struct ModuleTask {
   ModuleVector q_seed;        // optional: a configuration known to reach the target (from the
                               // junction planner); WLN restarts from it if the fit's start fails
   bool inject_fault = false;  // testing: the controller throws (fault handling)
+  bool defer_starts = false;  // leave the extra starts to the caller (ModuleController::ExtraStarts)
 };
 
 /// One module's answer.
