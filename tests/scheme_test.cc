@@ -400,6 +400,26 @@ TEST(Scheme, StartsAreSkippedOnlyWhenTheWholeShapeIsWithinTheSingleControllers) 
   EXPECT_GT(skipped, 0);
 }
 
+TEST(Scheme, TheWinningStartsRefinementStopsAtItsMinimumGain) {
+  // finish_min_gain ends the winner's remaining refinement early; the constraints stay met
+  const Chain chain = Snake24();
+  const Backbone curve = BezierBackbone(kPaper2d, 0.02);
+  SchemeParams full, early;
+  full.refine.starts_above = early.refine.starts_above = 0;  // every module runs its starts
+  full.refine.finish_min_gain = 0;
+  early.refine.finish_min_gain = 0.5;  // stops after one iteration
+  const SchemeResult a = Scheme(chain, full).Solve(curve, TangentBase(curve));
+  const SchemeResult b = Scheme(chain, early).Solve(curve, TangentBase(curve));
+  ASSERT_TRUE(a.all_met);
+  EXPECT_TRUE(b.all_met);
+  int fewer = 0;
+  for (int j = 0; j < 3; ++j) {
+    EXPECT_LE(b.modules[j].solution.refine_iterations, a.modules[j].solution.refine_iterations);
+    fewer += b.modules[j].solution.refine_iterations < a.modules[j].solution.refine_iterations;
+  }
+  EXPECT_GT(fewer, 0);
+}
+
 TEST(Scheme, PaperMethodAsWrittenMissesTheTip) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper2d, 0.02);

@@ -299,10 +299,11 @@ Scenario Load(const std::string& path) {
       if (w["tol_rot"]) p.wln.tol_rot = rd.Range(w["tol_rot"], "scheme.wln.tol_rot", 0.0, 1.0, true);
     }
     if (const YAML::Node r = sc["refine"]) {
-      rd.Keys(r, "scheme.refine", {"iterations", "damping", "orientation_weight", "starts", "start_iterations", "starts_above", "starts_within", "seed_start"});
+      rd.Keys(r, "scheme.refine", {"iterations", "damping", "orientation_weight", "starts", "start_iterations", "starts_above", "starts_within", "finish_min_gain", "seed_start"});
       if (r["start_iterations"]) p.refine.start_iterations = rd.Int(r["start_iterations"], "scheme.refine.start_iterations", 0, 10000);
       if (r["starts_above"]) p.refine.starts_above = rd.Range(r["starts_above"], "scheme.refine.starts_above", 0.0, 1e9);
       if (r["starts_within"]) p.refine.starts_within = rd.Range(r["starts_within"], "scheme.refine.starts_within", 0.0, 1e9);
+      if (r["finish_min_gain"]) p.refine.finish_min_gain = rd.Range(r["finish_min_gain"], "scheme.refine.finish_min_gain", 0.0, 1.0);
       if (r["starts"]) p.refine.starts = rd.Int(r["starts"], "scheme.refine.starts", 0, 10000);
       if (r["seed_start"]) p.refine.seed_start = rd.Bool(r["seed_start"], "scheme.refine.seed_start");
       if (r["iterations"]) p.refine.iterations = rd.Int(r["iterations"], "scheme.refine.iterations", 0, 10000);

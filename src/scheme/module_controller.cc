@@ -201,7 +201,8 @@ void ModuleController::ExtraStarts(const ModuleTask& task, ModuleSolution* out) 
   if (from_start && task.refine_params.start_iterations < task.refine_params.iterations) {
     // the winner gets the rest of the refinement
     ModuleVector q = sol.q;
-    sol.refine_iterations += Refine(task, false, q.data(), task.refine_params.iterations - task.refine_params.start_iterations);
+    sol.refine_iterations += Refine(task, false, q.data(), task.refine_params.iterations - task.refine_params.start_iterations,
+                                    task.refine_params.finish_min_gain);
     const WlnResult s = wln.Solve(chain, task.target, task.wln_params, q.data(), q.data());
     if (s.status == SolveStatus::kConverged && ShapeCost(chain, task.segment, q.data(), &data) <= best) {
       sol.q = q;
@@ -214,7 +215,7 @@ void ModuleController::ExtraStarts(const ModuleTask& task, ModuleSolution* out) 
   Conclude(task, &sol, &data);
 }
 
-int ModuleController::Refine(const ModuleTask& task, bool position_only, double* q, int iterations) {
+int ModuleController::Refine(const ModuleTask& task, bool position_only, double* q, int iterations, double min_gain) {
   if (iterations < 0) iterations = task.refine_params.iterations;
   const Chain& chain = task.chain;
   const Backbone& curve = task.segment;
@@ -302,6 +303,7 @@ int ModuleController::Refine(const ModuleTask& task, bool position_only, double*
     if (!dq.allFinite()) break;
     // line search; each trial is projected back onto the constraints by WLN
     bool accepted = false;
+    double gain = 0;
     for (double alpha = 1.0; alpha >= 0.124; alpha *= 0.5) {
       for (int i = 0; i < n; ++i) qn(i) = std::clamp(q[i] + alpha * dq(i), chain.lower(i), chain.upper(i));
       const WlnResult wr = wln.Solve(chain, task.target, wp, qn.data(), qn.data(), mode);
@@ -312,12 +314,17 @@ int ModuleController::Refine(const ModuleTask& task, bool position_only, double*
       const double c_new = evaluate(qn.data(), false);
       if (c_new < cost - 1e-12 * std::max(1.0, cost)) {
         std::copy(qn.data(), qn.data() + n, q);
+        gain = (cost - c_new) / std::max(cost, 1e-300);
         cost = evaluate(q, true);
         accepted = true;
         break;
       }
     }
     if (!accepted) break;
+    if (gain < min_gain) {
+      ++it;
+      break;
+    }
   }
   return it;
 }

@@ -37,7 +37,7 @@ class ModuleController {
   // Gauss-Newton on the shape cost in the null space of the end constraints
   // (position_only: the end frame is out of reach; keep the position, weigh the orientation)
   // at most `iterations` outer iterations (-1: task.refine_params.iterations)
-  int Refine(const ModuleTask& task, bool position_only, double* q, int iterations = -1);
+  int Refine(const ModuleTask& task, bool position_only, double* q, int iterations = -1, double min_gain = 0);
   // status, shape cost and message from the solution's end errors
   static void Conclude(const ModuleTask& task, ModuleSolution* sol, ChainData* data);
 

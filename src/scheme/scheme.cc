@@ -101,7 +101,25 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
     r.modules_seconds = Seconds(tm);
   } else {
     // module controllers: independent tasks, in parallel
-    pool_->Run(m, [&](int worker, int j) { sols[j] = solve_one(controllers_[worker], seg.tasks[j]); });
+    // the whole-robot test's reference (decision 22) does not depend on the modules: with more
+    // than one thread it runs beside them, else only when a module asks for starts
+    int links = 0;
+    for (const ModuleTask& t : seg.tasks)
+      if (t.kind != ModuleKind::kUncontrolled) links = t.first_joint + t.chain.joints();
+    auto reference = [&] {
+      const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 0.0;
+      const int every = spacing > 0 ? static_cast<int>(std::floor(params_.junctions.shape_spacing / spacing + 1e-9)) : 1;
+      // the single controller's fit, on the curve thinned as for the planner's coarse fits (the
+      // same RMS as on the full curve on the 100 study curves, at less cost)
+      const std::vector<double> whole = FitWhole(every > 1 ? curve.Thinned(every) : curve, X_WB * chain_.root_offset());
+      return ShapeRms(chain_, X_WB, whole.data(), curve, seg.covered_length, links);
+    };
+    double reference_rms = NAN;
+    const bool beside = defer_starts && pool_->threads() > 1 && links > 0;
+    pool_->Run(m + (beside ? 1 : 0), [&](int worker, int j) {
+      if (j == m) reference_rms = reference();
+      else sols[j] = solve_one(controllers_[worker], seg.tasks[j]);
+    });
     r.modules_seconds = Seconds(tm);
     for (int j = 0; j < m; ++j)
       for (int i = 0; i < seg.tasks[j].chain.joints(); ++i) r.q[seg.tasks[j].first_joint + i] = sols[j].q(i);
@@ -166,26 +184,18 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
       const auto ts = std::chrono::steady_clock::now();
       std::vector<int> need;
       double cost = 0;  // the modules' shape costs
-      int links = 0;
       for (int j = 0; j < m; ++j) {
         const ModuleTask& t = seg.tasks[j];
         if (t.kind == ModuleKind::kUncontrolled) continue;
         if (ModuleController::NeedsStarts(t, sols[j])) need.push_back(j);
         cost += sols[j].shape_cost;
-        links = t.first_joint + t.chain.joints();
       }
       bool run = !need.empty();
       if (run && links > 0) {
         // each link end's distance to its own segment is at least its distance to the curve,
         // so this RMS is at least the whole robot's
         const double ours = std::sqrt(cost / links);
-        // the single controller's fit, on the curve thinned as for the planner's coarse fits
-        // (the same RMS as on the full curve on the 100 study curves, at less cost)
-        const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 0.0;
-        const int every = spacing > 0 ? static_cast<int>(std::floor(params_.junctions.shape_spacing / spacing + 1e-9)) : 1;
-        const std::vector<double> whole =
-            FitWhole(every > 1 ? curve.Thinned(every) : curve, X_WB * chain_.root_offset());
-        r.reference_rms = ShapeRms(chain_, X_WB, whole.data(), curve, seg.covered_length, links);
+        r.reference_rms = beside ? reference_rms : reference();
         run = !(ours <= params_.refine.starts_within * r.reference_rms);
       }
       if (run) {

@@ -76,6 +76,8 @@ struct RefineParams {
   int starts = 3;           // extra random starts per module (each: WLN, then refinement)
   int start_iterations = 2;   // refinement iterations per extra start (the best gets the rest)
   double starts_above = 1.2;  // ... run only when the shape cost exceeds this x the fit's (0: always)
+  double finish_min_gain = 0.003;  // the winning start's remaining refinement stops at an
+                                  // iteration gaining less than this fraction of its shape cost
   double starts_within = 1.08;  // ... and the whole robot's shape RMS (after every module's first
                                 // pass) exceeds this x the single controller's (a grid fit of the
                                 // whole robot, computed only then; 0: no whole-robot test, the
