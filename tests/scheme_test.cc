@@ -379,7 +379,7 @@ TEST(Scheme, StartsAreSkippedOnlyWhenTheWholeShapeIsWithinTheSingleControllers) 
   SchemeParams p, single;
   single.method = Method::kSingle;
   Scheme scheme(chain, p), reference(chain, single);
-  int tested = 0, skipped = 0;
+  int tested = 0, skipped = 0, partial = 0;
   for (const Backbone& curve : StartTestCurves()) {
     const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
     if (std::isnan(r.reference_rms)) {
@@ -388,9 +388,16 @@ TEST(Scheme, StartsAreSkippedOnlyWhenTheWholeShapeIsWithinTheSingleControllers) 
     }
     ++tested;
     // the whole-robot test's reference is the single controller's shape (its fit on the
-    // thinned curve picks the same grid angles)
+    // thinned curve picks the same grid angles), or a lower bound of it when the test was
+    // decided before the fit's end (then the starts were skipped)
     const double single_rms = reference.Solve(curve, TangentBase(curve)).shape.rms;
-    EXPECT_NEAR(r.reference_rms, single_rms, 1e-9 * single_rms);
+    if (r.reference_partial) {
+      ++partial;
+      EXPECT_EQ(r.start_modules, 0);
+      EXPECT_LE(r.reference_rms, single_rms * (1 + 1e-12));
+    } else {
+      EXPECT_NEAR(r.reference_rms, single_rms, 1e-9 * single_rms);
+    }
     if (r.start_modules == 0) {
       ++skipped;
       EXPECT_LE(r.shape.rms, p.refine.starts_within * r.reference_rms);
@@ -398,6 +405,7 @@ TEST(Scheme, StartsAreSkippedOnlyWhenTheWholeShapeIsWithinTheSingleControllers) 
   }
   EXPECT_GT(tested, 0);
   EXPECT_GT(skipped, 0);
+  EXPECT_GT(partial, 0);
 }
 
 TEST(Scheme, TheWinningStartsRefinementStopsAtItsMinimumGain) {

@@ -83,6 +83,7 @@ struct Outcome {
   int plan_tests = 0;               // reachability tests of the planner
   int start_modules = 0;            // modules that ran extra starts
   double reference_rms = NAN;       // the whole-robot test's single-controller RMS (if it ran)
+  bool reference_partial = false;   // ... over the link ends fitted when the test was decided
   double starts_seconds = 0;        // the whole-robot test and the extra starts
   std::vector<std::string> status;  // per module
   std::string mode;                 // failure mode ("" when all met)
@@ -219,6 +220,7 @@ int StudyCommand(const StudyOptions& o) {
         r.plan_tests = res.plan.tests;
         r.start_modules = res.start_modules;
         r.reference_rms = res.reference_rms;
+        r.reference_partial = res.reference_partial;
         r.tip_error = res.tip_error;
         r.tip_angle_error = res.tip_angle_error;
         r.shape_rms = res.shape.rms;
@@ -491,6 +493,7 @@ int StudyCommand(const StudyOptions& o) {
       c["plan_tests"] = r.plan_tests;
       c["start_modules"] = r.start_modules;
       c["reference_rms"] = num(r.reference_rms);
+      c["reference_partial"] = r.reference_partial;
       c["starts_seconds"] = r.starts_seconds;
       curves.push_back(c);
     }

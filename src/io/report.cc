@@ -53,7 +53,10 @@ Json SolveReport(const SchemeResult& r, const Chain& chain) {
   j["repaired_modules"] = r.repaired;
   j["escalations"] = r.escalations;
   j["start_modules"] = r.start_modules;
-  if (std::isfinite(r.reference_rms)) j["reference_rms"] = r.reference_rms;
+  if (std::isfinite(r.reference_rms)) {
+    j["reference_rms"] = r.reference_rms;
+    j["reference_partial"] = r.reference_partial;
+  }
   j["shape"] = {{"rms", r.shape.rms}, {"mean", r.shape.mean}, {"max", r.shape.max}, {"frechet", r.shape.frechet},
                 {"points", r.shape.points}};
   j["tip_error"] = r.tip_error;

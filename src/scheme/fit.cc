@@ -147,7 +147,8 @@ double GridFitter::WindowCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& 
 }
 
 FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, int last, const Pose& base,
-                         const FitParams& params, double* q, int joints_to_fit, const Pose* end_frame) {
+                         const FitParams& params, double* q, int joints_to_fit, const Pose* end_frame,
+                         FitObserver* observer) {
   const int n = chain.joints();
   if (joints_to_fit < 0 || joints_to_fit > n) joints_to_fit = n;
   std::fill(q, q + n, 0.0);
@@ -236,6 +237,10 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
       F = F * Pose{c.R, c.p};
     }
     i += keep;
+    if (observer && i < joints_to_fit && !observer->Continue(i, q)) {
+      stats.stopped = true;
+      break;
+    }
   }
   return stats;
 }

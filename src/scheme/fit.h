@@ -14,6 +14,16 @@ struct FitStats {
   long distance_tests = 0;  // point-to-segment distance tests run (the kernel's inner loop)
   long bound_tests = 0;     // bounding-sphere tests of bracket chunks (skip whole chunks)
   int windows = 0;        // windows fitted
+  bool stopped = false;   // the observer stopped the fit before its last joint
+};
+
+/// Told after each window's joints are committed; returning false stops the fit there (the
+/// joints not yet fitted stay 0).
+class FitObserver {
+ public:
+  virtual ~FitObserver() = default;
+  /// `fitted`: joints 0..fitted-1 of `q` are final.
+  virtual bool Continue(int fitted, const double* q) = 0;
 };
 
 /// Grid fit of a chain (based at the identity, or at a given base pose) to `curve` (same frame),
@@ -39,7 +49,8 @@ class GridFitter {
   /// The same fit with the chain based at `base` (curve frame) along the curve's points
   /// [first, last] only (no copy of the curve; `end_frame` in the curve frame too).
   FitStats Fit(const Chain& chain, const Backbone& curve, int first, int last, const Pose& base,
-               const FitParams& params, double* q, int joints_to_fit = -1, const Pose* end_frame = nullptr);
+               const FitParams& params, double* q, int joints_to_fit = -1, const Pose* end_frame = nullptr,
+               FitObserver* observer = nullptr);
 
  private:
   struct Candidate {

@@ -31,8 +31,10 @@ bool TipBetter(const Node& a, const Node& b) { return a.index != b.index ? a.ind
 // The curve the planner measures shapes on: every m-th point of the curve (its coarse fits
 // and shape costs need no more; junctions and their frames stay on the full curve's points).
 struct Coarse {
-  Coarse(const Backbone& full, int every) : m(std::max(1, every)), owned(m > 1 ? full.Thinned(m) : Backbone()),
-                                            curve(m > 1 ? owned : full) {}
+  // `thinned` (optional): full.Thinned(every), made by the caller
+  Coarse(const Backbone& full, int every, const Backbone* thinned)
+      : m(std::max(1, every)), owned(m > 1 && !thinned ? full.Thinned(m) : Backbone()),
+        curve(m > 1 ? (thinned ? *thinned : owned) : full) {}
   Coarse(const Coarse&) = delete;  // `curve` may refer to `owned`
   Coarse& operator=(const Coarse&) = delete;
   int m;
@@ -178,7 +180,13 @@ bool WristWithinReach(const Chain& chain, const Pose& target) {
   return on_axis.norm() - std::hypot(v.y(), v.z()) <= reach + 1e-9;
 }
 
-JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, ThreadPool* pool, Segmentation* seg) {
+int ShapeEvery(const Backbone& curve, const JunctionParams& jp) {
+  const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 0.0;
+  return spacing > 0 ? std::max(1, static_cast<int>(std::floor(jp.shape_spacing / spacing + 1e-9))) : 1;
+}
+
+JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, ThreadPool* pool, Segmentation* seg,
+                           const Backbone* thinned) {
   const auto t0 = std::chrono::steady_clock::now();
   const JunctionParams& jp = params.junctions;
   JunctionPlan plan;
@@ -199,7 +207,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   wp.max_iterations = jp.test_iterations;
   wp.priority_weight = 0;  // a failed test needs no position-first pass
 
-  const Coarse cs(curve, static_cast<int>(std::floor(jp.shape_spacing / spacing + 1e-9)));
+  const Coarse cs(curve, ShapeEvery(curve, jp), thinned);
   std::vector<GridFitter> fitters(pool->threads());  // one per worker (they keep their grid tables)
 
   // stage 1, the guided plan: one coarse fit per base roll, one test per module

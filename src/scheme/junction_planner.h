@@ -50,6 +50,12 @@ bool WristWithinReach(const Chain& chain, const Pose& target);
 /// candidate was reached.
 /// Optionally (params.junctions.guided) a coarse greedy fit of the whole robot proposes a plan
 /// first, tested once per module.
-JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, ThreadPool* pool, Segmentation* seg);
+/// `thinned` (optional): the curve thinned to every ShapeEvery-th point, if the caller has it.
+JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, ThreadPool* pool, Segmentation* seg,
+                           const Backbone* thinned = nullptr);
+
+/// m = floor(shape_spacing / the curve's point spacing), at least 1: the planner's coarse fits
+/// and shape costs read every m-th point (decision 19).
+int ShapeEvery(const Backbone& curve, const JunctionParams& jp);
 
 }  // namespace hf

@@ -13,6 +13,35 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// The squared distances of the link ends a fit has committed to the curve, summed as ShapeRms
+// sums them (the same order and values); stops the fit once `cost` <= w2 x the sum, as the final
+// sum can only be larger (decision 22: the whole-robot test is then decided).
+class LinkEndSum : public FitObserver {
+ public:
+  LinkEndSum(const Chain& chain, const Pose& X_WB, const Backbone& curve, double covered, int links, double cost,
+             double w2)
+      : chain_(chain), X_WB_(X_WB), curve_(curve), links_(links), cost_(cost), w2_(w2), data_(chain) {
+    last_ = std::max(1, std::min(curve.size() - 1, curve.IndexAtArc(covered + 1e-12)));
+  }
+  bool Continue(int fitted, const double* q) override {
+    ForwardKinematics(chain_, X_WB_, q, &data_);
+    for (; done_ < std::min(fitted, links_); ++done_) {
+      const double d = curve_.Nearest(data_.frames[done_ + 1].p, 0, last_).distance;
+      sum_ += d * d;
+    }
+    return !(cost_ <= w2_ * sum_);
+  }
+  double sum() const { return sum_; }
+
+ private:
+  const Chain& chain_;
+  const Pose& X_WB_;
+  const Backbone& curve_;
+  int links_, last_ = 1, done_ = 0;
+  double cost_, w2_, sum_ = 0;
+  ChainData data_;
+};
+
 int HardwareThreads() {
   const unsigned h = std::thread::hardware_concurrency();
   return h ? static_cast<int>(h) : 1;
@@ -35,8 +64,12 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   const bool plan = params_.method == Method::kModular && params_.junctions.feasible;
   r.segmentation = Segment(chain_, curve, X_WB, params_, !plan);  // the planner builds the segments
   Segmentation& seg = r.segmentation;
+  // the curve the planner's coarse fits and the whole-robot test's reference fit read
+  const int every = ShapeEvery(curve, params_.junctions);
+  Backbone thinned;
+  if (plan && every > 1) thinned = curve.Thinned(every);
   if (plan) {
-    r.plan = PlanJunctions(curve, params_, pool_.get(), &seg);
+    r.plan = PlanJunctions(curve, params_, pool_.get(), &seg, every > 1 ? &thinned : nullptr);
     r.base = seg.frames[0] * chain_.root_offset().Inverse();  // the base roll may have turned
     if (!r.plan.planned) BuildSegments(curve, &seg);  // no plan: Eq. 1's junctions
   }
@@ -106,18 +139,24 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
     int links = 0;
     for (const ModuleTask& t : seg.tasks)
       if (t.kind != ModuleKind::kUncontrolled) links = t.first_joint + t.chain.joints();
-    auto reference = [&] {
-      const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 0.0;
-      const int every = spacing > 0 ? static_cast<int>(std::floor(params_.junctions.shape_spacing / spacing + 1e-9)) : 1;
-      // the single controller's fit, on the curve thinned as for the planner's coarse fits (the
-      // same RMS as on the full curve on the 100 study curves, at less cost)
-      const std::vector<double> whole = FitWhole(every > 1 ? curve.Thinned(every) : curve, X_WB * chain_.root_offset());
-      return ShapeRms(chain_, X_WB, whole.data(), curve, seg.covered_length, links);
+    // the single controller's fit, on the curve thinned as for the planner's coarse fits (the
+    // same RMS as on the full curve on the 100 study curves, at less cost); returns the sum of
+    // its link ends' squared distances to the curve, and whether `cost` <= w2 x that sum was
+    // decided before the fit's end (the sum is then partial)
+    const double w2 = params_.refine.starts_within * params_.refine.starts_within;
+    auto reference = [&](double cost, bool* partial) {
+      if (every > 1 && thinned.size() == 0) thinned = curve.Thinned(every);
+      LinkEndSum sum(chain_, X_WB, curve, seg.covered_length, links, cost, w2);
+      const std::vector<double> whole = FitWhole(every > 1 ? thinned : curve, X_WB * chain_.root_offset(), &sum);
+      *partial = whole_fit_.stopped;
+      if (!*partial) sum.Continue(links, whole.data());  // the link ends of the last window
+      return sum.sum();
     };
-    double reference_rms = NAN;
+    double reference_sum = NAN;
+    bool reference_partial = false;
     const bool beside = defer_starts && pool_->threads() > 1 && links > 0;
     pool_->Run(m + (beside ? 1 : 0), [&](int worker, int j) {
-      if (j == m) reference_rms = reference();
+      if (j == m) reference_sum = reference(INFINITY, &reference_partial);
       else sols[j] = solve_one(controllers_[worker], seg.tasks[j]);
     });
     r.modules_seconds = Seconds(tm);
@@ -193,10 +232,12 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
       bool run = !need.empty();
       if (run && links > 0) {
         // each link end's distance to its own segment is at least its distance to the curve,
-        // so this RMS is at least the whole robot's
-        const double ours = std::sqrt(cost / links);
-        r.reference_rms = beside ? reference_rms : reference();
-        run = !(ours <= params_.refine.starts_within * r.reference_rms);
+        // so this cost is at least the whole robot's
+        // (serially, the reference fit stops as soon as the sum decides the test)
+        if (!beside) reference_sum = reference(cost, &reference_partial);
+        r.reference_rms = std::sqrt(reference_sum / links);
+        r.reference_partial = reference_partial;
+        run = !(cost <= w2 * reference_sum);
       }
       if (run) {
         pool_->Run(static_cast<int>(need.size()), [&](int worker, int i) {
@@ -219,7 +260,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   return r;
 }
 
-std::vector<double> Scheme::FitWhole(const Backbone& curve, const Pose& frame0) {
+std::vector<double> Scheme::FitWhole(const Backbone& curve, const Pose& frame0, FitObserver* observer) {
   const int n = chain_.joints();
   if (n > kMaxModuleJoints)
     throw std::invalid_argument("method single fits all " + std::to_string(n) +
@@ -227,7 +268,7 @@ std::vector<double> Scheme::FitWhole(const Backbone& curve, const Pose& frame0) 
                                 " joints are supported");
   const int last = std::min(curve.size() - 1, curve.IndexAtArc(chain_.length()) + 1);
   std::vector<double> q(n, 0.0);
-  whole_fit_ = whole_fitter_.Fit(chain_.Sub(0, n), curve, 0, last, frame0, params_.fit, q.data());
+  whole_fit_ = whole_fitter_.Fit(chain_.Sub(0, n), curve, 0, last, frame0, params_.fit, q.data(), -1, nullptr, observer);
   return q;
 }
 

@@ -53,7 +53,9 @@ struct SchemeResult {
   int escalations = 0;             // repair passes with a raised orientation weight
   bool all_met = false;            // every controlled module met its end constraints
   double reference_rms = NAN;      // the single controller's shape RMS, when the extra starts
-                                   // needed the whole-robot test (decision 22)
+                                   // needed the whole-robot test (decision 22) ...
+  bool reference_partial = false;  // ... over the link ends fitted when the test was decided (a
+                                   // lower bound: the fit stopped early)
   int start_modules = 0;           // modules that ran extra starts
 };
 
@@ -87,7 +89,8 @@ class Scheme {
   void Finish(const Backbone& curve, SchemeResult* r) const;
   // the single controller's grid fit of every joint along the curve from the root's frame
   // (curve frame of the first joint); throws std::invalid_argument above kMaxModuleJoints
-  std::vector<double> FitWhole(const Backbone& curve, const Pose& frame0);
+  // (`observer`: told after each window; may stop the fit)
+  std::vector<double> FitWhole(const Backbone& curve, const Pose& frame0, FitObserver* observer = nullptr);
   Chain chain_;
   SchemeParams params_;
   std::unique_ptr<ThreadPool> pool_;
