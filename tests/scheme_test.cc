@@ -360,18 +360,48 @@ TEST(Scheme, DeferredStartsGiveTheModulesOwnStartsBitForBit) {
   inside.refine.starts_above = deferred.refine.starts_above = 0;  // every module runs them
   inside.refine.starts_within = 0;                                 // inside the module controller
   deferred.refine.starts_within = 1e-9;                            // the whole-robot test always fails
-  Scheme a(chain, inside), b(chain, deferred);
-  for (const Backbone& curve : StartTestCurves()) {
-    const SchemeResult ra = a.Solve(curve, TangentBase(curve));
-    const SchemeResult rb = b.Solve(curve, TangentBase(curve));
-    EXPECT_EQ(ra.q, rb.q);
-    EXPECT_EQ(ra.start_modules, 0);  // not counted inside the controllers
-    EXPECT_TRUE(std::isnan(ra.reference_rms));
-    int full = 0;
-    for (const ModuleReport& m : rb.modules) full += m.kind == ModuleKind::kFull && m.solution.status != SolveStatus::kFailed;
-    EXPECT_EQ(rb.start_modules, full);
-    EXPECT_GT(rb.reference_rms, 0);
+  for (bool planned : {true, false}) {  // Eq. 1's junctions: unreachable frames, repaired modules
+    inside.junctions.feasible = deferred.junctions.feasible = planned;
+    Scheme a(chain, inside), b(chain, deferred);
+    int repaired = 0;
+    for (const Backbone& curve : StartTestCurves()) {
+      const SchemeResult ra = a.Solve(curve, TangentBase(curve));
+      const SchemeResult rb = b.Solve(curve, TangentBase(curve));
+      EXPECT_EQ(ra.q, rb.q);
+      EXPECT_EQ(ra.all_met, rb.all_met);
+      EXPECT_EQ(ra.start_modules, 0);  // not counted inside the controllers
+      EXPECT_TRUE(std::isnan(ra.reference_rms));
+      int full = 0;
+      for (const ModuleReport& m : rb.modules)
+        full += m.kind == ModuleKind::kFull && m.solution.status != SolveStatus::kFailed && !m.solution.repaired;
+      EXPECT_GE(rb.start_modules, full);  // every first-pass module (repaired ones run theirs inside)
+      repaired += rb.repaired;
+    }
+    if (!planned) {
+      EXPECT_GT(repaired, 0);
+    }
   }
+}
+
+TEST(Scheme, DeferredStartsGiveTheSameQOnAnyThreadCount) {
+  // with more than one thread the whole-robot test's reference runs beside the modules,
+  // serially only when needed (and it may stop early): the same decisions, the same q
+  const Chain chain = Snake24();
+  SchemeParams serial, parallel;
+  serial.threads = 1;
+  parallel.threads = 3;
+  Scheme s1(chain, serial), s3(chain, parallel);
+  int started = 0, skipped = 0;
+  for (const Backbone& curve : StartTestCurves()) {
+    const SchemeResult a = s1.Solve(curve, TangentBase(curve));
+    const SchemeResult b = s3.Solve(curve, TangentBase(curve));
+    EXPECT_EQ(a.q, b.q);
+    EXPECT_EQ(a.start_modules, b.start_modules);
+    started += a.start_modules > 0;
+    skipped += a.start_modules == 0 && !std::isnan(a.reference_rms);
+  }
+  EXPECT_GT(started, 0);
+  EXPECT_GT(skipped, 0);
 }
 
 TEST(Scheme, StartsAreSkippedOnlyWhenTheWholeShapeIsWithinTheSingleControllers) {
@@ -414,6 +444,7 @@ TEST(Scheme, TheWinningStartsRefinementStopsAtItsMinimumGain) {
   const Backbone curve = BezierBackbone(kPaper2d, 0.02);
   SchemeParams full, early;
   full.refine.starts_above = early.refine.starts_above = 0;  // every module runs its starts
+  full.refine.starts_within = early.refine.starts_within = 1e-9;  // whatever the whole shape
   full.refine.finish_min_gain = 0;
   early.refine.finish_min_gain = 0.5;  // stops after one iteration
   const SchemeResult a = Scheme(chain, full).Solve(curve, TangentBase(curve));

@@ -156,12 +156,72 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
     bool reference_partial = false;
     const bool beside = defer_starts && pool_->threads() > 1 && links > 0;
     pool_->Run(m + (beside ? 1 : 0), [&](int worker, int j) {
-      if (j == m) reference_sum = reference(INFINITY, &reference_partial);
-      else sols[j] = solve_one(controllers_[worker], seg.tasks[j]);
+      if (j < m) {
+        sols[j] = solve_one(controllers_[worker], seg.tasks[j]);
+        return;
+      }
+      try {
+        reference_sum = reference(INFINITY, &reference_partial);
+      } catch (const std::exception&) {
+        reference_sum = NAN;  // (out of memory) no reference: the starts run
+      }
     });
     r.modules_seconds = Seconds(tm);
     for (int j = 0; j < m; ++j)
       for (int i = 0; i < seg.tasks[j].chain.joints(); ++i) r.q[seg.tasks[j].first_joint + i] = sols[j].q(i);
+
+    // the extra starts, where a module's shape is well above its fit's, but only if the whole
+    // robot's shape is not already within starts_within of the single controller's: a module's
+    // fit is a poor reference for what its end constraints allow, the whole robot's is the
+    // issue's own (decision 22). Before the repair, which re-solves a module (starts included,
+    // inside its controller) from the frame its upstream modules actually reach.
+    if (defer_starts) {
+      const auto ts = std::chrono::steady_clock::now();
+      std::vector<int> need;
+      double cost = 0;       // the modules' shape costs
+      bool all_met = true;   // every full module met its end frame (its last link end is then on
+                             // the curve, and the costs leave nothing out)
+      for (int j = 0; j < m; ++j) {
+        const ModuleTask& t = seg.tasks[j];
+        if (t.kind == ModuleKind::kUncontrolled) continue;
+        if (ModuleController::NeedsStarts(t, sols[j])) need.push_back(j);
+        if (t.kind == ModuleKind::kFull && sols[j].status != SolveStatus::kConverged) all_met = false;
+        cost += sols[j].shape_cost;
+      }
+      bool run = !need.empty();
+      // a module that missed its end frame runs its starts whatever the shape (they are its
+      // chance to meet it), as before this test
+      if (run && all_met && links > 0) {
+        // each link end's distance to its own segment is at least its distance to the curve,
+        // so this cost is at least the whole robot's
+        // (serially, the reference fit stops as soon as the sum decides the test)
+        if (!beside) {
+          try {
+            reference_sum = reference(cost, &reference_partial);
+          } catch (const std::exception&) {
+            reference_sum = NAN;  // (out of memory) no reference: the starts run
+          }
+        }
+        r.reference_rms = std::sqrt(reference_sum / links);
+        r.reference_partial = reference_partial;
+        run = !(cost <= w2 * reference_sum);
+      }
+      if (run) {
+        pool_->Run(static_cast<int>(need.size()), [&](int worker, int i) {
+          try {
+            controllers_[worker].ExtraStarts(seg.tasks[need[i]], &sols[need[i]]);
+          } catch (const std::exception&) {
+            // (out of memory) the module keeps the best configuration found so far: every one
+            // ExtraStarts keeps meets the module's end constraints
+          }
+        });
+        for (int j : need)
+          for (int i = 0; i < seg.tasks[j].chain.joints(); ++i) r.q[seg.tasks[j].first_joint + i] = sols[j].q(i);
+        r.start_modules = static_cast<int>(need.size());
+      }
+      r.starts_seconds = Seconds(ts);
+      r.modules_seconds += r.starts_seconds;
+    }
 
     // downstream repair: a module whose base frame was not reached is re-solved from the
     // frame actually reached (serial: it depends on the upstream result)
@@ -173,6 +233,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
         ForwardKinematics(chain_, r.base, r.q.data(), &data);
         RebaseTask(curve, seg, data.frames[t.first_joint], &t);
         t.refine_params.orientation_weight = weight;
+        t.defer_starts = false;
         sols[j] = solve_one(controllers_[0], t);
         sols[j].repaired = j > 0;
         for (int i = 0; i < t.chain.joints(); ++i) r.q[t.first_joint + i] = sols[j].q(i);
@@ -215,41 +276,6 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
       r.repair_seconds = Seconds(tr);
     }
 
-    // the extra starts, where a module's shape is well above its fit's, but only if the whole
-    // robot's shape is not already within starts_within of the single controller's: a module's
-    // fit is a poor reference for what its end constraints allow, the whole robot's is the
-    // issue's own (decision 22)
-    if (defer_starts) {
-      const auto ts = std::chrono::steady_clock::now();
-      std::vector<int> need;
-      double cost = 0;  // the modules' shape costs
-      for (int j = 0; j < m; ++j) {
-        const ModuleTask& t = seg.tasks[j];
-        if (t.kind == ModuleKind::kUncontrolled) continue;
-        if (ModuleController::NeedsStarts(t, sols[j])) need.push_back(j);
-        cost += sols[j].shape_cost;
-      }
-      bool run = !need.empty();
-      if (run && links > 0) {
-        // each link end's distance to its own segment is at least its distance to the curve,
-        // so this cost is at least the whole robot's
-        // (serially, the reference fit stops as soon as the sum decides the test)
-        if (!beside) reference_sum = reference(cost, &reference_partial);
-        r.reference_rms = std::sqrt(reference_sum / links);
-        r.reference_partial = reference_partial;
-        run = !(cost <= w2 * reference_sum);
-      }
-      if (run) {
-        pool_->Run(static_cast<int>(need.size()), [&](int worker, int i) {
-          controllers_[worker].ExtraStarts(seg.tasks[need[i]], &sols[need[i]]);
-        });
-        for (int j : need)
-          for (int i = 0; i < seg.tasks[j].chain.joints(); ++i) r.q[seg.tasks[j].first_joint + i] = sols[j].q(i);
-        r.start_modules = static_cast<int>(need.size());
-      }
-      r.starts_seconds = Seconds(ts);
-      r.modules_seconds += r.starts_seconds;
-    }
   }
   for (int j = 0; j < m; ++j) {
     r.modules[j].kind = seg.tasks[j].kind;
@@ -267,8 +293,13 @@ std::vector<double> Scheme::FitWhole(const Backbone& curve, const Pose& frame0, 
                                 " joints as one controller: at most " + std::to_string(kMaxModuleJoints) +
                                 " joints are supported");
   const int last = std::min(curve.size() - 1, curve.IndexAtArc(chain_.length()) + 1);
+  // a curve shorter than the robot: the links it covers are fitted, the rest stay straight
+  const double covered = curve.arc(last) - curve.arc(0);
+  int fitted = 0;
+  for (double l = 0; fitted < n && l + 0.5 * chain_.link_length(fitted) <= covered;) l += chain_.link_length(fitted++);
   std::vector<double> q(n, 0.0);
-  whole_fit_ = whole_fitter_.Fit(chain_.Sub(0, n), curve, 0, last, frame0, params_.fit, q.data(), -1, nullptr, observer);
+  whole_fit_ = whole_fitter_.Fit(chain_.Sub(0, n), curve, 0, last, frame0, params_.fit, q.data(), fitted, nullptr,
+                                 observer);
   return q;
 }
 
