@@ -158,6 +158,12 @@ double Chain::length() const {
   return l;
 }
 
+int Chain::JointsCovering(double arc) const {
+  int j = 0;
+  for (double l = 0; j < joints() && l + 0.5 * link_length(j) <= arc;) l += link_length(j++);
+  return j;
+}
+
 void ForwardKinematics(const Chain& chain, const Pose& X_RB, const double* q, ChainData* data) {
   std::vector<Pose>& f = data->frames;
   f[0] = X_RB * chain.root_offset();

@@ -48,6 +48,9 @@ class Chain {
   /// Length of link i: |L_i.p|, the distance between consecutive joint anchors.
   double link_length(int i) const { return link_[i].p.norm(); }
   double length() const;  // sum of link lengths
+  /// The joints whose links a curve of arc length `arc` covers from the base (a link counts
+  /// once the curve reaches half-way along it): a partial fit fits these, the rest stay straight.
+  int JointsCovering(double arc) const;
 
   /// MuJoCo ids (full chains only; -1 in sub-chains).
   int root_body() const { return root_body_; }

@@ -55,13 +55,7 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   if (task.fit) {
     const auto tf = std::chrono::steady_clock::now();
     // a partial segment: fit the links it covers, the rest stay straight
-    int joints_to_fit = n;
-    if (task.kind == ModuleKind::kPartial) {
-      double l = 0;
-      joints_to_fit = 0;
-      while (joints_to_fit < n && l + 0.5 * chain.link_length(joints_to_fit) <= task.segment.length())
-        l += chain.link_length(joints_to_fit++);
-    }
+    const int joints_to_fit = task.kind == ModuleKind::kPartial ? chain.JointsCovering(task.segment.length()) : n;
     const FitStats fs = fitter_.Fit(chain, task.segment, task.fit_params, sol.q_fit.data(), joints_to_fit,
                                     task.kind == ModuleKind::kFull && task.wln ? &task.target : nullptr);
     sol.fit_cost = fs.cost;
@@ -128,9 +122,9 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     sol.rot_error = r.rot_error;
     sol.wln_status = r.status;
     sol.refine_seconds = Seconds(tr);
-    if (!task.defer_starts) ExtraStarts(task, &sol);
   }
   Conclude(task, &sol, &data);
+  if (!task.defer_starts) ExtraStarts(task, &sol);
   sol.seconds = Seconds(t0);
   return sol;
 }
@@ -147,21 +141,23 @@ void ModuleController::Conclude(const ModuleTask& task, ModuleSolution* sol, Cha
 
 bool ModuleController::NeedsStarts(const ModuleTask& task, const ModuleSolution& sol) {
   if (task.kind != ModuleKind::kFull || !task.wln || !task.refine || task.refine_params.iterations <= 0 ||
-      task.chain.joints() <= 6 || task.refine_params.starts <= 0 || sol.status == SolveStatus::kFailed)
+      task.chain.joints() <= 6 || sol.status == SolveStatus::kFailed)
+    return false;
+  if (task.refine_params.starts <= 0 && !(task.refine_params.seed_start && task.q_seed.size() == task.chain.joints()))
     return false;
   const double best = sol.wln_status == SolveStatus::kConverged ? sol.shape_cost : INFINITY;
   return !(best <= task.refine_params.starts_above * sol.shape_cost_fit);
 }
 
 void ModuleController::ExtraStarts(const ModuleTask& task, ModuleSolution* out) {
+  if (!NeedsStarts(task, *out)) return;  // (its workspaces are not free)
   const auto tr = std::chrono::steady_clock::now();
   const Chain& chain = task.chain;
   const int n = chain.joints();
   ModuleSolution& sol = *out;
   ChainData data(chain);
   WlnSolver wln(chain);
-  double best = sol.wln_status == SolveStatus::kConverged ? ShapeCost(chain, task.segment, sol.q.data(), &data)
-                                                           : INFINITY;
+  double best = sol.wln_status == SolveStatus::kConverged ? sol.shape_cost : INFINITY;  // (Conclude's)
   // more starts, only when the shape is well above the unconstrained fit's: the junction
   // planner's configuration (which reaches the end), then random ones (deterministic per
   // module: half anywhere in the limits, half near straight); each is put on the end
@@ -185,8 +181,7 @@ void ModuleController::ExtraStarts(const ModuleTask& task, ModuleSolution* out) 
       sol.wln_status = s.status;
     }
   };
-  const bool more = !(best <= task.refine_params.starts_above * sol.shape_cost_fit);
-  if (more && task.refine_params.seed_start && task.q_seed.size() == n) try_start(task.q_seed);
+  if (task.refine_params.seed_start && task.q_seed.size() == n) try_start(task.q_seed);
   std::seed_seq seq{0x68667374u, static_cast<unsigned>(task.index)};  // not BoundShape's stream
   std::mt19937 rng(seq);
   for (int k = 0; k < task.refine_params.starts; ++k) {

@@ -28,7 +28,7 @@ class ModuleController {
   /// would run for: a full module whose shape cost is above starts_above x its fit's, or whose
   /// end constraints were not met.
   static bool NeedsStarts(const ModuleTask& task, const ModuleSolution& sol);
-  /// The extra starts (RefineParams::starts) on `sol`, as Solve runs them unless
+  /// The extra starts (RefineParams::starts) on `sol` if NeedsStarts, as Solve runs them unless
   /// task.defer_starts: random in-limit starts put on the end constraints and refined, the best
   /// shape kept. Deterministic per module index.
   void ExtraStarts(const ModuleTask& task, ModuleSolution* sol);

@@ -13,8 +13,8 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// The squared distances of the link ends a fit has committed to the curve, summed as ShapeRms
-// sums them (the same order and values); stops the fit once `cost` <= w2 x the sum, as the final
+// The squared distances of the link ends a fit has committed to the curve, summed as
+// MeasureShape sums them (the same order and values); stops the fit once `cost` <= w2 x the sum, as the final
 // sum can only be larger (decision 22: the whole-robot test is then decided).
 class LinkEndSum : public FitObserver {
  public:
@@ -179,19 +179,19 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
       const auto ts = std::chrono::steady_clock::now();
       std::vector<int> need;
       double cost = 0;       // the modules' shape costs
-      bool all_met = true;   // every full module met its end frame (its last link end is then on
+      bool ends_met = true;  // every full module met its end frame (its last link end is then on
                              // the curve, and the costs leave nothing out)
       for (int j = 0; j < m; ++j) {
         const ModuleTask& t = seg.tasks[j];
         if (t.kind == ModuleKind::kUncontrolled) continue;
         if (ModuleController::NeedsStarts(t, sols[j])) need.push_back(j);
-        if (t.kind == ModuleKind::kFull && sols[j].status != SolveStatus::kConverged) all_met = false;
+        if (t.kind == ModuleKind::kFull && sols[j].status != SolveStatus::kConverged) ends_met = false;
         cost += sols[j].shape_cost;
       }
       bool run = !need.empty();
       // a module that missed its end frame runs its starts whatever the shape (they are its
       // chance to meet it), as before this test
-      if (run && all_met && links > 0) {
+      if (run && ends_met && links > 0) {
         // each link end's distance to its own segment is at least its distance to the curve,
         // so this cost is at least the whole robot's
         // (serially, the reference fit stops as soon as the sum decides the test)
@@ -275,7 +275,6 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
       for (const ModuleSolution& s : sols) r.repaired += s.repaired ? 1 : 0;
       r.repair_seconds = Seconds(tr);
     }
-
   }
   for (int j = 0; j < m; ++j) {
     r.modules[j].kind = seg.tasks[j].kind;
@@ -294,9 +293,7 @@ std::vector<double> Scheme::FitWhole(const Backbone& curve, const Pose& frame0, 
                                 " joints are supported");
   const int last = std::min(curve.size() - 1, curve.IndexAtArc(chain_.length()) + 1);
   // a curve shorter than the robot: the links it covers are fitted, the rest stay straight
-  const double covered = curve.arc(last) - curve.arc(0);
-  int fitted = 0;
-  for (double l = 0; fitted < n && l + 0.5 * chain_.link_length(fitted) <= covered;) l += chain_.link_length(fitted++);
+  const int fitted = chain_.JointsCovering(curve.arc(last) - curve.arc(0));
   std::vector<double> q(n, 0.0);
   whole_fit_ = whole_fitter_.Fit(chain_.Sub(0, n), curve, 0, last, frame0, params_.fit, q.data(), fitted, nullptr,
                                  observer);
@@ -430,19 +427,6 @@ ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeR
   b.shape = MeasureShape(scheme.chain(), r.base, b.q.data(), curve, seg.covered_length, links);
   b.random_shape = MeasureShape(scheme.chain(), r.base, q_random.data(), curve, seg.covered_length, links);
   return b;
-}
-
-double ShapeRms(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve, double covered, int links) {
-  if (links <= 0) return 0.0;
-  ChainData data(chain);
-  ForwardKinematics(chain, X_WB, q, &data);
-  const int last = std::min(curve.size() - 1, curve.IndexAtArc(covered + 1e-12));
-  double sum2 = 0;
-  for (int c = 0; c < links; ++c) {
-    const double d = curve.Nearest(data.frames[c + 1].p, 0, std::max(last, 1)).distance;
-    sum2 += d * d;
-  }
-  return std::sqrt(sum2 / links);
 }
 
 ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve, double covered,

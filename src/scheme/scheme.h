@@ -120,9 +120,6 @@ ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeR
 
 /// Shape metrics of link ends [0, links) of the full chain against `curve` up to arc length
 /// `covered` (world).
-/// The RMS distance of the first `links` link ends to the curve's first `covered` of arc.
-double ShapeRms(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve, double covered, int links);
-
 ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve,
                           double covered, int links);
 
