@@ -312,7 +312,7 @@ Scenario Load(const std::string& path) {
         p.refine.orientation_weight = rd.Range(r["orientation_weight"], "scheme.refine.orientation_weight", 0.0, 1e6, true);
     }
     if (const YAML::Node jn = sc["junctions"]) {
-      rd.Keys(jn, "scheme.junctions", {"feasible", "guided", "guided_accept", "compare_shared", "free_roll", "tip_slack", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations", "shape_spacing"});
+      rd.Keys(jn, "scheme.junctions", {"feasible", "guided", "guided_accept", "compare_shared", "free_roll", "tip_slack", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations", "give_up_iteration", "give_up_error", "shape_spacing", "seed_modules"});
       JunctionParams& q = p.junctions;
       if (jn["feasible"]) q.feasible = rd.Bool(jn["feasible"], "scheme.junctions.feasible");
       if (jn["guided"]) q.guided = rd.Bool(jn["guided"], "scheme.junctions.guided");
@@ -326,8 +326,11 @@ Scenario Load(const std::string& path) {
       if (jn["shift_step"]) q.shift_step = rd.Range(jn["shift_step"], "scheme.junctions.shift_step", 0.0, 1e3, true);
       if (jn["beam"]) q.beam = rd.Int(jn["beam"], "scheme.junctions.beam", 1, 1000);
       if (jn["reached_per_base"]) q.reached_per_base = rd.Int(jn["reached_per_base"], "scheme.junctions.reached_per_base", 0, 100000);
-      if (jn["test_k"]) q.test_k = rd.Int(jn["test_k"], "scheme.junctions.test_k", 1, 6);
+      if (jn["test_k"]) q.test_k = rd.Int(jn["test_k"], "scheme.junctions.test_k", 0, 6);
       if (jn["test_iterations"]) q.test_iterations = rd.Int(jn["test_iterations"], "scheme.junctions.test_iterations", 1, 100000);
+      if (jn["seed_modules"]) q.seed_modules = rd.Bool(jn["seed_modules"], "scheme.junctions.seed_modules");
+      if (jn["give_up_iteration"]) q.give_up_iteration = rd.Int(jn["give_up_iteration"], "scheme.junctions.give_up_iteration", 0, 100000);
+      if (jn["give_up_error"]) q.give_up_error = rd.Range(jn["give_up_error"], "scheme.junctions.give_up_error", 0.0, 1e6);
       if (jn["shape_spacing"]) q.shape_spacing = rd.Range(jn["shape_spacing"], "scheme.junctions.shape_spacing", 0.0, 1e3);
     }
     if (p.fit.commit > p.fit.k) rd.Fail(sc["commit"], "scheme.commit", "cannot commit more joints than k");

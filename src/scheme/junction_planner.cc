@@ -19,6 +19,7 @@ struct Node {
   int root = 0;        // the search (root node) this node descends from: its roll and mode
   int path = -1;       // its path from the root (equal paths, equal nodes: see `expanded`)
   ModuleVector q;      // the tested configuration of the module ending here
+  ModuleVector fit;    // ... and the coarse fit it started from
 };
 
 // (every node's modules passed their tests: a candidate that fails ends its path, as no plan
@@ -74,6 +75,7 @@ struct Guided {
   std::vector<int> end_index;      // per module
   std::vector<Pose> frames;        // 0..full
   std::vector<ModuleVector> q;     // tested configurations
+  std::vector<ModuleVector> fit;   // ... and the coarse fits they started from
   int tests = 0;
 };
 
@@ -86,11 +88,14 @@ Guided GuidedPlan(const Backbone& curve, const Coarse& cs, const SchemeParams& p
   g.end_index.resize(full);
   g.frames.resize(full + 1);
   g.q.resize(full);
+  g.fit.resize(full);
   FitParams fp = params.fit;
   fp.commit = 0;
   WlnParams wp = params.wln;
   wp.bounded = true;
   wp.max_iterations = jp.test_iterations;
+  wp.give_up_iteration = jp.give_up_iteration;
+  wp.give_up_error = jp.give_up_error;
   wp.priority_weight = 0;
   const double spacing = curve.arc(1) - curve.arc(0);
   const int shift_pts = static_cast<int>(std::floor(jp.shift_max / spacing + 1e-9));
@@ -103,7 +108,7 @@ Guided GuidedPlan(const Backbone& curve, const Coarse& cs, const SchemeParams& p
   for (int j = 0; j < full; ++j) {
     const Chain& chain = seg.tasks[j].chain;
     const int n = chain.joints();
-    fp.k = std::min(jp.test_k, n);
+    fp.k = std::min(jp.test_k > 0 ? jp.test_k : params.fit.k, n);
     ChainData data(chain);
     // 1. the coarse fit of this module from where the previous one ended
     const int last = std::min(curve.size() - 1, curve.IndexAtArc(curve.arc(start) + chain.length()) + 1);
@@ -154,6 +159,7 @@ Guided GuidedPlan(const Backbone& curve, const Coarse& cs, const SchemeParams& p
       }
     }
     g.q[j] = qt;
+    g.fit[j] = q;
     g.unreached += ok ? 0 : 1;
     {
       const int end_point = std::max(g.end_index[j], start + 1);
@@ -205,6 +211,8 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   WlnParams wp = params.wln;
   wp.bounded = true;
   wp.max_iterations = jp.test_iterations;
+  wp.give_up_iteration = jp.give_up_iteration;
+  wp.give_up_error = jp.give_up_error;
   wp.priority_weight = 0;  // a failed test needs no position-first pass
 
   const Coarse cs(curve, ShapeEvery(curve, jp), thinned);
@@ -214,7 +222,10 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   std::vector<Guided> gs;
   int guided_fallback = -1;  // a guided plan that reached every module but was not accepted
   auto apply_guided = [&](const Guided& g) {
-    for (int j = 0; j < full; ++j) seg->tasks[j].q_seed = g.q[j];
+    for (int j = 0; j < full; ++j) {
+      seg->tasks[j].q_seed = g.q[j];
+      if (jp.seed_modules) seg->tasks[j].q_fit_seed = g.fit[j];
+    }
     plan.planned = plan.guided = true;
     plan.roll = g.roll;
     plan.free_roll = true;
@@ -357,7 +368,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       std::vector<char> dropped(np, 0);
       FitParams fp = params.fit;
       fp.commit = 0;
-      fp.k = std::min(jp.test_k, n);
+      fp.k = std::min(jp.test_k > 0 ? jp.test_k : params.fit.k, n);
       std::vector<char> cached(np, 0);
       for (int pi = 0; pi < np; ++pi) {
         const auto e = expanded.find(parents[pi].path);
@@ -390,6 +401,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
           c.frame = c.propagate = NextFrame(curve, p.propagate, e);
           c.parent = pi;
           c.q = q_fit;
+          c.fit = q_fit;
           // (free roll: the end's position and x axis only; the roll is whatever the module reaches)
           bool t = Reaches(wln, chain, X_base * c.frame, wp, jp.test_tol, q_fit, &c.q,
                            free ? TaskMode::kPositionAxis : TaskMode::kPose);
@@ -500,6 +512,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     end_index[j - 1] = c.index;
     frames[j] = c.frame;
     seg->tasks[j - 1].q_seed = c.q;
+    if (jp.seed_modules) seg->tasks[j - 1].q_fit_seed = c.fit;
     node = c.parent;
   }
   frames[0] = P.layers[0][node].frame;

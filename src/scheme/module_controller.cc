@@ -51,8 +51,12 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   }
   ChainData data(chain);
 
-  // 1. bracketing + grid fit (Eqs. 2-3)
-  if (task.fit) {
+  // 1. bracketing + grid fit (Eqs. 2-3); a planned module takes the planner's coarse fit and
+  // starts from its tested configuration, which reaches the end frame
+  const bool planned = task.fit && task.kind == ModuleKind::kFull && task.q_fit_seed.size() == n && task.q_seed.size() == n;
+  if (planned) {
+    sol.q_fit = task.q_fit_seed;
+  } else if (task.fit) {
     const auto tf = std::chrono::steady_clock::now();
     // a partial segment: fit the links it covers, the rest stay straight
     const int joints_to_fit = task.kind == ModuleKind::kPartial ? chain.JointsCovering(task.segment.length()) : n;
@@ -64,8 +68,9 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   } else if (task.q_start.size() == n) {
     sol.q_fit = task.q_start;
   }
-  sol.q = sol.q_fit;
+  sol.q = planned ? task.q_seed : sol.q_fit;
   sol.shape_cost_fit = ShapeCost(chain, task.segment, sol.q_fit.data(), &data, task.kind == ModuleKind::kPartial);
+  if (planned) sol.fit_cost = sol.shape_cost_fit;
 
   if (task.kind == ModuleKind::kPartial || !task.wln) {
     sol.shape_cost = sol.shape_cost_fit;

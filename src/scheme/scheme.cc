@@ -234,6 +234,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
         RebaseTask(curve, seg, data.frames[t.first_joint], &t);
         t.refine_params.orientation_weight = weight;
         t.defer_starts = false;
+        t.q_fit_seed.resize(0);  // (planned from the frame that was not reached: the fit runs)
         sols[j] = solve_one(controllers_[0], t);
         sols[j].repaired = j > 0;
         for (int i = 0; i < t.chain.joints(); ++i) r.q[t.first_joint + i] = sols[j].q(i);
@@ -395,6 +396,7 @@ ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeR
     t.wln = t.refine = true;
     t.inject_fault = false;
     t.q_seed.resize(0);
+    t.q_fit_seed.resize(0);
     ChainData data(t.chain);
     ModuleVector own(n);
     for (int i = 0; i < n; ++i) own(i) = r.q[t.first_joint + i];

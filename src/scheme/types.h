@@ -64,6 +64,8 @@ struct WlnParams {
   double tol_pos = 1e-9;        // position tolerance (model units)
   double tol_rot = 1e-9;        // orientation tolerance (rad)
   double lambda0 = 1e-3;        // initial Levenberg-Marquardt damping (bounded only)
+  int give_up_iteration = 0;    // bounded: give up (unreachable) at this iteration (0: never) if
+  double give_up_error = 0.01;  // the end error (position or rad) is still above this
   double priority_weight = 1e-3;  // orientation weight of the position-first fallback
                                   // when all six constraints are unreachable (0: none)
 };
@@ -118,12 +120,17 @@ struct JunctionParams {
                              // of a tier share them, then, if no plan reaches, a beam each)
   int reached_per_base = 4;  // stop testing a base's end candidates (nearest Eq. 1's first)
                              // after this many reached (0: test all)
-  int test_k = 1;            // grid fit k of the reachability test
+  int test_k = 0;            // grid fit k of the planner's coarse fits (0: the scheme's k; these
+                             // fits are the planned modules' fits, decision 23)
   int test_iterations = 12;  // WLN iterations of the reachability test
+  int give_up_iteration = 5;     // ... which gives up at this iteration (0: never) if its end
+  double give_up_error = 0.003;  // error is still above this (position or rad; decision 23)
   double shape_spacing = 0.04;  // the planner's coarse fits and shape costs use the curve thinned
                                 // to points about this far apart (whole points of the curve; 0:
                                 // every point); junctions and their frames stay on the full curve
   double test_tol = 1e-6;    // a test reaches its end frame within this (position and rad)
+  bool seed_modules = true;  // the modules start from the planned tests: q_seed and q_fit_seed (off:
+                             // each module runs its own grid fit; docs/scheme.md decision 23)
 };
 
 /// Everything the scheme needs besides the robot and the curve.
@@ -164,6 +171,9 @@ struct ModuleTask {
   ModuleVector q_start;       // start when fit is off (default: zeros)
   ModuleVector q_seed;        // optional: a configuration known to reach the target (from the
                               // junction planner); WLN restarts from it if the fit's start fails
+  ModuleVector q_fit_seed;    // optional, with q_seed: the junction planner's coarse fit from this
+                              // base; the module takes it as its fit (no grid fit of its own) and
+                              // starts WLN from q_seed (docs/scheme.md decision 23)
   bool inject_fault = false;  // testing: the controller throws (fault handling)
   bool defer_starts = false;  // leave the extra starts to the caller (ModuleController::ExtraStarts)
 };

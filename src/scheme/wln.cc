@@ -113,6 +113,11 @@ WlnResult WlnSolver::Bounded(const Chain& chain, const Pose& target, const WlnPa
       res.status = SolveStatus::kConverged;
       break;
     }
+    if (res.iterations == params.give_up_iteration && res.iterations > 0 &&
+        std::max(pos_err_, rot_err_) > params.give_up_error) {
+      res.status = SolveStatus::kUnreachable;
+      break;
+    }
     Weights(chain, params, q_fit, q);
     // active set: joints that would cross a limit go onto it and leave the step
     std::fill(free_joint, free_joint + n, true);
