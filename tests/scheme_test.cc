@@ -459,6 +459,47 @@ TEST(Scheme, TheWinningStartsRefinementStopsAtItsMinimumGain) {
   EXPECT_GT(fewer, 0);
 }
 
+TEST(Scheme, PlannedModulesStartFromThePlannersTestsAndTakeItsFitAtTheSchemesK) {
+  // decision 23: a planned module takes the planner's coarse fit from its base as its fit (no
+  // grid fit of its own) and starts WLN from the planner's tested configuration; the coarse
+  // fits run at the scheme's k (junctions.test_k 0)
+  const Chain chain = Snake24();
+  SchemeParams seeded, own, k2, k1;
+  own.junctions.seed_modules = false;
+  k2.junctions.test_k = 2;  // the scheme's k (fit.k) is 2
+  k1.junctions.test_k = 1;
+  ASSERT_EQ(seeded.fit.k, 2);
+  Scheme a(chain, seeded), b(chain, own), c(chain, k2), d(chain, k1);
+  int planned = 0, differs_k1 = 0;
+  for (const Backbone& curve : StartTestCurves()) {
+    const SchemeResult ra = a.Solve(curve, TangentBase(curve));
+    const SchemeResult rb = b.Solve(curve, TangentBase(curve));
+    EXPECT_TRUE(ra.all_met);
+    EXPECT_TRUE(rb.all_met);
+    EXPECT_EQ(ra.q, c.Solve(curve, TangentBase(curve)).q);
+    differs_k1 += ra.q != d.Solve(curve, TangentBase(curve)).q;
+    if (!ra.plan.planned) continue;
+    ASSERT_EQ(ra.segmentation.tasks.size(), ra.modules.size());
+    for (size_t j = 0; j < ra.modules.size(); ++j) {
+      const ModuleTask& t = ra.segmentation.tasks[j];
+      const ModuleSolution& s = ra.modules[j].solution;
+      const ModuleSolution& sb = rb.modules[j].solution;
+      if (t.kind != ModuleKind::kFull) continue;
+      EXPECT_EQ(rb.segmentation.tasks[j].q_fit_seed.size(), 0);
+      EXPECT_GT(sb.fit_evaluations, 0);  // its own grid fit
+      if (s.repaired) continue;
+      ++planned;
+      ASSERT_EQ(t.q_fit_seed.size(), t.chain.joints());
+      ASSERT_EQ(t.q_seed.size(), t.chain.joints());
+      EXPECT_EQ(s.fit_evaluations, 0);
+      EXPECT_TRUE(s.q_fit == t.q_fit_seed);
+      EXPECT_EQ(s.status, SolveStatus::kConverged);
+    }
+  }
+  EXPECT_GT(planned, 0);
+  EXPECT_GT(differs_k1, 0);  // the coarse fits' k matters
+}
+
 TEST(Scheme, PaperMethodAsWrittenMissesTheTip) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper2d, 0.02);
@@ -481,6 +522,50 @@ TEST(Scheme, ParallelEqualsSerialBitForBit) {
   const SchemeResult c = s3.Solve(curve, TangentBase(curve));
   EXPECT_EQ(a.q, b.q);
   EXPECT_EQ(b.q, c.q);
+}
+
+TEST(Wln, GivesUpOnlyAtItsIterationAndOnlyAboveItsError) {
+  // the planner's tests give up early (decision 23): a solve whose error at the give-up
+  // iteration is below the threshold runs exactly as without it; one above it stops there
+  const Chain module = Snake24().Sub(0, 8);
+  WlnParams plain, early, probe;
+  plain.bounded = early.bounded = probe.bounded = true;
+  plain.priority_weight = early.priority_weight = probe.priority_weight = 0;  // as the planner's
+  plain.max_iterations = early.max_iterations = 12;
+  early.give_up_iteration = probe.max_iterations = 3;
+  early.give_up_error = 0.003;
+  std::mt19937 rng(11);
+  int kept = 0, gave_up = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const std::vector<double> q_true = test::RandomQ(module, rng, 1.0);
+    ChainData d(module);
+    ForwardKinematics(module, Pose(), q_true.data(), &d);
+    Pose target = d.frames[8];
+    if (trial % 2) target.p *= 1.15;  // some out of reach
+    // (reachable targets from near their configuration: most solve within the give-up)
+    std::vector<double> q0 = test::RandomQ(module, rng, 0.3);
+    if (trial % 2 == 0)
+      for (int i = 0; i < 8; ++i) q0[i] = std::clamp(q_true[i] + 0.1 * q0[i], module.lower(i), module.upper(i));
+    std::vector<double> qa = q0, qb = q0, qp = q0;
+    WlnSolver s(module);
+    const WlnResult a = s.Solve(module, target, plain, q0.data(), qa.data());
+    const WlnResult b = s.Solve(module, target, early, q0.data(), qb.data());
+    const WlnResult p = s.Solve(module, target, probe, q0.data(), qp.data());
+    const bool above = std::max(p.pos_error, p.rot_error) > early.give_up_error;
+    if (above && p.status != SolveStatus::kConverged) {
+      ++gave_up;
+      EXPECT_EQ(b.status, SolveStatus::kUnreachable);
+      EXPECT_EQ(b.iterations, 3);
+      EXPECT_EQ(qb, qp);
+    } else {
+      ++kept;
+      EXPECT_EQ(qb, qa);
+      EXPECT_EQ(b.status, a.status);
+      EXPECT_EQ(b.iterations, a.iterations);
+    }
+  }
+  EXPECT_GT(kept, 0);
+  EXPECT_GT(gave_up, 0);
 }
 
 TEST(Wln, ConvergesToTightToleranceAndNeverReturnsNaN) {
