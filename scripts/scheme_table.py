@@ -48,12 +48,20 @@ for curve in ("2d", "3d"):
                          "refine.starts 4 of 3 iterations",
                          "junctions: {compare_shared: true, test_iterations: 20, beam: 4, reached_per_base: 5}\n"
                          "  refine: {starts: 4, start_iterations: 3}"),
-                        ("grid.end_weight 1: constraint-aware last window", "grid: end_weight 1"),
+                        ("junctions.seed_modules false: each planned module runs its own grid fit",
+                         "junctions: {seed_modules: false}"),
+                        ("junctions.test_k 1: the planner's coarse fits, so the planned modules' fits, at k = 1",
+                         "junctions: {test_k: 1}"),
+                        ("junctions.give_up_iteration 0: the planner's tests never give up",
+                         "junctions: {give_up_iteration: 0}"),
+                        ("grid.end_weight 1, junctions.seed_modules false: constraint-aware last window of "
+                         "the modules' own fits", "grid: end_weight 1"),
                         ("refine.starts 0: one start per module", "refine: {starts: 0}"),
                         ("refine.starts 0, --junctions paper: the plain modular scheme", "refine: {starts: 0}")):
         text = open(f"scenarios/paper_{curve}.yaml").read().replace("../models/", os.path.abspath("models") + "/")
         if keys.startswith("grid:"):  # a key of the scenario's own grid mapping
             text = text.replace("step_deg: 5}", "step_deg: 5, end_weight: 1}")
+            text = text.replace("  threads: 0", "  threads: 0\n  junctions: {seed_modules: false}")
         else:
             text = text.replace("  threads: 0", "  threads: 0\n  " + keys)
         path = os.path.join(tmp, f"{label.split(':')[0].replace(' ', '_').replace(',', '')}_{curve}.yaml")
