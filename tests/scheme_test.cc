@@ -470,7 +470,7 @@ TEST(Scheme, PlannedModulesStartFromThePlannersTestsAndTakeItsFitAtTheSchemesK) 
   k1.junctions.test_k = 1;
   ASSERT_EQ(seeded.fit.k, 2);
   Scheme a(chain, seeded), b(chain, own), c(chain, k2), d(chain, k1);
-  int planned = 0, differs_k1 = 0;
+  int planned = 0, repaired = 0, differs_k1 = 0;
   for (const Backbone& curve : StartTestCurves()) {
     const SchemeResult ra = a.Solve(curve, TangentBase(curve));
     const SchemeResult rb = b.Solve(curve, TangentBase(curve));
@@ -494,9 +494,28 @@ TEST(Scheme, PlannedModulesStartFromThePlannersTestsAndTakeItsFitAtTheSchemesK) 
       EXPECT_EQ(s.fit_evaluations, 0);
       EXPECT_TRUE(s.q_fit == t.q_fit_seed);
       EXPECT_EQ(s.status, SolveStatus::kConverged);
+      // WLN starts from the tested configuration (on the end frame to 1e-6): without the
+      // refinement it only polishes it
+      ModuleTask polish = t;
+      polish.refine = false;
+      polish.defer_starts = true;
+      ModuleController mc;
+      const ModuleSolution p = mc.Solve(polish);
+      EXPECT_EQ(p.status, SolveStatus::kConverged);
+      EXPECT_LE((p.q - t.q_seed).cwiseAbs().maxCoeff(), 1e-4);
+    }
+    // a module whose base was not reached (module 1's controller fails: the downstream ones are
+    // repaired from the frame actually reached) fits its own segment again
+    const SchemeResult rf = a.Solve(curve, TangentBase(curve), nullptr, 0);
+    for (size_t j = 1; j < rf.modules.size(); ++j) {
+      if (!rf.modules[j].solution.repaired || rf.modules[j].kind != ModuleKind::kFull) continue;
+      ++repaired;
+      EXPECT_EQ(rf.segmentation.tasks[j].q_fit_seed.size(), 0);
+      EXPECT_GT(rf.modules[j].solution.fit_evaluations, 0);
     }
   }
   EXPECT_GT(planned, 0);
+  EXPECT_GT(repaired, 0);
   EXPECT_GT(differs_k1, 0);  // the coarse fits' k matters
 }
 

@@ -45,6 +45,24 @@ struct Coarse {
   int Hi(int i) const { return std::min((i + m - 1) / m, curve.size() - 1); }
 };
 
+// The planner's coarse fits: at the scheme's k and commit (test_k 0: the fits the planned
+// modules take as theirs, decision 23), else at test_k with non-overlapping windows
+FitParams PlannerFit(const SchemeParams& params, int n) {
+  FitParams fp = params.fit;
+  const int k = params.junctions.test_k;
+  if (k > 0) fp.commit = 0;
+  fp.k = std::min(k > 0 ? k : params.fit.k, n);
+  fp.commit = std::min(fp.commit, fp.k);
+  return fp;
+}
+
+// The planned modules take the planner's coarse fits as theirs (decision 23), unless the module
+// fit is constraint-aware (end_weight: its last window needs the module's end frame, which the
+// planner's fits run without)
+bool SeedModules(const SchemeParams& params) {
+  return params.junctions.seed_modules && !(params.fit.end_weight > 0);
+}
+
 // The reachability test of both stages: a short bounded WLN solve from `q_start` towards
 // `target` (module base frame), after two necessary conditions that need no solve (the end
 // within the module's length, the last link's start within the reach of the links before it).
@@ -89,8 +107,6 @@ Guided GuidedPlan(const Backbone& curve, const Coarse& cs, const SchemeParams& p
   g.frames.resize(full + 1);
   g.q.resize(full);
   g.fit.resize(full);
-  FitParams fp = params.fit;
-  fp.commit = 0;
   WlnParams wp = params.wln;
   wp.bounded = true;
   wp.max_iterations = jp.test_iterations;
@@ -108,7 +124,7 @@ Guided GuidedPlan(const Backbone& curve, const Coarse& cs, const SchemeParams& p
   for (int j = 0; j < full; ++j) {
     const Chain& chain = seg.tasks[j].chain;
     const int n = chain.joints();
-    fp.k = std::min(jp.test_k > 0 ? jp.test_k : params.fit.k, n);
+    const FitParams fp = PlannerFit(params, n);
     ChainData data(chain);
     // 1. the coarse fit of this module from where the previous one ended
     const int last = std::min(curve.size() - 1, curve.IndexAtArc(curve.arc(start) + chain.length()) + 1);
@@ -224,7 +240,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   auto apply_guided = [&](const Guided& g) {
     for (int j = 0; j < full; ++j) {
       seg->tasks[j].q_seed = g.q[j];
-      if (jp.seed_modules) seg->tasks[j].q_fit_seed = g.fit[j];
+      if (SeedModules(params)) seg->tasks[j].q_fit_seed = g.fit[j];
     }
     plan.planned = plan.guided = true;
     plan.roll = g.roll;
@@ -366,9 +382,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
       std::vector<std::vector<Node>> children(np);
       std::vector<int> tests(np, 0);
       std::vector<char> dropped(np, 0);
-      FitParams fp = params.fit;
-      fp.commit = 0;
-      fp.k = std::min(jp.test_k > 0 ? jp.test_k : params.fit.k, n);
+      const FitParams fp = PlannerFit(params, n);
       std::vector<char> cached(np, 0);
       for (int pi = 0; pi < np; ++pi) {
         const auto e = expanded.find(parents[pi].path);
@@ -512,7 +526,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
     end_index[j - 1] = c.index;
     frames[j] = c.frame;
     seg->tasks[j - 1].q_seed = c.q;
-    if (jp.seed_modules) seg->tasks[j - 1].q_fit_seed = c.fit;
+    if (SeedModules(params)) seg->tasks[j - 1].q_fit_seed = c.fit;
     node = c.parent;
   }
   frames[0] = P.layers[0][node].frame;

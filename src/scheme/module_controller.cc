@@ -92,7 +92,7 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     const auto tw = std::chrono::steady_clock::now();
     WlnSolver wln(chain);
     WlnResult r = wln.Solve(chain, task.target, task.wln_params, sol.q_fit.data(), sol.q.data());
-    if (r.status != SolveStatus::kConverged && task.q_seed.size() == n) {
+    if (r.status != SolveStatus::kConverged && task.q_seed.size() == n && !planned) {
       // the planner reached this end from another start: try from there
       ModuleVector q = task.q_seed;
       const WlnResult s = wln.Solve(chain, task.target, task.wln_params, sol.q_fit.data(), q.data());

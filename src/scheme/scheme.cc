@@ -228,22 +228,24 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
     if (params_.method == Method::kModular && params_.repair) {
       const auto tr = std::chrono::steady_clock::now();
       ChainData data(chain_);
-      auto resolve = [&](int j, double weight) {
-        ModuleTask& t = seg.tasks[j];
-        ForwardKinematics(chain_, r.base, r.q.data(), &data);
-        RebaseTask(curve, seg, data.frames[t.first_joint], &t);
-        t.refine_params.orientation_weight = weight;
-        t.defer_starts = false;
-        t.q_fit_seed.resize(0);  // (planned from the frame that was not reached: the fit runs)
-        sols[j] = solve_one(controllers_[0], t);
-        sols[j].repaired = j > 0;
-        for (int i = 0; i < t.chain.joints(); ++i) r.q[t.first_joint + i] = sols[j].q(i);
-      };
       auto drifted = [&](int j) {
         ForwardKinematics(chain_, r.base, r.q.data(), &data);
         const Pose& reached = data.frames[seg.tasks[j].first_joint];
         return (reached.p - seg.frames[j].p).norm() > 10 * params_.wln.tol_pos ||
                RotationAngle(reached.R, seg.frames[j].R) > 10 * params_.wln.tol_rot;
+      };
+      auto resolve = [&](int j, double weight) {
+        ModuleTask& t = seg.tasks[j];
+        // the planner's fit is from the planned base: a module whose base was not reached fits
+        // its own (decision 23)
+        if (drifted(j)) t.q_fit_seed.resize(0);
+        ForwardKinematics(chain_, r.base, r.q.data(), &data);
+        RebaseTask(curve, seg, data.frames[t.first_joint], &t);
+        t.refine_params.orientation_weight = weight;
+        t.defer_starts = false;
+        sols[j] = solve_one(controllers_[0], t);
+        sols[j].repaired = j > 0;
+        for (int i = 0; i < t.chain.joints(); ++i) r.q[t.first_joint + i] = sols[j].q(i);
       };
       int last = -1;
       for (int j = 0; j < m; ++j)

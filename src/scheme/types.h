@@ -120,17 +120,19 @@ struct JunctionParams {
                              // of a tier share them, then, if no plan reaches, a beam each)
   int reached_per_base = 4;  // stop testing a base's end candidates (nearest Eq. 1's first)
                              // after this many reached (0: test all)
-  int test_k = 0;            // grid fit k of the planner's coarse fits (0: the scheme's k; these
-                             // fits are the planned modules' fits, decision 23)
+  int test_k = 0;            // grid fit k of the planner's coarse fits (0: the scheme's k and
+                             // commit; with seed_modules they are the planned modules' fits)
   int test_iterations = 12;  // WLN iterations of the reachability test
-  int give_up_iteration = 5;     // ... which gives up at this iteration (0: never) if its end
-  double give_up_error = 0.003;  // error is still above this (position or rad; decision 23)
+  int give_up_iteration = 5;     // ... which gives up at this iteration (0 or >= test_iterations:
+  double give_up_error = 0.003;  // never) if its end error is still above this (position or rad;
+                                 // decision 23)
   double shape_spacing = 0.04;  // the planner's coarse fits and shape costs use the curve thinned
                                 // to points about this far apart (whole points of the curve; 0:
                                 // every point); junctions and their frames stay on the full curve
   double test_tol = 1e-6;    // a test reaches its end frame within this (position and rad)
-  bool seed_modules = true;  // the modules start from the planned tests: q_seed and q_fit_seed (off:
-                             // each module runs its own grid fit; docs/scheme.md decision 23)
+  bool seed_modules = true;  // the modules start from the planned tests: q_seed and q_fit_seed (off,
+                             // or with grid.end_weight > 0: each module runs its own grid fit;
+                             // docs/scheme.md decision 23)
 };
 
 /// Everything the scheme needs besides the robot and the curve.
@@ -170,7 +172,8 @@ struct ModuleTask {
   RefineParams refine_params;
   ModuleVector q_start;       // start when fit is off (default: zeros)
   ModuleVector q_seed;        // optional: a configuration known to reach the target (from the
-                              // junction planner); WLN restarts from it if the fit's start fails
+                              // junction planner); WLN starts from it with q_fit_seed, else
+                              // restarts from it if the fit's start fails
   ModuleVector q_fit_seed;    // optional, with q_seed: the junction planner's coarse fit from this
                               // base; the module takes it as its fit (no grid fit of its own) and
                               // starts WLN from q_seed (docs/scheme.md decision 23)
@@ -185,7 +188,9 @@ struct ModuleSolution {
   ModuleVector q;                           // final (rad)
   SolveStatus status = SolveStatus::kNotRun;  // of the end constraints
   SolveStatus wln_status = SolveStatus::kNotRun;
-  double fit_cost = 0;                      // sum of squared distances (Eq. 3), all windows
+  double fit_cost = 0;                      // sum of squared distances (Eq. 3), all windows; a
+                                            // planned module (q_fit_seed): the shape cost of
+                                            // the planner's fit on its segment
   long fit_evaluations = 0;                 // link-end positions evaluated by the grid fit
   int wln_iterations = 0;
   int refine_iterations = 0;

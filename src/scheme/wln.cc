@@ -113,8 +113,9 @@ WlnResult WlnSolver::Bounded(const Chain& chain, const Pose& target, const WlnPa
       res.status = SolveStatus::kConverged;
       break;
     }
+    // (the position-first pass leaves the orientation unmet: only its position counts)
     if (res.iterations == params.give_up_iteration && res.iterations > 0 &&
-        std::max(pos_err_, rot_err_) > params.give_up_error) {
+        std::max(pos_err_, rot_weight < 1.0 ? 0.0 : rot_err_) > params.give_up_error) {
       res.status = SolveStatus::kUnreachable;
       break;
     }
