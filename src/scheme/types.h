@@ -118,7 +118,7 @@ struct JunctionParams {
                              // (epsilon per module), when no plan reaches that end
   int beam = 2;              // junction candidates kept per junction (beam search; the searches
                              // of a tier share them, then, if no plan reaches, a beam each)
-  int reached_per_base = 4;  // stop testing a base's end candidates (nearest Eq. 1's first)
+  int reached_per_base = 3;  // stop testing a base's end candidates (nearest Eq. 1's first)
                              // after this many reached (0: test all)
   int test_k = 0;            // grid fit k of the planner's coarse fits (0: the scheme's k and
                              // commit; with seed_modules they are the planned modules' fits)
