@@ -56,6 +56,18 @@ FitParams PlannerFit(const SchemeParams& params, int n) {
   return fp;
 }
 
+// The WLN solve of the reachability tests: bounded, short, given up early when far off, and
+// with no position-first pass (a failed test needs none)
+WlnParams TestWln(const SchemeParams& params) {
+  WlnParams wp = params.wln;
+  wp.bounded = true;
+  wp.max_iterations = params.junctions.test_iterations;
+  wp.give_up_iteration = params.junctions.give_up_iteration;
+  wp.give_up_error = params.junctions.give_up_error;
+  wp.priority_weight = 0;
+  return wp;
+}
+
 // The planned modules take the planner's coarse fits as theirs (decision 23), unless the module
 // fit is constraint-aware (end_weight: its last window needs the module's end frame, which the
 // planner's fits run without)
@@ -107,12 +119,7 @@ Guided GuidedPlan(const Backbone& curve, const Coarse& cs, const SchemeParams& p
   g.frames.resize(full + 1);
   g.q.resize(full);
   g.fit.resize(full);
-  WlnParams wp = params.wln;
-  wp.bounded = true;
-  wp.max_iterations = jp.test_iterations;
-  wp.give_up_iteration = jp.give_up_iteration;
-  wp.give_up_error = jp.give_up_error;
-  wp.priority_weight = 0;
+  const WlnParams wp = TestWln(params);
   const double spacing = curve.arc(1) - curve.arc(0);
   const int shift_pts = static_cast<int>(std::floor(jp.shift_max / spacing + 1e-9));
   const int tip_pts = static_cast<int>(std::floor(tip_back / spacing + 1e-9));
@@ -224,12 +231,7 @@ JunctionPlan PlanJunctions(const Backbone& curve, const SchemeParams& params, Th
   const int rolls = std::max(1, jp.rolls);
   const double tip_back = jp.tip_slack ? full * params.epsilon : 0.0;
   const int beam = std::max(1, jp.beam);
-  WlnParams wp = params.wln;
-  wp.bounded = true;
-  wp.max_iterations = jp.test_iterations;
-  wp.give_up_iteration = jp.give_up_iteration;
-  wp.give_up_error = jp.give_up_error;
-  wp.priority_weight = 0;  // a failed test needs no position-first pass
+  const WlnParams wp = TestWln(params);
 
   const Coarse cs(curve, ShapeEvery(curve, jp), thinned);
   std::vector<GridFitter> fitters(pool->threads());  // one per worker (they keep their grid tables)

@@ -228,19 +228,23 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
     if (params_.method == Method::kModular && params_.repair) {
       const auto tr = std::chrono::steady_clock::now();
       ChainData data(chain_);
-      auto drifted = [&](int j) {
+      // the frame module j's base actually reaches, and whether it is off the planned one
+      auto reached = [&](int j) {
         ForwardKinematics(chain_, r.base, r.q.data(), &data);
-        const Pose& reached = data.frames[seg.tasks[j].first_joint];
-        return (reached.p - seg.frames[j].p).norm() > 10 * params_.wln.tol_pos ||
-               RotationAngle(reached.R, seg.frames[j].R) > 10 * params_.wln.tol_rot;
+        return data.frames[seg.tasks[j].first_joint];
       };
+      auto off = [&](int j, const Pose& X) {
+        return (X.p - seg.frames[j].p).norm() > 10 * params_.wln.tol_pos ||
+               RotationAngle(X.R, seg.frames[j].R) > 10 * params_.wln.tol_rot;
+      };
+      auto drifted = [&](int j) { return off(j, reached(j)); };
       auto resolve = [&](int j, double weight) {
         ModuleTask& t = seg.tasks[j];
+        const Pose X = reached(j);
         // the planner's fit is from the planned base: a module whose base was not reached fits
         // its own (decision 23)
-        if (drifted(j)) t.q_fit_seed.resize(0);
-        ForwardKinematics(chain_, r.base, r.q.data(), &data);
-        RebaseTask(curve, seg, data.frames[t.first_joint], &t);
+        if (off(j, X)) t.q_fit_seed.resize(0);
+        RebaseTask(curve, seg, X, &t);
         t.refine_params.orientation_weight = weight;
         t.defer_starts = false;
         sols[j] = solve_one(controllers_[0], t);
