@@ -8,10 +8,10 @@
 #include <vector>
 
 #include "common.h"
-#include "scheme/fit.h"
-#include "scheme/main_controller.h"
-#include "scheme/module_controller.h"
-#include "scheme/wln.h"
+#include "scheme/module/fit.h"
+#include "scheme/segment.h"
+#include "scheme/module/controller.h"
+#include "scheme/module/wln.h"
 #ifdef HYPERFIT_BENCH_HAVE_SIM
 #include "sim/simulation.h"
 #endif
@@ -219,16 +219,14 @@ void AllocScheme(benchmark::State& state, Method method, int threads) {
   CountAllocs(state, [&] { keep[0] = scheme.Solve(p.curve, p.base); });
 }
 
-// the stages of one module controller, on module 2 of the paper's 2-D curve
+// the stages of one module controller, on module 2 of the paper's 2-D curve (Eq. 1's segment)
 const ModuleTask& Task() {
   static const ModuleTask t = [] {
     const Problem& p = Paper(2);
-    ModuleTask task = Segment(p.chain, p.curve, p.base, PaperParams(Method::kModular, 2, 1)).tasks[1];
     const SchemeParams sp = PaperParams(Method::kModular, 2, 1);
-    task.fit_params = sp.fit;
-    task.wln_params = sp.wln;
-    task.refine_params = sp.refine;
-    return task;
+    const Segmentation seg = Segment(p.chain, p.curve, p.base, sp);
+    const Scheme scheme(p.chain, sp);
+    return MakeTask(p.chain, p.curve, seg, PaperJunctions(seg), 1, sp.module_joints, scheme.Settings());
   }();
   return t;
 }
@@ -237,12 +235,15 @@ void AllocStage(benchmark::State& state, int stage) {
   const Problem& p = Paper(2);
   const ModuleTask& task = Task();
   const Chain& c = task.chain;
+  const Backbone segment = task.stretch.Transformed(task.starts[0].frame.Inverse());
+  const Pose target = task.starts[0].frame.Inverse() * task.ends[0].frame;
+  const ModuleSettings& set = task.settings;
   GridFitter fitter;
   ModuleController mc;
   WlnSolver wln(c);
   ChainData data(c);
   ModuleVector q_fit(c.joints()), q(c.joints());
-  fitter.Fit(c, task.segment, task.fit_params, q_fit.data());
+  fitter.Fit(c, segment, set.fit, q_fit.data());
   std::vector<ModuleSolution> keep(1);
   std::vector<Segmentation> keep_seg(1);
   switch (stage) {
@@ -250,19 +251,19 @@ void AllocStage(benchmark::State& state, int stage) {
       CountAllocs(state, [&] { keep_seg[0] = Segment(p.chain, p.curve, p.base, PaperParams(Method::kModular, 2, 1)); });
       break;
     case 1: CountAllocs(state, [&] { keep[0] = mc.Solve(task); }); break;
-    case 2: CountAllocs(state, [&] { fitter.Fit(c, task.segment, task.fit_params, q_fit.data()); }); break;
+    case 2: CountAllocs(state, [&] { fitter.Fit(c, segment, set.fit, q_fit.data()); }); break;
     case 3:
       CountAllocs(state, [&] {
         q = q_fit;
-        wln.Solve(c, task.target, task.wln_params, q_fit.data(), q.data());
+        wln.Solve(c, target, set.wln, q_fit.data(), q.data());
       });
       break;
     case 4: CountAllocs(state, [&] { ForwardKinematics(c, Pose(), q_fit.data(), &data); }); break;
     case 5:
-      CountAllocs(state, [&] { benchmark::DoNotOptimize(task.segment.Nearest(data.frames[3].p).distance); });
+      CountAllocs(state, [&] { benchmark::DoNotOptimize(segment.Nearest(data.frames[3].p).distance); });
       break;
     default:
-      CountAllocs(state, [&] { benchmark::DoNotOptimize(ShapeCost(c, task.segment, q_fit.data(), &data)); });
+      CountAllocs(state, [&] { benchmark::DoNotOptimize(ShapeCost(c, segment, q_fit.data(), &data)); });
       break;
   }
 }

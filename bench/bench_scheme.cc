@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "common.h"
-#include "scheme/fit.h"
-#include "scheme/main_controller.h"
+#include "scheme/module/fit.h"
+#include "scheme/segment.h"
 
 namespace hf::bench {
 namespace {
@@ -33,16 +33,17 @@ void FitModule(benchmark::State& state, int k, int step_tenths, bool prune) {
   const Problem& p = Paper(2);
   const SchemeParams sp = PaperParams(Method::kModular, k, 1);
   const Segmentation seg = Segment(p.chain, p.curve, p.base, sp);
-  const ModuleTask& task = seg.tasks[0];
+  const Chain chain = p.chain.Sub(0, 8);
+  const Backbone segment = p.curve.Slice(0, seg.end_index[0]).Transformed(seg.frames[0].Inverse());
   FitParams fp = sp.fit;
   fp.step = step_tenths * 0.1 * kDeg;
   fp.prune = prune;
   GridFitter fitter;
-  ModuleVector q(task.chain.joints());
-  FitStats fs = fitter.Fit(task.chain, task.segment, fp, q.data());
+  ModuleVector q(chain.joints());
+  FitStats fs = fitter.Fit(chain, segment, fp, q.data());
   double evals = 0, tests = 0, bounds = 0;
   for (auto _ : state) {
-    fs = fitter.Fit(task.chain, task.segment, fp, q.data());
+    fs = fitter.Fit(chain, segment, fp, q.data());
     benchmark::DoNotOptimize(q.data());
     evals += static_cast<double>(fs.evaluations);
     tests += static_cast<double>(fs.distance_tests);
@@ -67,26 +68,25 @@ void FitModule(benchmark::State& state, int k, int step_tenths, bool prune) {
 void SolveScheme(benchmark::State& state, const Problem& p, const SchemeParams& params) {
   Scheme scheme(p.chain, params);
   SchemeResult r = scheme.Solve(p.curve, p.base);  // warm-up: workspaces grow once
-  double max_module = 0, cpu = 0, modules = 0, repair = 0, segment = 0, evals = 0, max_evals = 0;
-  double fit = 0, wln = 0, refine = 0, max_fit = 0;
+  // per solve: the largest module controller's CPU time and evaluations, their sums, the main
+  // controller's, and the stages' wall times
+  double max_module = 0, cpu = 0, main_cpu = 0, survey = 0, solve = 0, repair = 0, evals = 0, max_evals = 0;
   for (auto _ : state) {
     r = scheme.Solve(p.curve, p.base);
     benchmark::DoNotOptimize(r.q.data());
-    double mf = 0;
-    for (const ModuleReport& m : r.modules) {
-      mf = std::max(mf, m.solution.fit_seconds);
-      fit += m.solution.fit_seconds;
-      wln += m.solution.wln_seconds;
-      refine += m.solution.refine_seconds;
+    double mc = 0, me = 0;
+    for (const Load& l : r.load.modules) {
+      mc = std::max(mc, l.cpu_seconds);
+      me = std::max(me, static_cast<double>(l.evaluations));
+      cpu += l.cpu_seconds;
+      evals += static_cast<double>(l.evaluations);
     }
-    max_fit += mf;
-    max_module += r.max_module_seconds;
-    cpu += r.cpu_seconds;
-    modules += r.modules_seconds;
+    max_module += mc;
+    max_evals += me;
+    main_cpu += r.load.main.cpu_seconds;
+    survey += r.survey_seconds;
+    solve += r.solve_seconds;
     repair += r.repair_seconds;
-    segment += r.segment_seconds;
-    evals += static_cast<double>(r.fit_evaluations);
-    max_evals += static_cast<double>(r.max_module_evaluations);
   }
   state.counters["joints"] = p.chain.joints();
   state.counters["modules"] = static_cast<double>(r.modules.size());
@@ -95,14 +95,10 @@ void SolveScheme(benchmark::State& state, const Problem& p, const SchemeParams& 
   state.counters["threads"] = params.method == Method::kSingle ? 1 : params.threads;
   state.counters["max_module_s"] = Counter(max_module, Counter::kAvgIterations);
   state.counters["cpu_s"] = Counter(cpu, Counter::kAvgIterations);
-  state.counters["modules_wall_s"] = Counter(modules, Counter::kAvgIterations);
+  state.counters["main_cpu_s"] = Counter(main_cpu, Counter::kAvgIterations);
+  state.counters["survey_s"] = Counter(survey, Counter::kAvgIterations);
+  state.counters["solve_s"] = Counter(solve, Counter::kAvgIterations);
   state.counters["repair_s"] = Counter(repair, Counter::kAvgIterations);
-  state.counters["segment_s"] = Counter(segment, Counter::kAvgIterations);
-  // where the module controllers' time goes (final solve of each module; repairs replace it)
-  state.counters["max_module_fit_s"] = Counter(max_fit, Counter::kAvgIterations);
-  state.counters["stage_fit_s"] = Counter(fit, Counter::kAvgIterations);
-  state.counters["stage_wln_s"] = Counter(wln, Counter::kAvgIterations);
-  state.counters["stage_refine_s"] = Counter(refine, Counter::kAvgIterations);
   state.counters["evals"] = Counter(evals, Counter::kAvgIterations);
   state.counters["max_module_evals"] = Counter(max_evals, Counter::kAvgIterations);
   state.counters["repaired"] = r.repaired;
@@ -175,16 +171,16 @@ void RegisterSchemeBenchmarks() {
   // with each addition alone, serial, k = 2
   struct Plain {
     const char* name;
-    bool planned;
+    bool candidates;
     int starts;
   };
   for (int curve : {2, 3}) {
-    for (const Plain& v : {Plain{"modular_plain", false, 0}, Plain{"modular_planned_one_start", true, 0},
+    for (const Plain& v : {Plain{"modular_plain", false, 0}, Plain{"modular_candidates_one_start", true, 0},
                            Plain{"modular_eq1_junctions", false, -1}}) {
       const std::string name = "scheme/" + std::to_string(curve) + "d/" + v.name + "/k:2";
       auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) {
         SchemeParams sp = PaperParams(Method::kModular, 2, 1);
-        sp.junctions.feasible = v.planned;
+        if (!v.candidates) UseEquationOneJunctions(&sp);
         if (v.starts >= 0) sp.refine.starts = v.starts;
         SolveScheme(s, Paper(curve), sp);
       });

@@ -16,7 +16,7 @@
 #include <kdl/chainiksolvervel_wdls.hpp>
 
 #include "common.h"
-#include "scheme/wln.h"
+#include "scheme/module/wln.h"
 
 namespace hf::bench {
 namespace {

@@ -17,9 +17,6 @@ scheme:
   k: 2
   grid: {min_deg: -70, max_deg: 70, step_deg: 5}
   threads: 0
-  # the guided plan (a coarse fit of the whole robot proposes the junctions and the base roll)
-  # is off by default; on this curve it gives the better shape (docs/scheme.md decision 20)
-  junctions: {guided: true}
 sim:
   duration: 8.0
   move_time: 2.0

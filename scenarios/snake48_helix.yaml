@@ -20,11 +20,6 @@ scheme:
   k: 2
   grid: {min_deg: -70, max_deg: 70, step_deg: 5}
   threads: 0
-  # the guided plan (a coarse fit of the whole robot proposes the junctions and the base roll)
-  # is off by default; on this curve it gives the better shape (docs/scheme.md decision 20), and
-  # so do the planner's coarse fits at k = 1 rather than the scheme's k (shape RMS 0.198 vs 0.366,
-  # decision 23)
-  junctions: {guided: true, test_k: 1}
 sim:
   duration: 6.0
   move_time: 2.0

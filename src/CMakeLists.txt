@@ -5,7 +5,7 @@ add_library(hyperfit
   model/snake_generator.cc
 )
 file(GLOB HYPERFIT_CURVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/curve/*.cc)
-file(GLOB HYPERFIT_SCHEME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scheme/*.cc)
+file(GLOB_RECURSE HYPERFIT_SCHEME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scheme/*.cc)
 target_sources(hyperfit PRIVATE ${HYPERFIT_CURVE_SOURCES} ${HYPERFIT_SCHEME_SOURCES})
 add_library(hyperfit::hyperfit ALIAS hyperfit)
 target_include_directories(hyperfit PUBLIC

@@ -85,19 +85,20 @@ TEST(Degenerate, HairpinTighterThanTheLimitsGetsAStatusAndTheBestInLimitConfigur
     // the reported error is the configuration's own: measured again here
     ChainData d(chain);
     ForwardKinematics(chain, r.base, r.q.data(), &d);
-    EXPECT_NEAR((d.frames[8].p - r.segmentation.frames[1].p).norm(), r.modules[0].junction_pos_error, 1e-9);
+    EXPECT_NEAR((d.frames[8].p - r.junctions[1].frame.p).norm(), r.modules[0].junction_pos_error, 1e-9);
   }
   // the bounded solver's answer is no worse than where it started (the fit): "best"
   SchemeParams p;
   p.threads = 1;
   Scheme scheme(chain, p);
   const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
-  const ModuleTask& task = r.segmentation.tasks[0];
+  const ModuleTask& task = r.solve_tasks[0];
+  const Pose target = task.starts[0].frame.Inverse() * task.ends[0].frame;
   const ModuleSolution& m1 = r.modules[0].solution;
   ChainData dm(task.chain);
   ForwardKinematics(task.chain, Pose(), m1.q_fit.data(), &dm);
-  const double fit_pos = (dm.frames.back().p - task.target.p).norm();
-  const double fit_rot = RotationAngle(dm.frames.back().R, task.target.R);
+  const double fit_pos = (dm.frames.back().p - target.p).norm();
+  const double fit_rot = RotationAngle(dm.frames.back().R, target.R);
   EXPECT_LE(m1.pos_error + m1.rot_error, fit_pos + fit_rot + 1e-9);
 }
 

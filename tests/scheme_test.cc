@@ -2,7 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "model/snake_generator.h"
-#include "scheme/junction_planner.h"
+#include "scheme/choose.h"
 #include "scheme/scheme.h"
 #include "test_util.h"
 
@@ -111,35 +111,6 @@ TEST(Fit, AFitterReusedAcrossManyJointsFitsAsAFreshOne) {
   }
 }
 
-TEST(Fit, ConstraintAwareLastWindowMovesTheEndTowardsItsFrame) {
-  // the last window scores the module end's distance to an end frame off the curve's end: the
-  // end moves towards it, the earlier windows are untouched, and pruning keeps the argmin
-  const Chain module = Snake24().Sub(0, 8);
-  const Backbone curve = BezierBackbone(kPaper2d, 0.02).Slice(0, 600);
-  Pose end;
-  end.p = curve.point(curve.size() - 1) + Eigen::Vector3d(0, 0, 1.0);
-  end.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(curve.size() - 1));
-  ChainData d(module);
-  auto end_error = [&](const std::vector<double>& q) {
-    ForwardKinematics(module, Pose(), q.data(), &d);
-    return (d.frames[8].p - end.p).norm();
-  };
-  FitParams plain, aware, aware_noprune;
-  plain.k = aware.k = aware_noprune.k = 2;
-  aware.end_weight = aware_noprune.end_weight = 10;
-  aware_noprune.prune = false;
-  GridFitter f;
-  std::vector<double> q0(8), q1(8), q2(8), q3(8);
-  f.Fit(module, curve, plain, q0.data());
-  f.Fit(module, curve, plain, q1.data(), -1, &end);  // end_weight 0: Eq. 3 as written
-  f.Fit(module, curve, aware, q2.data(), -1, &end);
-  f.Fit(module, curve, aware_noprune, q3.data(), -1, &end);
-  EXPECT_EQ(q0, q1);
-  EXPECT_EQ(q2, q3);
-  EXPECT_LT(end_error(q2), end_error(q0) - 0.1);
-  for (int i = 0; i < 6; ++i) EXPECT_EQ(q2[i], q0[i]) << i;  // windows before the last
-}
-
 TEST(Scheme, MeetsEveryJunctionOnReachableCurves) {
   const Chain chain = Snake24();
   std::mt19937 rng(21);
@@ -159,9 +130,9 @@ TEST(Scheme, MeetsEveryJunctionOnReachableCurves) {
     if (!r.all_met) continue;
     ++met;
     ChainData d(chain);
-    ForwardKinematics(chain, r.base, r.q.data(), &d);  // the planner may roll the base
+    ForwardKinematics(chain, r.base, r.q.data(), &d);  // the base may have rolled
     for (int j = 0; j < 3; ++j) {
-      const int e = r.segmentation.end_index[j];
+      const int e = r.junctions[j + 1].index;
       const Pose& E = d.frames[8 * (j + 1)];
       EXPECT_LT((E.p - curve.point(e)).norm(), 1e-6);
       EXPECT_LT(std::acos(std::min(1.0, E.R.col(0).dot(curve.tangent(e)))), 1e-6);
@@ -190,333 +161,20 @@ TEST(Scheme, PaperCurvesMeetTheAcceptanceFigures) {
       EXPECT_LT(m.junction_curve_distance, 1e-6);
     }
     EXPECT_TRUE(r.all_met);
-    EXPECT_TRUE(r.plan.planned);
-    EXPECT_EQ(r.plan.unreached, 0);
+    EXPECT_TRUE(r.choice.surveyed);
+    EXPECT_TRUE(r.choice.complete);
     EXPECT_LE(r.shape.rms, pc.rms_limit);
     // Eq. 1's own junctions: module 1's end frame is out of reach on both paper curves,
     // reported, not hidden
     SchemeParams paper_junctions;
-    paper_junctions.junctions.feasible = false;
+    UseEquationOneJunctions(&paper_junctions);
     Scheme plain(chain, paper_junctions);
     const SchemeResult rp = plain.Solve(curve, TangentBase(curve));
-    EXPECT_FALSE(rp.plan.planned);
+    EXPECT_FALSE(rp.choice.complete);
     EXPECT_EQ(rp.modules[0].solution.status, SolveStatus::kUnreachable);
     EXPECT_FALSE(rp.all_met);
     EXPECT_LT(rp.tip_error, 1e-4);
   }
-}
-
-TEST(Scheme, PlannerKeepsEquationOneJunctionsWhenNoPlanReachesEveryModule) {
-  // joints that turn at most 20 degrees: the paper's 2-D curve bends too tightly for some
-  // module whatever the junctions, so the plan is reported and not applied
-  SnakeSpec spec;
-  spec.range_deg = 20;
-  const MjModelPtr m = LoadModelFromString(SnakeXml(spec));
-  const Chain chain = Chain::FromModel(m.get(), "stiff");
-  const Backbone curve = BezierBackbone(kPaper2d, 0.02);
-  const SchemeResult r = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
-  EXPECT_FALSE(r.plan.planned);
-  EXPECT_GT(r.plan.unreached, 0);
-  EXPECT_GT(r.plan.tests, 0);
-  SchemeParams paper;
-  paper.junctions.feasible = false;
-  const SchemeResult rp = Scheme(chain, paper).Solve(curve, TangentBase(curve));
-  EXPECT_EQ(r.q, rp.q);
-  EXPECT_EQ(r.segmentation.end_index, rp.segmentation.end_index);
-}
-
-TEST(Scheme, PlannedJunctionsStayOnTheCurveNearEquationOne) {
-  const Chain chain = Snake24();
-  for (const auto* control : {&kPaper2d, &kPaper3d}) {
-    const Backbone curve = BezierBackbone(*control, 0.02);
-    SchemeParams p;
-    const SchemeResult r = Scheme(chain, p).Solve(curve, TangentBase(curve));
-    ASSERT_TRUE(r.plan.planned);
-    ASSERT_EQ(r.plan.shifts.size(), 2u);
-    for (double s : r.plan.shifts) EXPECT_LE(std::abs(s), p.junctions.shift_max + 0.02);
-    // the tip stays at Eq. 1's segmentation end, or short of it by at most Eq. 1's slack
-    EXPECT_LE(r.plan.tip_shift, 0.0);
-    EXPECT_GE(r.plan.tip_shift, -3 * p.epsilon - 1e-9);
-    p.junctions.feasible = false;
-    const SchemeResult rp = Scheme(chain, p).Solve(curve, TangentBase(curve));
-    EXPECT_NEAR(curve.arc(r.segmentation.end_index.back()) - curve.arc(rp.segmentation.end_index.back()),
-                r.plan.tip_shift, 1e-9);
-    // the base keeps its position; only its roll about the tangent may change
-    EXPECT_LT((r.base.p - rp.base.p).norm(), 1e-12);
-    EXPECT_LT((r.base.R.col(0) - rp.base.R.col(0)).norm(), 1e-12);
-  }
-}
-
-TEST(Scheme, PlannedFramesSitOnTheCurveAlongItsTangent) {
-  // the planner chooses each junction frame's roll; its position and x axis are the curve's
-  const Chain chain = Snake24();
-  for (const auto* control : {&kPaper2d, &kPaper3d}) {
-    const Backbone curve = BezierBackbone(*control, 0.02);
-    const SchemeResult r = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
-    ASSERT_TRUE(r.plan.planned);
-    // the default search: every frame takes the roll its module reached
-    EXPECT_TRUE(r.plan.free_roll);
-    for (int j = 0; j < 3; ++j) {
-      const Pose& F = r.segmentation.frames[j + 1];
-      const int e = r.segmentation.end_index[j];
-      EXPECT_LT((F.p - curve.point(e)).norm(), 1e-12);
-      EXPECT_LT((F.R.col(0) - curve.tangent(e)).norm(), 1e-12);
-      EXPECT_LT((F.R.transpose() * F.R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
-    }
-  }
-}
-
-TEST(Scheme, GuidedPlanAndBeamSearchBothReachThePaperCurves) {
-  // With the guided plan on, 2-D: it suffices (one coarse fit, a test per module); 3-D: its
-  // last module misses the tip and the beam search takes over. With it off (the default) the
-  // beam search alone reaches both
-  const Chain chain = Snake24();
-  for (const auto* control : {&kPaper2d, &kPaper3d}) {
-    const Backbone curve = BezierBackbone(*control, 0.02);
-    SchemeParams guided;
-    guided.junctions.guided = true;
-    const SchemeResult r = Scheme(chain, guided).Solve(curve, TangentBase(curve));
-    EXPECT_TRUE(r.all_met);
-    EXPECT_EQ(r.plan.guided, control == &kPaper2d);
-    if (r.plan.guided) {
-      EXPECT_LT(r.plan.tests, 20);
-    }
-    const SchemeResult rb = Scheme(chain, SchemeParams()).Solve(curve, TangentBase(curve));
-    EXPECT_TRUE(rb.all_met);
-    EXPECT_FALSE(rb.plan.guided);
-    EXPECT_GT(rb.plan.tests, r.plan.guided ? r.plan.tests : 0);
-  }
-}
-
-TEST(Scheme, EveryPlannedFrameIsMetToTheModulesOwnTolerance) {
-  // curve 860 of `hyperfit study --curves 1000 --seed 1`: module 3 is nearly straight at its
-  // end, where the planner's position + axis test reached the frame to its 1e-6 but the module
-  // controller stalled at 4e-6 rad (then refined position-only to 0.012 rad) until the planner
-  // confirmed each reached frame with a pose solve to the modules' tolerance
-  const std::vector<Eigen::Vector3d> control = {{0.0, 0.0, 0.0},
-                                                {11.107085825046328, 0.0, 0.0},
-                                                {18.439388815609973, -3.3422192686654952, -0.12741295981851197},
-                                                {21.01276317748634, -6.909493716271394, -1.5782870585325242},
-                                                {22.859603411460856, -12.158418626670052, -2.605058523229275},
-                                                {28.690343458128467, -17.67578175466872, -6.685243506178611},
-                                                {31.392812241863503, -22.111141947744194, -5.993637281056553}};
-  const Backbone curve = BezierBackbone(control, 0.02);
-  const SchemeResult r = Scheme(Snake24(), SchemeParams()).Solve(curve, TangentBase(curve));
-  ASSERT_TRUE(r.plan.planned);
-  EXPECT_TRUE(r.all_met);
-  for (const ModuleReport& m : r.modules) {
-    EXPECT_EQ(m.solution.status, SolveStatus::kConverged) << "module " << m.solution.index + 1;
-    EXPECT_LE(m.junction_rot_error, 1e-6);
-  }
-}
-
-TEST(Scheme, ExtraStartsNeverWorsenAModulesShape) {
-  // the same junctions (Eq. 1's, no planner seed), with and without random starts
-  const Chain chain = Snake24();
-  for (const auto* control : {&kPaper2d, &kPaper3d}) {
-    const Backbone curve = BezierBackbone(*control, 0.02);
-    SchemeParams one, more;
-    one.junctions.feasible = more.junctions.feasible = false;
-    one.repair = more.repair = false;
-    one.refine.starts = 0;
-    more.refine.starts = 4;
-    more.refine.starts_above = 0;  // always
-    const SchemeResult a = Scheme(chain, one).Solve(curve, TangentBase(curve));
-    const SchemeResult b = Scheme(chain, more).Solve(curve, TangentBase(curve));
-    int compared = 0;
-    for (int j = 0; j < 3; ++j) {
-      if (a.modules[j].solution.status != SolveStatus::kConverged) continue;
-      ++compared;
-      EXPECT_EQ(b.modules[j].solution.status, SolveStatus::kConverged);
-      EXPECT_LE(b.modules[j].solution.shape_cost, a.modules[j].solution.shape_cost + 1e-12) << "module " << j;
-    }
-    EXPECT_GT(compared, 0);
-  }
-}
-
-// The paper's curves and a few random control polygons (legs of 7, turning up to 40 degrees)
-std::vector<Backbone> StartTestCurves() {
-  std::vector<Backbone> curves{BezierBackbone(kPaper2d, 0.02), BezierBackbone(kPaper3d, 0.02)};
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  for (int c = 0; c < 6; ++c) {
-    std::vector<Eigen::Vector3d> control{Eigen::Vector3d::Zero()};
-    Eigen::Vector3d dir = Eigen::Vector3d::UnitX();
-    for (int i = 0; i < 6; ++i) {
-      control.push_back(control.back() + 7.0 * dir);
-      const Eigen::Vector3d axis = dir.cross(Eigen::Vector3d(u(rng), u(rng), u(rng))).normalized();
-      dir = Eigen::AngleAxisd(40 * kDeg * std::abs(u(rng)), axis) * dir;
-    }
-    curves.push_back(BezierBackbone(control, 0.02));
-  }
-  return curves;
-}
-
-TEST(Scheme, DeferredStartsGiveTheModulesOwnStartsBitForBit) {
-  // the extra starts run after every module's first pass (decision 22) or inside each module
-  // controller: the same starts from the same state, so the same q
-  const Chain chain = Snake24();
-  SchemeParams inside, deferred;
-  inside.refine.starts_above = deferred.refine.starts_above = 0;  // every module runs them
-  inside.refine.starts_within = 0;                                 // inside the module controller
-  deferred.refine.starts_within = 1e-9;                            // the whole-robot test always fails
-  for (bool planned : {true, false}) {  // Eq. 1's junctions: unreachable frames, repaired modules
-    inside.junctions.feasible = deferred.junctions.feasible = planned;
-    Scheme a(chain, inside), b(chain, deferred);
-    int repaired = 0;
-    for (const Backbone& curve : StartTestCurves()) {
-      const SchemeResult ra = a.Solve(curve, TangentBase(curve));
-      const SchemeResult rb = b.Solve(curve, TangentBase(curve));
-      EXPECT_EQ(ra.q, rb.q);
-      EXPECT_EQ(ra.all_met, rb.all_met);
-      EXPECT_EQ(ra.start_modules, 0);  // not counted inside the controllers
-      EXPECT_TRUE(std::isnan(ra.reference_rms));
-      int full = 0;
-      for (const ModuleReport& m : rb.modules)
-        full += m.kind == ModuleKind::kFull && m.solution.status != SolveStatus::kFailed && !m.solution.repaired;
-      EXPECT_GE(rb.start_modules, full);  // every first-pass module (repaired ones run theirs inside)
-      repaired += rb.repaired;
-    }
-    if (!planned) {
-      EXPECT_GT(repaired, 0);
-    }
-  }
-}
-
-TEST(Scheme, DeferredStartsGiveTheSameQOnAnyThreadCount) {
-  // with more than one thread the whole-robot test's reference runs beside the modules,
-  // serially only when needed (and it may stop early): the same decisions, the same q
-  const Chain chain = Snake24();
-  SchemeParams serial, parallel;
-  serial.threads = 1;
-  parallel.threads = 3;
-  Scheme s1(chain, serial), s3(chain, parallel);
-  int started = 0, skipped = 0;
-  for (const Backbone& curve : StartTestCurves()) {
-    const SchemeResult a = s1.Solve(curve, TangentBase(curve));
-    const SchemeResult b = s3.Solve(curve, TangentBase(curve));
-    EXPECT_EQ(a.q, b.q);
-    EXPECT_EQ(a.start_modules, b.start_modules);
-    started += a.start_modules > 0;
-    skipped += a.start_modules == 0 && !std::isnan(a.reference_rms);
-  }
-  EXPECT_GT(started, 0);
-  EXPECT_GT(skipped, 0);
-}
-
-TEST(Scheme, StartsAreSkippedOnlyWhenTheWholeShapeIsWithinTheSingleControllers) {
-  const Chain chain = Snake24();
-  SchemeParams p, single;
-  single.method = Method::kSingle;
-  Scheme scheme(chain, p), reference(chain, single);
-  int tested = 0, skipped = 0, partial = 0;
-  for (const Backbone& curve : StartTestCurves()) {
-    const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
-    if (std::isnan(r.reference_rms)) {
-      EXPECT_EQ(r.start_modules, 0);  // no module asked for starts
-      continue;
-    }
-    ++tested;
-    // the whole-robot test's reference is the single controller's shape (its fit on the
-    // thinned curve picks the same grid angles), or a lower bound of it when the test was
-    // decided before the fit's end (then the starts were skipped)
-    const double single_rms = reference.Solve(curve, TangentBase(curve)).shape.rms;
-    if (r.reference_partial) {
-      ++partial;
-      EXPECT_EQ(r.start_modules, 0);
-      EXPECT_LE(r.reference_rms, single_rms * (1 + 1e-12));
-    } else {
-      EXPECT_NEAR(r.reference_rms, single_rms, 1e-9 * single_rms);
-    }
-    if (r.start_modules == 0) {
-      ++skipped;
-      EXPECT_LE(r.shape.rms, p.refine.starts_within * r.reference_rms);
-    }
-  }
-  EXPECT_GT(tested, 0);
-  EXPECT_GT(skipped, 0);
-  EXPECT_GT(partial, 0);
-}
-
-TEST(Scheme, TheWinningStartsRefinementStopsAtItsMinimumGain) {
-  // finish_min_gain ends the winner's remaining refinement early; the constraints stay met
-  const Chain chain = Snake24();
-  const Backbone curve = BezierBackbone(kPaper2d, 0.02);
-  SchemeParams full, early;
-  full.refine.starts_above = early.refine.starts_above = 0;  // every module runs its starts
-  full.refine.starts_within = early.refine.starts_within = 1e-9;  // whatever the whole shape
-  full.refine.finish_min_gain = 0;
-  early.refine.finish_min_gain = 0.5;  // stops after one iteration
-  const SchemeResult a = Scheme(chain, full).Solve(curve, TangentBase(curve));
-  const SchemeResult b = Scheme(chain, early).Solve(curve, TangentBase(curve));
-  ASSERT_TRUE(a.all_met);
-  EXPECT_TRUE(b.all_met);
-  int fewer = 0;
-  for (int j = 0; j < 3; ++j) {
-    EXPECT_LE(b.modules[j].solution.refine_iterations, a.modules[j].solution.refine_iterations);
-    fewer += b.modules[j].solution.refine_iterations < a.modules[j].solution.refine_iterations;
-  }
-  EXPECT_GT(fewer, 0);
-}
-
-TEST(Scheme, PlannedModulesStartFromThePlannersTestsAndTakeItsFitAtTheSchemesK) {
-  // decision 23: a planned module takes the planner's coarse fit from its base as its fit (no
-  // grid fit of its own) and starts WLN from the planner's tested configuration; the coarse
-  // fits run at the scheme's k (junctions.test_k 0)
-  const Chain chain = Snake24();
-  SchemeParams seeded, own, k2, k1;
-  own.junctions.seed_modules = false;
-  k2.junctions.test_k = 2;  // the scheme's k (fit.k) is 2
-  k1.junctions.test_k = 1;
-  ASSERT_EQ(seeded.fit.k, 2);
-  Scheme a(chain, seeded), b(chain, own), c(chain, k2), d(chain, k1);
-  int planned = 0, repaired = 0, differs_k1 = 0;
-  for (const Backbone& curve : StartTestCurves()) {
-    const SchemeResult ra = a.Solve(curve, TangentBase(curve));
-    const SchemeResult rb = b.Solve(curve, TangentBase(curve));
-    EXPECT_TRUE(ra.all_met);
-    EXPECT_TRUE(rb.all_met);
-    EXPECT_EQ(ra.q, c.Solve(curve, TangentBase(curve)).q);
-    differs_k1 += ra.q != d.Solve(curve, TangentBase(curve)).q;
-    if (!ra.plan.planned) continue;
-    ASSERT_EQ(ra.segmentation.tasks.size(), ra.modules.size());
-    for (size_t j = 0; j < ra.modules.size(); ++j) {
-      const ModuleTask& t = ra.segmentation.tasks[j];
-      const ModuleSolution& s = ra.modules[j].solution;
-      const ModuleSolution& sb = rb.modules[j].solution;
-      if (t.kind != ModuleKind::kFull) continue;
-      EXPECT_EQ(rb.segmentation.tasks[j].q_fit_seed.size(), 0);
-      EXPECT_GT(sb.fit_evaluations, 0);  // its own grid fit
-      if (s.repaired) continue;
-      ++planned;
-      ASSERT_EQ(t.q_fit_seed.size(), t.chain.joints());
-      ASSERT_EQ(t.q_seed.size(), t.chain.joints());
-      EXPECT_EQ(s.fit_evaluations, 0);
-      EXPECT_TRUE(s.q_fit == t.q_fit_seed);
-      EXPECT_EQ(s.status, SolveStatus::kConverged);
-      // WLN starts from the tested configuration (on the end frame to 1e-6): without the
-      // refinement it only polishes it
-      ModuleTask polish = t;
-      polish.refine = false;
-      polish.defer_starts = true;
-      ModuleController mc;
-      const ModuleSolution p = mc.Solve(polish);
-      EXPECT_EQ(p.status, SolveStatus::kConverged);
-      EXPECT_LE((p.q - t.q_seed).cwiseAbs().maxCoeff(), 1e-4);
-    }
-    // a module whose base was not reached (module 1's controller fails: the downstream ones are
-    // repaired from the frame actually reached) fits its own segment again
-    const SchemeResult rf = a.Solve(curve, TangentBase(curve), nullptr, 0);
-    for (size_t j = 1; j < rf.modules.size(); ++j) {
-      if (!rf.modules[j].solution.repaired || rf.modules[j].kind != ModuleKind::kFull) continue;
-      ++repaired;
-      EXPECT_EQ(rf.segmentation.tasks[j].q_fit_seed.size(), 0);
-      EXPECT_GT(rf.modules[j].solution.fit_evaluations, 0);
-    }
-  }
-  EXPECT_GT(planned, 0);
-  EXPECT_GT(repaired, 0);
-  EXPECT_GT(differs_k1, 0);  // the coarse fits' k matters
 }
 
 TEST(Scheme, PaperMethodAsWrittenMissesTheTip) {
@@ -544,12 +202,13 @@ TEST(Scheme, ParallelEqualsSerialBitForBit) {
 }
 
 TEST(Wln, GivesUpOnlyAtItsIterationAndOnlyAboveItsError) {
-  // the planner's tests give up early (decision 23): a solve whose error at the give-up
-  // iteration is below the threshold runs exactly as without it; one above it stops there
+  // a survey's tests give up early: a solve whose error at the give-up iteration is below the
+  // threshold runs exactly as without it; one above it stops there
   const Chain module = Snake24().Sub(0, 8);
   WlnParams plain, early, probe;
   plain.bounded = early.bounded = probe.bounded = true;
-  plain.priority_weight = early.priority_weight = probe.priority_weight = 0;  // as the planner's
+  // (a give-up iteration past the budget: never given up, and no position-first pass, as a test)
+  plain.give_up_iteration = probe.give_up_iteration = 1000;
   plain.max_iterations = early.max_iterations = 12;
   early.give_up_iteration = probe.max_iterations = 3;
   early.give_up_error = 0.003;
@@ -704,7 +363,7 @@ TEST(ThreadPool, EveryBatchRunsEachIndexExactlyOnce) {
 namespace hf {
 namespace {
 
-TEST(JunctionPlanner, WristTestPassesEveryReachedFrameAndRejectsAWristOutOfReach) {
+TEST(ModuleController, WristTestPassesEveryReachedFrameAndRejectsAWristOutOfReach) {
   // necessary only: every frame a module actually reaches, with any roll, passes; a frame whose
   // position is within the module's length but whose axis points back at the base fails
   for (const std::string pattern : {"yaw-pitch", "pitch-yaw", "universal", "yaw-pitch-roll"}) {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "io/report.h"
+#include "scheme/bound.h"
 
 namespace hf {
 
@@ -80,14 +81,18 @@ Problem LoadProblem(const std::string& scenario_path, const Overrides& o) {
     if (o.threads < 0 || o.threads > 256) throw BadInput("--threads: " + std::to_string(o.threads) + " out of range [0, 256]");
     s.scheme.threads = o.threads;
   }
+  if (o.shifts >= 0) s.scheme.candidates.shifts = o.shifts;
+  if (o.rolls > 0) s.scheme.candidates.rolls = o.rolls;
   if (!o.junctions.empty()) {
-    if (o.junctions != "paper" && o.junctions != "feasible" && o.junctions != "shared-roll")
-      throw BadInput("--junctions: '" + o.junctions + "' is not one of paper, feasible, shared-roll");
-    s.scheme.junctions.feasible = o.junctions != "paper";
-    s.scheme.junctions.free_roll = o.junctions == "feasible";
+    if (o.junctions != "paper" && o.junctions != "candidates")
+      throw BadInput("--junctions: '" + o.junctions + "' is not one of paper, candidates");
+    if (o.junctions == "paper") UseEquationOneJunctions(&s.scheme);
   }
-  if (o.beam > 0) s.scheme.junctions.beam = o.beam;
-  if (o.rolls > 0) s.scheme.junctions.rolls = o.rolls;
+  try {
+    s.scheme.Check();
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(s.path + ": " + e.what());
+  }
   if (s.scheme.fit.k > s.scheme.module_joints)
     throw BadInput(s.path + ": scheme.k: k = " + std::to_string(s.scheme.fit.k) + " is larger than a module (" +
                    std::to_string(s.scheme.module_joints) + " joints)");

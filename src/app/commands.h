@@ -29,8 +29,8 @@ struct Overrides {
   bool has_threads = false;       // --threads given
   int threads = 0;
   std::vector<double> tip;        // x,y,z: move the tip after solving (paper 2.4)
-  std::string junctions;          // paper | feasible; empty: the scenario's
-  int beam = 0, rolls = 0;        // junction planner overrides (0: the scenario's)
+  std::string junctions;          // paper (Eq. 1's only) | candidates; empty: the scenario's
+  int shifts = -1, rolls = 0;     // candidate overrides (-1, 0: the scenario's)
   int bound = 0;                  // > 0: also measure the shape bound with this many random starts
 };
 

@@ -36,9 +36,9 @@ int main(int argc, char** argv) {
     c->add_option("--method", o.method, "modular | paper | single | fit-only | wln-only");
     k_opts.push_back(c->add_option("--k", o.k, "joints fitted at the same time (1..6)"));
     thread_opts.push_back(c->add_option("--threads", o.threads, "module-controller threads (0: all cores)"));
-    c->add_option("--junctions", o.junctions, "paper (Eq. 1 as written) | feasible (planned, each frame's roll free; default) | shared-roll (planned, one roll offset for all frames)");
-    c->add_option("--beam", o.beam, "junction planner: candidates kept per junction")->check(CLI::Range(1, 1000));
-    c->add_option("--rolls", o.rolls, "junction planner: frame rolls tried over [0, 180) deg")->check(CLI::Range(1, 360));
+    c->add_option("--junctions", o.junctions, "paper (Eq. 1's junctions only) | candidates (the scenario's candidates; default)");
+    c->add_option("--shifts", o.shifts, "junction candidates: positions on each side of Eq. 1's")->check(CLI::Range(0, 20));
+    c->add_option("--rolls", o.rolls, "junction candidates: frame rolls over 180 deg")->check(CLI::Range(1, 72));
   };
   CLI::App* solve = app.add_subcommand("solve", "solve a scenario's scheme and print the JSON report");
   solve->add_option("scenario", scenario, "scenario file (YAML)")->required();
@@ -62,7 +62,9 @@ int main(int argc, char** argv) {
   study->add_option("--seed", st.seed, "random seed")->capture_default_str();
   study->add_option("--method", st.method, "modular | paper | single | fit-only | wln-only (default: the scenario's)");
   study->add_option("--k", st.k, "joints fitted at the same time (default: the scenario's)");
-  study->add_option("--junctions", st.junctions, "paper | feasible | shared-roll (default: the scenario's)");
+  study->add_option("--junctions", st.junctions, "paper (Eq. 1's only) | candidates (default: the scenario's)");
+  study->add_option("--shifts", st.shifts, "junction candidates: positions on each side of Eq. 1's")->check(CLI::Range(0, 20));
+  study->add_option("--rolls", st.rolls, "junction candidates: frame rolls over 180 deg")->check(CLI::Range(1, 72));
   study->add_option("--shape", st.shape_starts,
                     "also check each shape against the single method and the bound of N random starts per module")
       ->check(CLI::Range(0, 10000));

@@ -15,6 +15,7 @@
 
 #include "app/commands.h"
 #include "io/report.h"
+#include "scheme/bound.h"
 
 namespace hf {
 namespace {
@@ -77,20 +78,19 @@ struct Outcome {
   double tip_error = NAN, tip_angle_error = NAN, shape_rms = NAN, shape_max = NAN;
   double max_junction_pos = 0, max_junction_rot = 0;
   double seconds = 0;
-  double plan_seconds = 0, modules_seconds = 0;  // main controller (segmentation, planning); module controllers
-  double stage_seconds[3] = {0, 0, 0};  // module controllers' fit, WLN, refinement (sums)
-  std::string plan;                 // which junction plan was taken (guided, beam free/shared roll, paper)
-  int plan_tests = 0;               // reachability tests of the planner
+  double survey_seconds = 0, solve_seconds = 0;  // the surveys and the choice; the module solves
+  std::string plan;                 // how the junctions were chosen (candidates, escalated, eq1)
+  int tests = 0;                    // reachability tests of the module controllers
   int start_modules = 0;            // modules that ran extra starts
-  double reference_rms = NAN;       // the whole-robot test's single-controller RMS (if it ran)
-  bool reference_partial = false;   // ... over the link ends fitted when the test was decided
-  double starts_seconds = 0;        // the whole-robot test and the extra starts
+  double main_cpu = 0, max_module_cpu = 0, mean_module_cpu = 0;  // load per controller (s)
   std::vector<std::string> status;  // per module
   std::string mode;                 // failure mode ("" when all met)
   // with --shape N: the single controller's shape, the bound (best of N random starts per
   // module with the same junctions) and the verdict
   double single_rms = NAN, bound_rms = NAN;
   double plain_seconds = NAN;  // the plain modular scheme (Eq. 1's junctions, one start) on the curve
+  double eq1_rms = NAN;        // the same scheme with Eq. 1's junctions ...
+  bool eq1_met = false;        // ... and whether it met them all
   std::vector<double> q, single_q, bound_q;  // for an independent check (scripts/check_study.py)
   Pose base, single_base;
   double covered = NAN, single_covered = NAN;
@@ -159,6 +159,8 @@ int StudyCommand(const StudyOptions& o) {
   Overrides ov;
   ov.method = o.method;
   ov.junctions = o.junctions;
+  ov.shifts = o.shifts;
+  ov.rolls = o.rolls;
   if (o.k != 0) {
     ov.has_k = true;
     ov.k = o.k;
@@ -188,13 +190,15 @@ int StudyCommand(const StudyOptions& o) {
     Scheme scheme(p.chain, params);
     SchemeParams single_params = params;
     single_params.method = Method::kSingle;
-    SchemeParams plain_params = params;
-    plain_params.junctions.feasible = false;
+    SchemeParams eq1_params = params;
+    UseEquationOneJunctions(&eq1_params);
+    SchemeParams plain_params = eq1_params;
     plain_params.refine.starts = 0;
-    std::unique_ptr<Scheme> single, plain;
+    std::unique_ptr<Scheme> single, plain, eq1;
     if (o.shape_starts > 0) {
       single = std::make_unique<Scheme>(p.chain, single_params);
       plain = std::make_unique<Scheme>(p.chain, plain_params);
+      eq1 = std::make_unique<Scheme>(p.chain, eq1_params);
     }
     for (int i = next++; i < o.curves; i = next++) {
       Outcome& r = out[i];
@@ -205,22 +209,25 @@ int StudyCommand(const StudyOptions& o) {
         r.solved = true;
         auto record_times = [&r](const SchemeResult& x) {
           r.seconds = x.seconds;
-          r.plan_seconds = x.segment_seconds;
-          r.modules_seconds = x.modules_seconds;
-          r.starts_seconds = x.starts_seconds;
-          std::fill(r.stage_seconds, r.stage_seconds + 3, 0.0);
-          for (const ModuleReport& m : x.modules) {
-            r.stage_seconds[0] += m.solution.fit_seconds;
-            r.stage_seconds[1] += m.solution.wln_seconds;
-            r.stage_seconds[2] += m.solution.refine_seconds;
+          r.survey_seconds = x.survey_seconds;
+          r.solve_seconds = x.solve_seconds;
+          r.main_cpu = x.load.main.cpu_seconds;
+          double sum = 0, most = 0;
+          int count = 0;
+          for (const Load& l : x.load.modules) {
+            if (l.cpu_seconds <= 0) continue;
+            sum += l.cpu_seconds;
+            most = std::max(most, l.cpu_seconds);
+            ++count;
           }
+          r.max_module_cpu = most;
+          r.mean_module_cpu = count ? sum / count : 0;
         };
         record_times(res);
-        r.plan = !res.plan.planned ? "paper" : res.plan.guided ? "guided" : res.plan.free_roll ? "beam free roll" : "beam shared roll";
-        r.plan_tests = res.plan.tests;
-        r.start_modules = res.start_modules;
-        r.reference_rms = res.reference_rms;
-        r.reference_partial = res.reference_partial;
+        r.plan = !res.choice.surveyed ? "eq1" : !res.choice.complete ? "eq1 fallback"
+                 : res.choice.escalated ? "escalated" : "candidates";
+        r.tests = res.choice.tests;
+        for (const ModuleReport& m : res.modules) r.start_modules += m.solution.starts > 0 ? 1 : 0;
         r.tip_error = res.tip_error;
         r.tip_angle_error = res.tip_angle_error;
         r.shape_rms = res.shape.rms;
@@ -256,6 +263,9 @@ int StudyCommand(const StudyOptions& o) {
               }
               r.plain_seconds = std::min(r.plain_seconds, plain->Solve(curve, base).seconds);
             }
+            const SchemeResult re = eq1->Solve(curve, base);
+            r.eq1_rms = re.shape.rms;
+            r.eq1_met = re.all_met;
             const SchemeResult rs = single->Solve(curve, base);
             r.single_rms = rs.shape.rms;
             r.single_q = rs.q;
@@ -301,8 +311,9 @@ int StudyCommand(const StudyOptions& o) {
   // aggregate
   int met = 0, solved = 0, nonfinite = 0, rejected = 0;
   int shape_single = 0, shape_bound = 0, shape_fail = 0, success = 0;
-  std::vector<double> over_single, over_bound, over_plain, plan_secs, module_secs, plain_secs;
-  int within_2x = 0;
+  std::vector<double> over_single, over_bound, over_plain, survey_secs, solve_secs, plain_secs, over_eq1;
+  std::vector<double> main_share, module_balance;
+  int within_2x = 0, eq1_met = 0, worse_than_eq1 = 0;
   double sum_seconds = 0, sum_plain = 0;
   std::map<std::string, int> modes, module_status;
   std::vector<double> tip, tip_angle, rms, shape_max, secs, length, kappa, jpos, jrot;
@@ -324,8 +335,12 @@ int StudyCommand(const StudyOptions& o) {
     rms.push_back(r.shape_rms);
     shape_max.push_back(r.shape_max);
     secs.push_back(r.seconds);
-    plan_secs.push_back(r.plan_seconds);
-    module_secs.push_back(r.modules_seconds);
+    survey_secs.push_back(r.survey_seconds);
+    solve_secs.push_back(r.solve_seconds);
+    if (r.mean_module_cpu > 0) {
+      main_share.push_back(r.main_cpu / (r.main_cpu + r.mean_module_cpu * r.status.size()));
+      module_balance.push_back(r.max_module_cpu / r.mean_module_cpu);
+    }
     jpos.push_back(r.max_junction_pos);
     jrot.push_back(r.max_junction_rot);
     if (o.shape_starts > 0) {
@@ -341,6 +356,11 @@ int StudyCommand(const StudyOptions& o) {
         sum_seconds += r.seconds;
         sum_plain += r.plain_seconds;
         plain_secs.push_back(r.plain_seconds);
+        if (r.eq1_met) {
+          ++eq1_met;
+          over_eq1.push_back(r.shape_rms / r.eq1_rms);
+          worse_than_eq1 += r.shape_rms > r.eq1_rms * (1 + 1e-9) ? 1 : 0;
+        }
       }
     }
   }
@@ -361,8 +381,10 @@ int StudyCommand(const StudyOptions& o) {
   summary["shape_rms"] = Distribution(rms);
   summary["shape_max"] = Distribution(shape_max);
   summary["solve_seconds"] = Distribution(secs);
-  summary["plan_seconds"] = Distribution(plan_secs);
-  summary["modules_seconds"] = Distribution(module_secs);
+  summary["survey_seconds"] = Distribution(survey_secs);
+  summary["module_solve_seconds"] = Distribution(solve_secs);
+  summary["main_cpu_share"] = Distribution(main_share);
+  summary["largest_module_over_mean"] = Distribution(module_balance);
   summary["wall_seconds"] = wall;
   summary["curve_length"] = Distribution(length);
   summary["curve_max_curvature"] = Distribution(kappa);
@@ -377,7 +399,10 @@ int StudyCommand(const StudyOptions& o) {
                               {"seconds_over_plain", Distribution(over_plain)},
                               {"plain_seconds", Distribution(plain_secs)},
                               {"within_2x_plain", within_2x},
-                              {"sum_seconds_over_sum_plain", sum_plain > 0 ? sum_seconds / sum_plain : NAN}};
+                              {"sum_seconds_over_sum_plain", sum_plain > 0 ? sum_seconds / sum_plain : NAN},
+                              {"eq1_all_met", eq1_met},
+                              {"rms_over_eq1_where_met", Distribution(over_eq1)},
+                              {"worse_than_eq1_where_met", worse_than_eq1}};
     summary["success"] = success;  // every junction met and the shape check passed
   }
 
@@ -404,8 +429,10 @@ int StudyCommand(const StudyOptions& o) {
   line("junction rot (rad)", jrot);
   line("shape rms", rms);
   line("solve seconds", secs);
-  line("  planning", plan_secs);
-  line("  module controllers", module_secs);
+  line("  surveys and choice", survey_secs);
+  line("  module solves", solve_secs);
+  line("main cpu share", main_share);
+  line("largest module/mean", module_balance);
   if (o.shape_starts > 0) {
     std::printf("  shape vs single (%d curves): rms <= 1.1 x single: %d; bound (best of %d starts) > 1.1 x single and rms <= 1.1 x bound: %d; neither: %d\n",
                 solved, shape_single, o.shape_starts, shape_bound, shape_fail);
@@ -415,6 +442,8 @@ int StudyCommand(const StudyOptions& o) {
     line("time / plain time", over_plain);
     std::printf("  time within 2 x plain: %d / %zu curves; sum of times / sum of plain times %.3f\n", within_2x,
                 over_plain.size(), sum_plain > 0 ? sum_seconds / sum_plain : NAN);
+    std::printf("  Eq. 1's junctions all met on %d curves; there the default is worse on %d\n", eq1_met, worse_than_eq1);
+    line("rms / Eq. 1's rms", over_eq1);
     std::printf("  success (every junction met and the shape check passed): %d / %d = %.1f%%\n", success, o.curves,
                 100.0 * success / o.curves);
   }
@@ -482,19 +511,20 @@ int StudyCommand(const StudyOptions& o) {
         c["single_shape_rms"] = num(r.single_rms);
         c["plain_seconds"] = num(r.plain_seconds);
         c["bound_shape_rms"] = num(r.bound_rms);
+        c["eq1_shape_rms"] = num(r.eq1_rms);
+        c["eq1_all_met"] = r.eq1_met;
         c["shape_ok"] = r.shape_ok;
         if (!r.shape_error.empty()) c["shape_error"] = r.shape_error;
       }
       c["seconds"] = r.seconds;
-      c["plan_seconds"] = r.plan_seconds;
-      c["modules_seconds"] = r.modules_seconds;
-      c["stage_seconds"] = {{"fit", r.stage_seconds[0]}, {"wln", r.stage_seconds[1]}, {"refine", r.stage_seconds[2]}};
+      c["survey_seconds"] = r.survey_seconds;
+      c["solve_seconds"] = r.solve_seconds;
       c["plan"] = r.plan;
-      c["plan_tests"] = r.plan_tests;
+      c["tests"] = r.tests;
       c["start_modules"] = r.start_modules;
-      c["reference_rms"] = num(r.reference_rms);
-      c["reference_partial"] = r.reference_partial;
-      c["starts_seconds"] = r.starts_seconds;
+      c["main_cpu_seconds"] = r.main_cpu;
+      c["max_module_cpu_seconds"] = r.max_module_cpu;
+      c["mean_module_cpu_seconds"] = r.mean_module_cpu;
       curves.push_back(c);
     }
     j["curves"] = curves;

@@ -47,6 +47,7 @@ struct StudyOptions {
   std::string method;      // empty: the scenario's
   int k = 0;               // 0: the scenario's
   std::string junctions;   // paper | feasible | shared-roll; empty: the scenario's
+  int shifts = -1, rolls = 0;  // candidate overrides (-1, 0: the scenario's)
   int shape_starts = 0;    // > 0: also check the shape against the single method and the bound
                            // (best of this many random starts per module, same junctions)
   int repeat = 3;          // with shape_starts: each curve's solve and the plain scheme's timed

@@ -203,6 +203,23 @@ Eigen::Vector3d Backbone::TangentAt(double s) const {
   return ((1 - a) * tangent_[i] + a * tangent_[i + 1]).normalized();
 }
 
+Backbone Backbone::FromParts(std::vector<Eigen::Vector3d> points, std::vector<Eigen::Vector3d> tangents,
+                             std::vector<double> arc) {
+  if (points.size() < 2 || tangents.size() != points.size() || arc.size() != points.size())
+    throw std::invalid_argument("curve parts: " + std::to_string(points.size()) + " points, " +
+                                std::to_string(tangents.size()) + " tangents, " + std::to_string(arc.size()) +
+                                " arc lengths");
+  for (size_t i = 0; i < points.size(); ++i)
+    if (!points[i].allFinite() || !tangents[i].allFinite() || !std::isfinite(arc[i]))
+      throw std::invalid_argument("curve parts: point " + std::to_string(i) + " is not finite");
+  Backbone b;
+  b.points_ = std::move(points);
+  b.tangent_ = std::move(tangents);
+  b.arc_ = std::move(arc);
+  b.Balls();
+  return b;
+}
+
 void Backbone::SetTangents(std::vector<Eigen::Vector3d> tangents) {
   if (static_cast<int>(tangents.size()) != size())
     throw std::invalid_argument("curve: " + std::to_string(tangents.size()) + " tangents for " + std::to_string(size()) + " points");

@@ -27,6 +27,12 @@ class Backbone {
   /// Validates and wraps `points`. Throws std::invalid_argument naming the first bad point.
   static Backbone FromPoints(std::vector<Eigen::Vector3d> points, double max_turn_rad = 2.0);
 
+  /// A curve from its stored parts (points, unit tangents, arc lengths), as the accessors give
+  /// them: exactly the curve they came from, e.g. a module's stretch rebuilt from bytes. Throws
+  /// std::invalid_argument on mismatched sizes, fewer than two points or non-finite values.
+  static Backbone FromParts(std::vector<Eigen::Vector3d> points, std::vector<Eigen::Vector3d> tangents,
+                            std::vector<double> arc);
+
   /// Replaces the central-difference tangents by exact ones (one per point, normalized here);
   /// throws std::invalid_argument on a size mismatch or a zero or non-finite tangent.
   void SetTangents(std::vector<Eigen::Vector3d> tangents);
@@ -39,6 +45,8 @@ class Backbone {
   double length() const { return arc_.back(); }
   /// Unit tangent at point i.
   const Eigen::Vector3d& tangent(int i) const { return tangent_[i]; }
+  const std::vector<Eigen::Vector3d>& tangents() const { return tangent_; }
+  const std::vector<double>& arcs() const { return arc_; }
 
   /// Nearest point on the polyline restricted to points [first, last] (last inclusive;
   /// -1 = the end).

@@ -12,6 +12,8 @@
 
 namespace hf {
 
+Json LoadReport(const Load& l) { return {{"cpu_seconds", l.cpu_seconds}, {"evaluations", l.evaluations}}; }
+
 Json SolveReport(const SchemeResult& r, const Chain& chain) {
   Json j;
   j["method"] = ToString(r.method);
@@ -29,34 +31,25 @@ Json SolveReport(const SchemeResult& r, const Chain& chain) {
     e["kind"] = ToString(mr.kind);
     e["status"] = ToString(s.status);
     e["fit_cost"] = s.fit_cost;
-    e["fit_evaluations"] = s.fit_evaluations;
+    e["shape_cost"] = s.shape_cost;
     e["wln_iterations"] = s.wln_iterations;
     e["refine_iterations"] = s.refine_iterations;
+    e["starts"] = s.starts;
     e["repaired"] = s.repaired;
     e["junction_pos_error"] = mr.junction_pos_error;
     e["junction_rot_error"] = mr.junction_rot_error;
     e["junction_curve_distance"] = mr.junction_curve_distance;
-    e["segment_length"] = r.segmentation.segment_length[m];
-    e["time"] = {{"fit", s.fit_seconds}, {"wln", s.wln_seconds}, {"refine", s.refine_seconds}, {"total", s.seconds}};
+    e["segment_length"] = mr.segment_length;
     if (!s.message.empty()) e["message"] = s.message;
     mods.push_back(e);
   }
   j["modules"] = mods;
-  if (r.plan.tests > 0) {
-    nlohmann::json shifts = nlohmann::json::array();
-    for (double x : r.plan.shifts) shifts.push_back(x);
-    j["junctions"] = {{"planned", r.plan.planned}, {"roll_deg", r.plan.roll / kDeg}, {"shifts", shifts},
-                      {"tip_shift", r.plan.tip_shift}, {"free_roll", r.plan.free_roll}, {"guided", r.plan.guided}, {"tests", r.plan.tests}, {"escalated", r.plan.escalated},
-                      {"unreached", r.plan.unreached},  {"seconds", r.plan.seconds}};
-  }
+  const JunctionReport& c = r.choice;
+  j["junctions"] = {{"surveyed", c.surveyed}, {"complete", c.complete},   {"escalated", c.escalated},
+                    {"shifts", c.shifts},     {"tip_shift", c.tip_shift}, {"rolls_deg", c.rolls_deg},
+                    {"candidates", c.candidates}, {"tests", c.tests}};
   j["all_constraints_met"] = r.all_met;
   j["repaired_modules"] = r.repaired;
-  j["escalations"] = r.escalations;
-  j["start_modules"] = r.start_modules;
-  if (std::isfinite(r.reference_rms)) {
-    j["reference_rms"] = r.reference_rms;
-    j["reference_partial"] = r.reference_partial;
-  }
   j["shape"] = {{"rms", r.shape.rms}, {"mean", r.shape.mean}, {"max", r.shape.max}, {"frechet", r.shape.frechet},
                 {"points", r.shape.points}};
   j["tip_error"] = r.tip_error;
@@ -64,11 +57,14 @@ Json SolveReport(const SchemeResult& r, const Chain& chain) {
   j["covered_length"] = r.segmentation.covered_length;
   j["ignored_length"] = r.segmentation.ignored_length;
   j["controlled_modules"] = r.segmentation.controlled_modules;
-  j["fit_evaluations"] = r.fit_evaluations;
-  j["max_module_evaluations"] = r.max_module_evaluations;
-  j["time"] = {{"total", r.seconds},           {"segment", r.segment_seconds}, {"modules_wall", r.modules_seconds},
-               {"repair", r.repair_seconds},   {"cpu", r.cpu_seconds},         {"max_module", r.max_module_seconds},
-               {"starts", r.starts_seconds}};
+  Json modules_load = Json::array();
+  for (const Load& l : r.load.modules) modules_load.push_back(LoadReport(l));
+  j["load"] = {{"main", LoadReport(r.load.main)}, {"modules", modules_load}};
+  j["time"] = {{"total", r.seconds},
+               {"segment", r.segment_seconds},
+               {"survey", r.survey_seconds},
+               {"solve", r.solve_seconds},
+               {"repair", r.repair_seconds}};
   return j;
 }
 

@@ -149,7 +149,7 @@ std::string Resolve(const std::string& scenario, const std::string& rel) {
 
 namespace {
 
-Scenario Load(const std::string& path) {
+Scenario LoadFile(const std::string& path) {
   Reader rd{path};
   {
     const std::string problem = FileProblem(path);
@@ -262,7 +262,7 @@ Scenario Load(const std::string& path) {
 
   // scheme
   if (const YAML::Node sc = root["scheme"]) {
-    rd.Keys(sc, "scheme", {"method", "module_joints", "epsilon", "k", "commit", "grid", "threads", "repair", "wln", "refine", "junctions"});
+    rd.Keys(sc, "scheme", {"method", "module_joints", "epsilon", "k", "commit", "grid", "threads", "candidates", "refine", "wln"});
     SchemeParams& p = s.scheme;
     if (sc["method"]) {
       try {
@@ -276,65 +276,46 @@ Scenario Load(const std::string& path) {
     if (sc["k"]) p.fit.k = rd.Int(sc["k"], "scheme.k", 1, 6);
     if (sc["commit"]) p.fit.commit = rd.Int(sc["commit"], "scheme.commit", 0, 6);
     if (sc["threads"]) p.threads = rd.Int(sc["threads"], "scheme.threads", 0, 256);
-    if (sc["repair"]) p.repair = rd.Bool(sc["repair"], "scheme.repair");
     if (const YAML::Node g = sc["grid"]) {
-      rd.Keys(g, "scheme.grid", {"min_deg", "max_deg", "step_deg", "bracket_scale", "prune", "end_weight"});
-      if (g["prune"]) p.fit.prune = rd.Bool(g["prune"], "scheme.grid.prune");
-      if (g["end_weight"]) p.fit.end_weight = rd.Range(g["end_weight"], "scheme.grid.end_weight", 0.0, 1e6);
+      rd.Keys(g, "scheme.grid", {"min_deg", "max_deg", "step_deg"});
       if (g["min_deg"]) p.fit.q_min = rd.Range(g["min_deg"], "scheme.grid.min_deg", -180, 180) * kDeg;
       if (g["max_deg"]) p.fit.q_max = rd.Range(g["max_deg"], "scheme.grid.max_deg", -180, 180) * kDeg;
       if (g["step_deg"]) p.fit.step = rd.Range(g["step_deg"], "scheme.grid.step_deg", 0.0, 360, true) * kDeg;
-      if (g["bracket_scale"]) p.fit.bracket_scale = rd.Range(g["bracket_scale"], "scheme.grid.bracket_scale", 0.0, 100, true);
-      if (!(p.fit.q_min < p.fit.q_max))
-        rd.Fail(g, "scheme.grid", "empty or inverted range: min_deg must be below max_deg");
     }
-    if (const YAML::Node w = sc["wln"]) {
-      rd.Keys(w, "scheme.wln", {"bounded", "h_as_written", "criterion", "max_iterations", "tol_pos", "tol_rot"});
-      if (w["criterion"])
-        p.wln.chan_dubey = rd.Choice(w["criterion"], "scheme.wln.criterion", {"paper", "chan-dubey"}) == "chan-dubey";
-      if (w["bounded"]) p.wln.bounded = rd.Bool(w["bounded"], "scheme.wln.bounded");
-      if (w["h_as_written"]) p.wln.h_as_written = rd.Bool(w["h_as_written"], "scheme.wln.h_as_written");
-      if (w["max_iterations"]) p.wln.max_iterations = rd.Int(w["max_iterations"], "scheme.wln.max_iterations", 1, 100000);
-      if (w["tol_pos"]) p.wln.tol_pos = rd.Range(w["tol_pos"], "scheme.wln.tol_pos", 0.0, 1.0, true);
-      if (w["tol_rot"]) p.wln.tol_rot = rd.Range(w["tol_rot"], "scheme.wln.tol_rot", 0.0, 1.0, true);
+    if (const YAML::Node c = sc["candidates"]) {
+      rd.Keys(c, "scheme.candidates", {"shifts", "rolls"});
+      if (c["shifts"]) p.candidates.shifts = rd.Int(c["shifts"], "scheme.candidates.shifts", 0, 20);
+      if (c["rolls"]) p.candidates.rolls = rd.Int(c["rolls"], "scheme.candidates.rolls", 1, 72);
     }
     if (const YAML::Node r = sc["refine"]) {
-      rd.Keys(r, "scheme.refine", {"iterations", "damping", "orientation_weight", "starts", "start_iterations", "starts_above", "starts_within", "finish_min_gain", "seed_start"});
-      if (r["start_iterations"]) p.refine.start_iterations = rd.Int(r["start_iterations"], "scheme.refine.start_iterations", 0, 10000);
-      if (r["starts_above"]) p.refine.starts_above = rd.Range(r["starts_above"], "scheme.refine.starts_above", 0.0, 1e9);
-      if (r["starts_within"]) p.refine.starts_within = rd.Range(r["starts_within"], "scheme.refine.starts_within", 0.0, 1e9);
-      if (r["finish_min_gain"]) p.refine.finish_min_gain = rd.Range(r["finish_min_gain"], "scheme.refine.finish_min_gain", 0.0, 1.0);
-      if (r["starts"]) p.refine.starts = rd.Int(r["starts"], "scheme.refine.starts", 0, 10000);
-      if (r["seed_start"]) p.refine.seed_start = rd.Bool(r["seed_start"], "scheme.refine.seed_start");
+      rd.Keys(r, "scheme.refine", {"iterations", "starts"});
       if (r["iterations"]) p.refine.iterations = rd.Int(r["iterations"], "scheme.refine.iterations", 0, 10000);
-      if (r["damping"]) p.refine.damping = rd.Range(r["damping"], "scheme.refine.damping", 0.0, 1e6, true);
-      if (r["orientation_weight"])
-        p.refine.orientation_weight = rd.Range(r["orientation_weight"], "scheme.refine.orientation_weight", 0.0, 1e6, true);
+      if (r["starts"]) p.refine.starts = rd.Int(r["starts"], "scheme.refine.starts", 0, 10000);
     }
-    if (const YAML::Node jn = sc["junctions"]) {
-      rd.Keys(jn, "scheme.junctions", {"feasible", "guided", "guided_accept", "compare_shared", "free_roll", "tip_slack", "rolls", "max_rolls", "shift_max", "shift_step", "beam", "reached_per_base", "test_k", "test_iterations", "give_up_iteration", "give_up_error", "shape_spacing", "seed_modules"});
-      JunctionParams& q = p.junctions;
-      if (jn["feasible"]) q.feasible = rd.Bool(jn["feasible"], "scheme.junctions.feasible");
-      if (jn["guided"]) q.guided = rd.Bool(jn["guided"], "scheme.junctions.guided");
-      if (jn["guided_accept"]) q.guided_accept = rd.Range(jn["guided_accept"], "scheme.junctions.guided_accept", 0.0, 1e9);
-      if (jn["compare_shared"]) q.compare_shared = rd.Bool(jn["compare_shared"], "scheme.junctions.compare_shared");
-      if (jn["free_roll"]) q.free_roll = rd.Bool(jn["free_roll"], "scheme.junctions.free_roll");
-      if (jn["tip_slack"]) q.tip_slack = rd.Bool(jn["tip_slack"], "scheme.junctions.tip_slack");
-      if (jn["rolls"]) q.rolls = rd.Int(jn["rolls"], "scheme.junctions.rolls", 1, 360);
-      if (jn["max_rolls"]) q.max_rolls = rd.Int(jn["max_rolls"], "scheme.junctions.max_rolls", 1, 360);
-      if (jn["shift_max"]) q.shift_max = rd.Range(jn["shift_max"], "scheme.junctions.shift_max", 0.0, 1e3);
-      if (jn["shift_step"]) q.shift_step = rd.Range(jn["shift_step"], "scheme.junctions.shift_step", 0.0, 1e3, true);
-      if (jn["beam"]) q.beam = rd.Int(jn["beam"], "scheme.junctions.beam", 1, 1000);
-      if (jn["reached_per_base"]) q.reached_per_base = rd.Int(jn["reached_per_base"], "scheme.junctions.reached_per_base", 0, 100000);
-      if (jn["test_k"]) q.test_k = rd.Int(jn["test_k"], "scheme.junctions.test_k", 0, 6);
-      if (jn["test_iterations"]) q.test_iterations = rd.Int(jn["test_iterations"], "scheme.junctions.test_iterations", 1, 100000);
-      if (jn["seed_modules"]) q.seed_modules = rd.Bool(jn["seed_modules"], "scheme.junctions.seed_modules");
-      if (jn["give_up_iteration"]) q.give_up_iteration = rd.Int(jn["give_up_iteration"], "scheme.junctions.give_up_iteration", 0, 100000);
-      if (jn["give_up_error"]) q.give_up_error = rd.Range(jn["give_up_error"], "scheme.junctions.give_up_error", 0.0, 1e6);
-      if (jn["shape_spacing"]) q.shape_spacing = rd.Range(jn["shape_spacing"], "scheme.junctions.shape_spacing", 0.0, 1e3);
+    if (const YAML::Node w = sc["wln"]) {
+      rd.Keys(w, "scheme.wln", {"iterations", "tol"});
+      if (w["iterations"]) p.wln.max_iterations = rd.Int(w["iterations"], "scheme.wln.iterations", 1, 100000);
+      if (w["tol"]) p.wln.tol_pos = p.wln.tol_rot = rd.Range(w["tol"], "scheme.wln.tol", 0.0, 1.0, true);
     }
-    if (p.fit.commit > p.fit.k) rd.Fail(sc["commit"], "scheme.commit", "cannot commit more joints than k");
-    if (p.fit.k > p.module_joints) rd.Fail(sc["k"] ? sc["k"] : sc, "scheme.k", "k larger than a module");
+    // the settings' own checks (the same as the CLI's and the scheme's), reported at their key
+    try {
+      p.Check();
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      const size_t colon = what.find(": ");
+      const std::string key = what.substr(0, colon);
+      YAML::Node node = sc;
+      size_t from = std::string("scheme.").size();
+      while (from < key.size() && node.IsMap()) {
+        const size_t dot = key.find('.', from);
+        const std::string part = key.substr(from, dot == std::string::npos ? std::string::npos : dot - from);
+        if (!node[part]) break;
+        node = node[part];
+        if (dot == std::string::npos) break;
+        from = dot + 1;
+      }
+      rd.Fail(node, key, colon == std::string::npos ? what : what.substr(colon + 2));
+    }
   }
 
   // sim
@@ -410,7 +391,7 @@ Scenario Load(const std::string& path) {
               "would write " + std::to_string(static_cast<long>(frames)) + " frames over sim.duration (more than 100000)");
   }
   // the base roll is the main controller's choice only when the scenario leaves it open
-  s.scheme.junctions.base_roll = s.base.align == "tangent" && s.base.roll_auto;
+  s.scheme.base_roll = s.base.align == "tangent" && s.base.roll_auto;
   return s;
 }
 
@@ -418,7 +399,7 @@ Scenario Load(const std::string& path) {
 
 Scenario LoadScenario(const std::string& path) {
   try {
-    return Load(path);
+    return LoadFile(path);
   } catch (const YAML::Exception& e) {
     // anything yaml-cpp throws past the checks above still gets the one-line form
     std::ostringstream o;

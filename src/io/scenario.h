@@ -9,7 +9,8 @@
 
 #include "curve/backbone.h"
 #include "model/pose.h"
-#include "scheme/types.h"
+#include "scheme/params.h"
+#include "scheme/task.h"
 
 namespace hf {
 

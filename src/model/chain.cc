@@ -1,5 +1,6 @@
 #include "model/chain.h"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace hf {
@@ -110,6 +111,32 @@ Chain Chain::FromModel(const mjModel* m, const std::string& source) {
   }
   c.root_body_ = bodies[0];
   c.tip_site_ = tip;
+  return c;
+}
+
+Chain Chain::FromParts(std::vector<Eigen::Vector3d> axes, std::vector<Pose> links, std::vector<double> lower,
+                       std::vector<double> upper) {
+  const size_t n = axes.size();
+  if (links.size() != n || lower.size() != n || upper.size() != n)
+    throw std::invalid_argument("Chain::FromParts: axes, links and limits differ in count");
+  for (size_t i = 0; i < n; ++i) {
+    if (!axes[i].allFinite() || std::abs(axes[i].norm() - 1) > 1e-9)
+      throw std::invalid_argument("Chain::FromParts: axis " + std::to_string(i) + " is not a unit vector");
+    if (!(lower[i] < upper[i]) || !std::isfinite(lower[i]) || !std::isfinite(upper[i]))
+      throw std::invalid_argument("Chain::FromParts: joint " + std::to_string(i) + " has an empty range");
+    if (!links[i].p.allFinite() || !links[i].R.allFinite())
+      throw std::invalid_argument("Chain::FromParts: link " + std::to_string(i) + " is not finite");
+  }
+  Chain c;
+  c.axis_ = std::move(axes);
+  c.link_ = std::move(links);
+  c.lower_ = std::move(lower);
+  c.upper_ = std::move(upper);
+  c.anchor_.assign(n, Eigen::Vector3d::Zero());
+  c.qpos_adr_.assign(n, -1);
+  c.dof_adr_.assign(n, -1);
+  c.body_.assign(n, -1);
+  c.name_.assign(n, std::string());
   return c;
 }
 

@@ -30,6 +30,12 @@ class Chain {
   /// in a site named `tip`.
   static Chain FromModel(const mjModel* m, const std::string& source);
 
+  /// A sub-chain (identity root offset, no MuJoCo ids or names) from its joints' axes, links
+  /// and limits, as Sub() makes them: how a module's chain is rebuilt from bytes. Throws
+  /// std::invalid_argument on mismatched sizes, a non-unit axis or an empty or inverted range.
+  static Chain FromParts(std::vector<Eigen::Vector3d> axes, std::vector<Pose> links, std::vector<double> lower,
+                         std::vector<double> upper);
+
   /// The joints [first, first + count) as a chain of their own, based at E_{first-1}.
   Chain Sub(int first, int count) const;
 

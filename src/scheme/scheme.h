@@ -1,129 +1,145 @@
-// The whole modular control scheme (paper section 2) and its comparison methods.
+// The modular control scheme (paper section 2) as one pipeline, and its comparison methods as
+// configurations of it.
 #pragma once
 
-#include <cmath>
 #include <memory>
 #include <vector>
 
-#include "scheme/junction_planner.h"
-#include "scheme/main_controller.h"
-#include "scheme/module_controller.h"
+#include "scheme/assemble.h"
+#include "scheme/choose.h"
+#include "scheme/module/controller.h"
+#include "scheme/params.h"
+#include "scheme/segment.h"
+#include "scheme/task.h"
 #include "scheme/thread_pool.h"
-#include "scheme/types.h"
 
 namespace hf {
 
-/// How well a configuration follows the desired curve.
-struct ShapeMetrics {
-  double rms = 0, mean = 0, max = 0;  // distance of the link ends to the covered curve
-  double frechet = 0;                 // discrete Fréchet distance, joint polyline vs curve
-  int points = 0;                     // link ends measured
+/// The junctions a solve took and how they were chosen.
+struct JunctionReport {
+  bool surveyed = false;          // the module controllers surveyed candidates (modular)
+  bool complete = false;          // a path of reached pairs joined every controlled module
+  bool escalated = false;         // the first candidates had no such path: more were offered
+  std::vector<double> shifts;     // arc-length shift of each interior junction from Eq. 1's
+  std::vector<double> rolls_deg;  // roll of each junction frame 0..full from Eq. 1's (deg)
+  double tip_shift = 0;           // arc-length shift of the tip from Eq. 1's end (<= 0)
+  int candidates = 0;             // candidate frames offered, all layers
+  int tests = 0;                  // reachability tests the module controllers ran
+  double cost = 0;                // tested shape cost of the chosen path
 };
 
-/// One module in the assembled robot.
-struct ModuleReport {
-  ModuleKind kind = ModuleKind::kFull;
-  ModuleSolution solution;
-  double junction_pos_error = 0;  // assembled module end vs desired frame j (world)
-  double junction_rot_error = 0;  // rad
-  double junction_curve_distance = 0;  // assembled module end to the curve
+/// The work of every controller in one solve.
+struct SchemeLoad {
+  Load main;                  // the main controller: segmentation, candidates, choice, assembly
+  std::vector<Load> modules;  // each module controller: surveys, solves, repairs
 };
 
 /// The outcome of one scheme solve.
 struct SchemeResult {
   Method method = Method::kModular;
-  std::vector<double> q;           // all joints, rad, chain order (= MJCF joint order)
-  Pose base;                       // X_WB: world pose of the chain's root body
-  Segmentation segmentation;
-  JunctionPlan plan;               // feasibility-aware segmentation (modular method)
+  std::vector<double> q;            // all joints, rad, chain order (= MJCF joint order)
+  Pose base;                        // X_WB: world pose of the chain's root body
+  Segmentation segmentation;        // Eq. 1's
+  std::vector<EndFrame> junctions;  // the chosen frames 0..full (index: point of the curve)
+  JunctionReport choice;
   std::vector<ModuleReport> modules;
   ShapeMetrics shape;
-  double tip_error = 0;            // tip vs the end of the last segment
-  double tip_angle_error = 0;      // last link's x axis vs the curve tangent there (rad)
-  double segment_seconds = 0;      // main controller (segmentation and junction planning)
-  double modules_seconds = 0;      // wall time of the module controllers (their parallel passes)
-  double starts_seconds = 0;       // ... of which the whole-robot shape test and the extra starts
-  double repair_seconds = 0;       // wall time of downstream repairs
-  double seconds = 0;              // whole solve, wall
-  double cpu_seconds = 0;          // sum over module controllers
-  double max_module_seconds = 0;   // the largest module controller
-  long fit_evaluations = 0;        // sum over module controllers
-  long max_module_evaluations = 0;
-  int repaired = 0;                // modules re-solved from the reached upstream frame
-  int escalations = 0;             // repair passes with a raised orientation weight
-  bool all_met = false;            // every controlled module met its end constraints
-  double reference_rms = NAN;      // the single controller's shape RMS, when the extra starts
-                                   // needed the whole-robot test (decision 22) ...
-  bool reference_partial = false;  // ... over the link ends fitted when the test was decided (a
-                                   // lower bound: the fit stopped early)
-  int start_modules = 0;           // modules that ran extra starts
+  double tip_error = 0;         // tip vs the last chosen junction's point
+  double tip_angle_error = 0;   // last link's x axis vs the curve tangent there (rad)
+  bool all_met = false;         // every controlled module met its end frame (1e-6)
+  int repaired = 0;             // modules re-solved from the frame reached upstream
+  SchemeLoad load;
+  std::vector<ModuleTask> solve_tasks;  // each module's solve task on the chosen path
+  double seconds = 0;           // the whole solve, wall (the metrics above not included)
+  double segment_seconds = 0;   // wall: segmentation, candidates, tasks
+  double survey_seconds = 0;    // wall: the surveys and the choice
+  double solve_seconds = 0;     // wall: the module controllers' solves
+  double repair_seconds = 0;    // wall: the repairs
 };
 
 /// Result of repositioning the tip with the last module only (paper section 2.4).
 struct TipMoveResult {
-  std::vector<double> q;     // all joints (only the last module's changed)
+  std::vector<double> q;        // all joints (only the last module's changed)
   WlnResult wln;
-  double tip_error = 0;      // reached tip vs the requested one
-  double config_change = 0;  // |q_new - q_old| over all joints (rad)
-  double max_body_motion = 0;  // largest displacement of a link end outside the last module
+  double tip_error = 0;         // reached tip vs the requested one
+  double config_change = 0;     // |q_new - q_old| over all joints (rad)
+  double max_body_motion = 0;   // largest displacement of a link end outside the last module
+};
+
+/// The main controller's CPU time, accumulated over its own stages (the pool's jobs that run on
+/// the calling thread are the module controllers', not the main's).
+class MainClock {
+ public:
+  explicit MainClock(Load* load) : load_(load) {}
+  void Start() { t0_ = ThreadCpuSeconds(); }
+  void Stop() { load_->cpu_seconds += ThreadCpuSeconds() - t0_; }
+
+ private:
+  Load* load_;
+  double t0_ = 0;
 };
 
 /// Runs the scheme; owns the thread pool and one module-controller workspace per thread.
 class Scheme {
  public:
+  /// Throws std::invalid_argument if params.Check() does.
   Scheme(Chain chain, SchemeParams params);
   const Chain& chain() const { return chain_; }
   const SchemeParams& params() const { return params_; }
 
-  /// Solves for `curve` (world) with the robot's root body at X_WB. `previous` (optional,
-  /// all joints) is what a failed module controller falls back to.
+  /// Solves for `curve` (world) with the robot's root body at X_WB (the base may roll about
+  /// the curve's tangent, SchemeParams::base_roll; the result's base says where it is).
+  /// `previous` (optional, all joints) is what a failed module controller falls back to.
   SchemeResult Solve(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous = nullptr,
                      int inject_fault_module = -1);
 
   /// Moves the tip to `tip_W` (and, if given, its approach axis to `approach_W`) by WLN on the
-  /// last controlled module from the configuration `q` (all joints), the rest held.
+  /// last module from the configuration `q` (all joints), the rest held.
   TipMoveResult MoveTip(const std::vector<double>& q, const Pose& X_WB, const Eigen::Vector3d& tip_W,
                         const Eigen::Vector3d* approach_W = nullptr);
 
+  /// The module controllers' settings for this scheme's method.
+  ModuleSettings Settings() const;
+
  private:
-  void Finish(const Backbone& curve, SchemeResult* r) const;
-  // the single controller's grid fit of every joint along the curve from the root's frame
-  // (curve frame of the first joint); throws std::invalid_argument above kMaxModuleJoints
-  // (`observer`: told after each window; may stop the fit)
-  std::vector<double> FitWhole(const Backbone& curve, const Pose& frame0, FitObserver* observer = nullptr);
+  using MainClockRef = MainClock*;
+  // one path through one set of candidates: the layers, the tasks that carry them, the
+  // surveys' answers and the choice
+  struct Path {
+    Layers layers;
+    std::vector<ModuleTask> tasks;
+    std::vector<Survey> surveys;
+    Choice choice;
+  };
+  // the survey rounds: the chosen path of the first candidates that reach every module, of the
+  // finer rounds around it, and Eq. 1's own junctions (none: no path reaches every module)
+  std::vector<Path> SurveyPaths(const Backbone& curve, int inject_fault_module, SchemeResult* r, MainClockRef main);
+  // Eq. 1's junctions, one candidate each, no survey
+  Path EquationOnePath(const Backbone& curve, const Segmentation& seg, int inject_fault_module) const;
+  // every path's segments solved by the module controllers (in parallel); assembles the best
+  // path (all modules met, least shape cost) into r and returns it
+  const Path& SolvePaths(const Backbone& curve, const std::vector<Path>& paths, const std::vector<double>* previous,
+                         SchemeResult* r, MainClockRef main);
+  // shifts, rolls, junction and shape metrics of the result
+  void Report(const Backbone& curve, SchemeResult* r) const;
+  // the module tasks of `layers`, one per module
+  std::vector<ModuleTask> Tasks(const Backbone& curve, const Segmentation& seg, const Layers& layers,
+                                int inject_fault_module) const;
+  // the module controllers' surveys, in parallel (a failed one reaches nothing), but for the
+  // modules `skip` marks
+  std::vector<Survey> SurveyAll(const std::vector<ModuleTask>& tasks, SchemeResult* r, const std::vector<char>& skip);
+  // the module controllers' solves, in parallel (a failed one keeps `previous`)
+  std::vector<ModuleSolution> SolveAll(const std::vector<ModuleTask>& tasks, const std::vector<double>* previous);
+  // re-solves each module whose base was not reached from the frame it actually reached
+  void Repair(const Path& path, SchemeResult* r);
+  // the single controller: one grid fit of every joint along the curve
+  SchemeResult SolveSingle(const Backbone& curve, const Pose& X_WB);
+
   Chain chain_;
   SchemeParams params_;
+  Pipeline pipeline_;
   std::unique_ptr<ThreadPool> pool_;
   std::vector<ModuleController> controllers_;
-  GridFitter whole_fitter_;  // FitWhole's (the single method's and the whole-robot shape test's)
-  FitStats whole_fit_;
 };
-
-/// A measured reference for the shape with the junctions of a solve (issue 7's lower bound):
-/// every controlled module restarted from `starts` random in-limit configurations (fixed
-/// seed; WLN and null-space refinement, no fit), the best start that meets the module's end
-/// constraints kept, and the modules assembled (their base frames are met, so they compose).
-struct ShapeBound {
-  int starts = 0;
-  int modules = 0;                         // controlled modules
-  int modules_met = 0;                     // ... with at least one start meeting the constraints
-  std::vector<double> q;                   // assembled best-known configuration
-  ShapeMetrics shape;                      // of q (best of the random starts and the method's own)
-  ShapeMetrics random_shape;               // of the random starts alone (method's own where none met)
-  std::vector<double> module_cost;         // best random-start shape cost per module (inf: none met)
-  std::vector<double> method_cost;         // the method's own shape cost per module
-};
-
-/// Computes the ShapeBound of `r` (a solve of `curve` by `scheme`).
-ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeResult& r, int starts,
-                      unsigned seed = 1);
-
-/// Shape metrics of link ends [0, links) of the full chain against `curve` up to arc length
-/// `covered` (world).
-ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve,
-                          double covered, int links);
-
-/// Discrete Fréchet distance between two polylines (Eiter & Mannila).
-double DiscreteFrechet(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b);
 
 }  // namespace hf

@@ -3,7 +3,9 @@
 
 #include <vector>
 
-#include "scheme/types.h"
+#include "curve/backbone.h"
+#include "model/chain.h"
+#include "scheme/params.h"
 
 namespace hf {
 
@@ -14,16 +16,6 @@ struct FitStats {
   long distance_tests = 0;  // point-to-segment distance tests run (the kernel's inner loop)
   long bound_tests = 0;     // bounding-sphere tests of bracket chunks (skip whole chunks)
   int windows = 0;        // windows fitted
-  bool stopped = false;   // the observer stopped the fit before its last joint
-};
-
-/// Told after each window's joints are committed; returning false stops the fit there (the
-/// joints not yet fitted stay 0).
-class FitObserver {
- public:
-  virtual ~FitObserver() = default;
-  /// `fitted`: joints 0..fitted-1 of `q` are final.
-  virtual bool Continue(int fitted, const double* q) = 0;
 };
 
 /// Grid fit of a chain (based at the identity, or at a given base pose) to `curve` (same frame),
@@ -33,24 +25,19 @@ class FitObserver {
 /// window cost is the sum over the window's link ends of the squared distance to the
 /// bracketed polyline (Eq. 3); `commit` joints are kept and the next window starts after them.
 /// Joints beyond `joints_to_fit` (default all) are left at 0. Writes q (chain.joints()).
-/// With `end_frame`, the window holding the chain's last joint adds end_weight x (|p_n - p_end|^2 +
-/// l_n^2 |x_n - x_end|^2) (non-negative and added at the last depth: pruning stays exact).
 /// Branch-and-bound (params.prune) starts each window from an incumbent and returns the same fit
 /// as the exhaustive search. Keeps its buffers and grid tables between calls (no allocation
 /// once they have grown; one fitter per thread).
 class GridFitter {
  public:
-  /// `end_frame` (optional, chain base frame): the module's end frame; with params.end_weight > 0 the
-  /// last window also scores the chain end's distance to it (constraint-aware fit).
   FitStats Fit(const Chain& chain, const Backbone& curve, const FitParams& params, double* q,
-               int joints_to_fit = -1, const Pose* end_frame = nullptr) {
-    return Fit(chain, curve, 0, curve.size() - 1, Pose(), params, q, joints_to_fit, end_frame);
+               int joints_to_fit = -1) {
+    return Fit(chain, curve, 0, curve.size() - 1, Pose(), params, q, joints_to_fit);
   }
   /// The same fit with the chain based at `base` (curve frame) along the curve's points
-  /// [first, last] only (no copy of the curve; `end_frame` in the curve frame too).
+  /// [first, last] only (no copy of the curve).
   FitStats Fit(const Chain& chain, const Backbone& curve, int first, int last, const Pose& base,
-               const FitParams& params, double* q, int joints_to_fit = -1, const Pose* end_frame = nullptr,
-               FitObserver* observer = nullptr);
+               const FitParams& params, double* q, int joints_to_fit = -1);
 
  private:
   struct Candidate {
@@ -91,9 +78,6 @@ class GridFitter {
   double best_ = 0;
   long evaluations_ = 0;
   bool prune_ = true;
-  bool end_term_ = false;       // the current window ends the chain: score the end frame
-  Eigen::Vector3d end_p_, end_x_;  // end frame's origin and x axis
-  double end_w_ = 0, end_wx_ = 0;  // weights of the position and (scaled) axis terms
   int choice_[kMaxModuleJoints] = {};
   int best_choice_[kMaxModuleJoints] = {};
 };

@@ -1,4 +1,4 @@
-#include "scheme/fit.h"
+#include "scheme/module/fit.h"
 
 #include <algorithm>
 #include <limits>
@@ -87,16 +87,6 @@ double GridFitter::Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vect
     if (prune_ && cost >= best_) continue;  // costs only grow deeper: exact pruning
     choice_[depth] = c;
     if (last) {
-      if (end_term_) {
-        const Eigen::Vector3d x = R * cands[c].R.col(0);
-        const double e = end_w_ * (pc - end_p_).squaredNorm() + end_wx_ * (x - end_x_).squaredNorm();
-        if (prune_ && cost + e >= best_) continue;
-        if (cost + e < best_) {
-          best_ = cost + e;
-          std::copy(choice_, choice_ + depth_, best_choice_);
-        }
-        continue;
-      }
       if (cost < best_) {
         best_ = cost;
         std::copy(choice_, choice_ + depth_, best_choice_);
@@ -137,18 +127,13 @@ double GridFitter::WindowCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& 
     p = p + R * c.p;
     ++evaluations_;
     cost += Dist2(p, std::numeric_limits<double>::infinity());
-    if (d + 1 == depth_ && end_term_) {
-      const Eigen::Vector3d x = R * c.R.col(0);
-      cost += end_w_ * (p - end_p_).squaredNorm() + end_wx_ * (x - end_x_).squaredNorm();
-    }
     R = R * c.R;
   }
   return cost;
 }
 
 FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, int last, const Pose& base,
-                         const FitParams& params, double* q, int joints_to_fit, const Pose* end_frame,
-                         FitObserver* observer) {
+                         const FitParams& params, double* q, int joints_to_fit) {
   const int n = chain.joints();
   if (joints_to_fit < 0 || joints_to_fit > n) joints_to_fit = n;
   std::fill(q, q + n, 0.0);
@@ -177,7 +162,7 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
     // bracketing (Eq. 2): from the point nearest the window base until arc >= l_k
     const NearestPoint np = curve.Nearest(F.p, start, last);
     start = np.segment;
-    const double s_end = np.arc + params.bracket_scale * l_k;
+    const double s_end = np.arc + l_k;
     int end = std::min(last, curve.IndexAtArc(s_end) + 1);
     end = std::max(end, std::min(start + 1, last));
     bracket_.assign(curve.points().begin() + start, curve.points().begin() + end + 1);
@@ -188,15 +173,7 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
       seg_len2_[s] = std::max(seg_dir_[s].squaredNorm(), 1e-300);
     }
     Chunks();
-    // grid search (Eq. 3), depth first with pruning; the window ending the chain also scores
-    // the end frame (constraint-aware fit)
-    end_term_ = end_frame && params.end_weight > 0 && joints_to_fit == n && i + kk == n;
-    if (end_term_) {
-      end_p_ = end_frame->p;
-      end_x_ = end_frame->R.col(0);
-      end_w_ = params.end_weight;
-      end_wx_ = params.end_weight * chain.link_length(n - 1) * chain.link_length(n - 1);
-    }
+    // grid search (Eq. 3), depth first with pruning
     depth_ = kk;
     best_ = std::numeric_limits<double>::infinity();
     evaluations_ = distance_tests_ = bound_tests_ = 0;
@@ -206,8 +183,7 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
       // first node, and the search still returns the first candidate (in its order) of the least
       // cost, as from an infinite bound. The incumbent: each joint at the angle of the previous
       // joint about the same axis, snapped to the grid (a smooth curve bends evenly). Measured:
-      // the paper's 2-D curve 1416 instead of 5568 evaluations; 100 random curves (hyperfit
-      // study) the fit stage 5x faster, every fit identical (docs/scheme.md decision 18)
+      // the paper's 2-D curve 1416 instead of 5568 evaluations, every fit identical
       for (int d = 0; d < kk; ++d) {
         const int j = i + d;
         double v = 0;  // no such joint yet: straight
@@ -237,10 +213,6 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
       F = F * Pose{c.R, c.p};
     }
     i += keep;
-    if (observer && i < joints_to_fit && !observer->Continue(i, q)) {
-      stats.stopped = true;
-      break;
-    }
   }
   return stats;
 }

@@ -1,7 +1,9 @@
 // Weighted least-norm position control of one module (Eqs. 4-8 of the paper).
 #pragma once
 
-#include "scheme/types.h"
+#include "model/chain.h"
+#include "scheme/params.h"
+#include "scheme/task.h"
 
 namespace hf {
 
@@ -19,6 +21,7 @@ struct WlnResult {
   double pos_error = 0;  // |p_target - p_end|
   double rot_error = 0;  // orientation (or approach-axis) error angle (rad)
   bool singular = false; // a damped step stood in for a singular one at least once
+  long evaluations = 0;  // link-end positions evaluated (forward kinematics of every link)
 };
 
 /// Solver with a preallocated workspace for chains of up to kMaxModuleJoints joints.
@@ -56,6 +59,7 @@ class WlnSolver {
   TaskVector e_;
   double pos_err_ = 0, rot_err_ = 0;
   ModuleVector winv_, dh_prev_, dq_, qc_;
+  long evaluations_ = 0;
 };
 
 }  // namespace hf

@@ -1,4 +1,4 @@
-#include "scheme/wln.h"
+#include "scheme/module/wln.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,11 +7,20 @@
 #include <Eigen/QR>
 
 namespace hf {
+namespace {
+
+constexpr double kLambda0 = 1e-3;         // initial Levenberg-Marquardt damping (bounded step)
+constexpr double kPriorityWeight = 1e-3;  // orientation weight of the position-first pass that
+                                          // follows an unreachable pose: the junction stays on
+                                          // the curve, the orientation as close as it can be
+
+}  // namespace
 
 void WlnSolver::Evaluate(const Chain& chain, const Pose& target, TaskMode mode, double rot_weight, const double* q,
                          bool jacobian) {
   const int n = chain.joints();
   ForwardKinematics(chain, Pose(), q, &data_);
+  evaluations_ += n;
   const Pose& E = data_.frames[n];
   const Eigen::Vector3d ep = target.p - E.p;
   pos_err_ = ep.norm();
@@ -56,19 +65,12 @@ void WlnSolver::Jacobian(const Chain& chain, const Pose& target, TaskMode mode, 
 }
 
 void WlnSolver::Weights(const Chain& chain, const WlnParams& params, const double* q_fit, const double* q) {
-  // Eq. 7 with Eq. 8 (or Chan & Dubey's H): w_i = 1 + |dH/dq_i| while |dH/dq_i| grows, else 1
+  // Eq. 7 with Eq. 8 as written, dH/dq_i = (q_i - q_i,fit)^2: w_i = 1 + |dH/dq_i| while
+  // |dH/dq_i| grows, else 1
   const int n = chain.joints();
   for (int i = 0; i < n; ++i) {
-    double dh;
-    if (params.chan_dubey) {
-      // |dH/dq_i| of Chan & Dubey (1995): grows without bound at the limits
-      const double lo = chain.lower(i), hi = chain.upper(i), r = hi - lo;
-      const double den = 4 * (hi - q[i]) * (hi - q[i]) * (q[i] - lo) * (q[i] - lo);
-      dh = den > 0 ? std::min(std::abs(r * r * (2 * q[i] - hi - lo)) / den, 1e12) : 1e12;
-    } else {
-      const double d = q[i] - q_fit[i];
-      dh = params.h_as_written ? d * d : std::abs(d);
-    }
+    const double d = q[i] - q_fit[i];
+    const double dh = d * d;
     const double w = !params.weighted ? 1.0 : (dh - dh_prev_(i) >= 0.0) ? 1.0 + dh : 1.0;
     winv_(i) = 1.0 / w;
     dh_prev_(i) = dh;
@@ -82,18 +84,25 @@ WlnResult WlnSolver::Solve(const Chain& chain, const Pose& target, const WlnPara
   dh_prev_.setZero(n);
   dq_.setZero(n);
   qc_.setZero(n);
-  if (!params.bounded) return Literal(chain, target, params, q_fit, q, mode);
-  WlnResult r = Bounded(chain, target, params, q_fit, q, mode, 1.0);
-  if (r.status == SolveStatus::kUnreachable && mode != TaskMode::kPosition && params.priority_weight > 0 &&
-      r.pos_error > params.tol_pos) {
-    // position first: the junction stays on the curve, orientation as close as it can be
-    dh_prev_.setZero(n);
-    WlnResult p = Bounded(chain, target, params, q_fit, q, mode, params.priority_weight);
-    p.iterations += r.iterations;
-    p.singular = p.singular || r.singular;
-    if (p.status == SolveStatus::kConverged) p.status = SolveStatus::kUnreachable;
-    r = p;
+  evaluations_ = 0;
+  WlnResult r;
+  if (!params.bounded) {
+    r = Literal(chain, target, params, q_fit, q, mode);
+  } else {
+    r = Bounded(chain, target, params, q_fit, q, mode, 1.0);
+    // (a reachability test, which may give up, needs no second pass)
+    if (r.status == SolveStatus::kUnreachable && mode != TaskMode::kPosition && params.give_up_iteration == 0 &&
+        r.pos_error > params.tol_pos) {
+      // position first: the junction stays on the curve, orientation as close as it can be
+      dh_prev_.setZero(n);
+      WlnResult p = Bounded(chain, target, params, q_fit, q, mode, kPriorityWeight);
+      p.iterations += r.iterations;
+      p.singular = p.singular || r.singular;
+      if (p.status == SolveStatus::kConverged) p.status = SolveStatus::kUnreachable;
+      r = p;
+    }
   }
+  r.evaluations = evaluations_;
   return r;
 }
 
@@ -104,7 +113,7 @@ WlnResult WlnSolver::Bounded(const Chain& chain, const Pose& target, const WlnPa
   for (int i = 0; i < n; ++i) q[i] = std::clamp(q[i], chain.lower(i), chain.upper(i));
   Evaluate(chain, target, mode, rot_weight, q, true);
   double f = e_.squaredNorm();
-  double lambda2 = params.lambda0;
+  double lambda2 = kLambda0;
   int stall = 0;
   bool free_joint[kMaxModuleJoints];
   const double tol_rot = rot_weight < 1.0 ? INFINITY : params.tol_rot;  // position-first pass

@@ -1,0 +1,255 @@
+#include "scheme/module/controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+namespace hf {
+namespace {
+
+// The reachability test of a survey: a short bounded WLN solve, given up early when far off.
+constexpr int kTestIterations = 12;        // WLN iterations of a test
+constexpr int kTestGiveUpIteration = 5;    // ... which gives up at this iteration if its end
+constexpr double kTestGiveUpError = 3e-3;  // error is still above this (position or rad)
+constexpr double kTestTol = 1e-6;          // a test reaches its end frame within this
+
+// The extra starts of a solve.
+constexpr double kStartsAbove = 1.2;     // run only when the shape cost exceeds this x the fit's
+constexpr int kStartIterations = 2;      // refinement iterations per start (the best gets the rest)
+constexpr double kFinishMinGain = 3e-3;  // the winner's remaining refinement stops below this gain
+
+WlnParams TestWln(const WlnParams& wln) {
+  WlnParams wp = wln;
+  wp.bounded = true;
+  wp.max_iterations = kTestIterations;
+  wp.give_up_iteration = kTestGiveUpIteration;
+  wp.give_up_error = kTestGiveUpError;
+  return wp;
+}
+
+void Throw(const ModuleTask& task) {
+  throw std::runtime_error("injected fault in module " + std::to_string(task.index + 1));
+}
+
+}  // namespace
+
+bool WristWithinReach(const Chain& chain, const Pose& target) {
+  const int n = chain.joints();
+  if (n == 0) return false;
+  // end = wrist + R_last L.p and R_end = R_last L.R, so wrist = end - R_end v with v = L.R^T L.p:
+  // its component along the end's x axis is fixed, the rest turns with the roll
+  const Pose& L = chain.link(n - 1);
+  const Eigen::Vector3d v = L.R.transpose() * L.p;
+  const double reach = chain.length() - chain.link_length(n - 1);  // the links before the last
+  const Eigen::Vector3d on_axis = target.p - v.x() * target.R.col(0) - chain.root_offset().p;
+  return on_axis.norm() - std::hypot(v.y(), v.z()) <= reach + 1e-9;
+}
+
+Survey ModuleController::Answer(const ModuleTask& task) {
+  const double cpu0 = ThreadCpuSeconds();
+  if (task.inject_fault) Throw(task);
+  const Chain& chain = task.chain;
+  const Backbone& curve = task.stretch;
+  const int n = chain.joints();
+  const bool partial = task.kind == ModuleKind::kPartial;
+  Survey s;
+  s.index = task.index;
+  ChainData data(chain);
+  WlnSolver wln(chain);
+  const WlnParams wp = TestWln(task.settings.wln);
+  // every fit runs as far as the farthest end candidate (a partial module: the curve's end)
+  int far = curve.size() - 1;
+  if (!partial) {
+    far = 0;
+    for (const EndFrame& e : task.ends) far = std::max(far, e.index);
+  }
+  for (int a = 0; a < static_cast<int>(task.starts.size()); ++a) {
+    const EndFrame& start = task.starts[a];
+    // 1. the grid fit from this start (Eqs. 2-3)
+    ModuleVector q_fit = ModuleVector::Zero(n);
+    const int fitted = partial ? chain.JointsCovering(curve.arc(far) - curve.arc(start.index)) : n;
+    if (task.settings.fit_stage && far > start.index)
+      s.load.evaluations +=
+          fitter_.Fit(chain, curve, start.index, far, start.frame, task.settings.fit, q_fit.data(), fitted).evaluations;
+    s.fits.push_back(q_fit);
+    if (partial) {
+      s.edges.push_back({a, -1, ShapeCost(chain, start.frame, curve, start.index, far, q_fit.data(), &data, true), q_fit});
+      s.load.evaluations += n;
+      continue;
+    }
+    // 2. a reachability test towards each end candidate (Eqs. 4-8), from the fit
+    const Pose X_base = start.frame.Inverse();
+    for (int b = 0; b < static_cast<int>(task.ends.size()); ++b) {
+      const EndFrame& end = task.ends[b];
+      if (end.index <= start.index + 1) continue;
+      const Pose target = X_base * end.frame;
+      if (target.p.norm() >= chain.length() || !WristWithinReach(chain, target)) continue;
+      ++s.tests;
+      ModuleVector q = q_fit;
+      const WlnResult w = wln.Solve(chain, target, wp, q_fit.data(), q.data());
+      s.load.evaluations += w.evaluations;
+      if (!(w.pos_error <= kTestTol && w.rot_error <= kTestTol)) continue;
+      s.edges.push_back({a, b, ShapeCost(chain, start.frame, curve, start.index, end.index, q.data(), &data), q});
+      s.load.evaluations += n;
+    }
+  }
+  s.load.cpu_seconds = ThreadCpuSeconds() - cpu0;
+  return s;
+}
+
+ModuleSolution ModuleController::Solve(const ModuleTask& task) {
+  const double cpu0 = ThreadCpuSeconds();
+  if (task.inject_fault) Throw(task);
+  const Chain& chain = task.chain;
+  const int n = chain.joints();
+  ModuleSolution sol;
+  sol.index = task.index;
+  sol.q_fit.setZero(n);
+  sol.q.setZero(n);
+  if (task.kind == ModuleKind::kUncontrolled || task.starts.empty()) {
+    sol.status = SolveStatus::kNotRun;
+    sol.message = "beyond the curve: held straight";
+    return sol;
+  }
+  const ModuleSettings& set = task.settings;
+  const bool partial = task.kind == ModuleKind::kPartial || task.ends.empty();
+  const EndFrame& start = task.starts[0];
+  const int last = partial ? task.stretch.size() - 1 : task.ends[0].index;
+  if (last <= start.index) throw std::invalid_argument("module task: its end is not after its start");
+  // the segment and the end frame in the module's base frame (frame j-1)
+  const Pose X_base = start.frame.Inverse();
+  const Backbone segment = task.stretch.Slice(start.index, last).Transformed(X_base);
+  const Pose target = partial ? Pose() : X_base * task.ends[0].frame;
+  ChainData data(chain);
+  WlnSolver wln(chain);
+
+  // 1. bracketing and grid fit (Eqs. 2-3), or the survey's fit from this start
+  if (task.q_fit.size() == n) {
+    sol.q_fit = task.q_fit;
+  } else if (set.fit_stage) {
+    // a partial segment: fit the links it covers, the rest stay straight
+    const int fitted = partial ? chain.JointsCovering(segment.length()) : n;
+    const FitStats fs = fitter_.Fit(chain, segment, set.fit, sol.q_fit.data(), fitted);
+    sol.fit_cost = fs.cost;
+    sol.load.evaluations += fs.evaluations;
+  }
+  sol.q = task.q_seed.size() == n ? task.q_seed : sol.q_fit;
+  sol.shape_cost_fit = ShapeCost(chain, segment, sol.q_fit.data(), &data, partial);
+  if (task.q_fit.size() == n) sol.fit_cost = sol.shape_cost_fit;
+
+  if (partial || !set.wln_stage) {
+    sol.shape_cost = sol.shape_cost_fit;
+    ForwardKinematics(chain, Pose(), sol.q.data(), &data);
+    sol.pos_error = partial ? 0 : (data.frames[n].p - target.p).norm();
+    sol.rot_error = partial ? 0 : RotationAngle(data.frames[n].R, target.R);
+    sol.status = !partial && sol.pos_error <= set.wln.tol_pos && sol.rot_error <= set.wln.tol_rot
+                     ? SolveStatus::kConverged
+                     : SolveStatus::kNotRun;
+    if (partial) sol.message = "curve ends inside the module: fitted, end unconstrained";
+    sol.load.cpu_seconds = ThreadCpuSeconds() - cpu0;
+    return sol;
+  }
+
+  // 2. weighted least norm from the fitted angles, or from the survey's test (Eqs. 4-8)
+  WlnResult r = wln.Solve(chain, target, set.wln, sol.q_fit.data(), sol.q.data());
+  sol.load.evaluations += r.evaluations;
+  if (r.status != SolveStatus::kConverged && task.q_seed.size() == n) {
+    ModuleVector q = sol.q_fit;  // the test's start did not converge: try from the fit
+    const WlnResult f = wln.Solve(chain, target, set.wln, sol.q_fit.data(), q.data());
+    sol.load.evaluations += f.evaluations;
+    if (f.status == SolveStatus::kConverged) {
+      r = f;
+      sol.q = q;
+    }
+  }
+  sol.wln_iterations = r.iterations;
+
+  // 3. shape refinement in the null space of the end constraints
+  if (set.refine_stage && set.refine.iterations > 0 && n > 6) {
+    Refiner refiner(chain);
+    const bool position_only = r.status != SolveStatus::kConverged;
+    sol.refine_iterations = refiner.Run(chain, segment, target, set.wln, position_only, sol.q.data(), set.refine.iterations);
+    sol.load.evaluations += refiner.evaluations();
+    const WlnResult f = wln.Solve(chain, target, set.wln, sol.q.data(), sol.q.data(),
+                                  position_only ? TaskMode::kPosition : TaskMode::kPose);
+    sol.load.evaluations += f.evaluations;
+    sol.wln_iterations += f.iterations;
+    r.status = f.status;
+    if (position_only && f.status == SolveStatus::kConverged) {
+      // the position is met; the orientation stays as the refinement left it
+      ForwardKinematics(chain, Pose(), sol.q.data(), &data);
+      r.status = RotationAngle(target.R, data.frames[n].R) <= set.wln.tol_rot ? SolveStatus::kConverged
+                                                                             : SolveStatus::kUnreachable;
+    }
+  }
+  sol.status = r.status;
+  sol.shape_cost = ShapeCost(chain, segment, sol.q.data(), &data);
+  if (set.refine_stage) ExtraStarts(chain, segment, target, task, &sol);
+
+  // the end errors and why, when not converged
+  ForwardKinematics(chain, Pose(), sol.q.data(), &data);
+  sol.pos_error = (data.frames[n].p - target.p).norm();
+  sol.rot_error = RotationAngle(target.R, data.frames[n].R);
+  if (sol.status != SolveStatus::kConverged)
+    sol.message = std::string("end constraints ") + ToString(sol.status) + ": position error " +
+                  std::to_string(sol.pos_error) + ", orientation error " + std::to_string(sol.rot_error) + " rad";
+  sol.load.cpu_seconds = ThreadCpuSeconds() - cpu0;
+  return sol;
+}
+
+void ModuleController::ExtraStarts(const Chain& chain, const Backbone& segment, const Pose& target,
+                                   const ModuleTask& task, ModuleSolution* out) {
+  const ModuleSettings& set = task.settings;
+  const int n = chain.joints();
+  ModuleSolution& sol = *out;
+  double best = sol.status == SolveStatus::kConverged ? sol.shape_cost : INFINITY;
+  // only when the shape is well above the unconstrained fit's (or the end was missed)
+  if (set.refine.starts <= 0 || set.refine.iterations <= 0 || n <= 6 || best <= kStartsAbove * sol.shape_cost_fit)
+    return;
+  ChainData data(chain);
+  WlnSolver wln(chain);
+  Refiner refiner(chain);
+  // random starts, deterministic per module: half anywhere in the limits, half near straight;
+  // each put on the end constraints, refined kStartIterations and kept if the best so far
+  bool from_start = false;
+  std::seed_seq seq{0x68667374u, static_cast<unsigned>(task.index)};
+  std::mt19937 rng(seq);
+  for (int k = 0; k < set.refine.starts; ++k) {
+    if (best <= kStartsAbove * sol.shape_cost_fit) break;  // a start brought it near the fit's
+    ++sol.starts;
+    ModuleVector q(n);
+    const double scale = k % 2 ? 1.0 : 0.3;
+    for (int i = 0; i < n; ++i) q(i) = scale * std::uniform_real_distribution<double>(chain.lower(i), chain.upper(i))(rng);
+    WlnResult s = wln.Solve(chain, target, set.wln, q.data(), q.data());
+    sol.load.evaluations += s.evaluations;
+    sol.wln_iterations += s.iterations;
+    if (s.status != SolveStatus::kConverged) continue;
+    sol.refine_iterations += refiner.Run(chain, segment, target, set.wln, false, q.data(),
+                                         std::min(set.refine.iterations, kStartIterations));
+    s = wln.Solve(chain, target, set.wln, q.data(), q.data());
+    sol.load.evaluations += s.evaluations;
+    sol.wln_iterations += s.iterations;
+    if (s.status != SolveStatus::kConverged) continue;
+    const double c = ShapeCost(chain, segment, q.data(), &data);
+    if (c < best) {
+      best = c;
+      from_start = true;
+      sol.q = q;
+      sol.status = SolveStatus::kConverged;
+    }
+  }
+  if (from_start && kStartIterations < set.refine.iterations) {
+    // the winner gets the rest of the refinement
+    ModuleVector q = sol.q;
+    sol.refine_iterations +=
+        refiner.Run(chain, segment, target, set.wln, false, q.data(), set.refine.iterations - kStartIterations, kFinishMinGain);
+    const WlnResult s = wln.Solve(chain, target, set.wln, q.data(), q.data());
+    sol.load.evaluations += s.evaluations;
+    if (s.status == SolveStatus::kConverged && ShapeCost(chain, segment, q.data(), &data) <= best) sol.q = q;
+  }
+  sol.load.evaluations += refiner.evaluations();
+  sol.shape_cost = ShapeCost(chain, segment, sol.q.data(), &data);
+}
+
+}  // namespace hf

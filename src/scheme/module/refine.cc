@@ -1,0 +1,149 @@
+#include "scheme/module/refine.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+
+namespace hf {
+namespace {
+
+constexpr double kDamping = 1e-4;           // Levenberg damping of the shape Hessian
+constexpr int kSearchWindow = 60;           // nearest points searched +- this many curve points
+constexpr double kOrientationWeight = 1.0;  // unreachable end frame: its orientation error
+                                            // weighs as lengths of the module's last link
+constexpr int kProjectIterations = 30;      // WLN iterations putting a trial back on the constraints
+
+}  // namespace
+
+double ShapeCost(const Chain& chain, const Backbone& curve, const double* q, ChainData* data, bool include_end,
+                 int last) {
+  return ShapeCost(chain, Pose(), curve, 0, last, q, data, include_end);
+}
+
+double ShapeCost(const Chain& chain, const Pose& base, const Backbone& curve, int first, int last, const double* q,
+                 ChainData* data, bool include_end) {
+  ForwardKinematics(chain, base, q, data);
+  const int n = chain.joints() - (include_end ? 0 : 1);
+  double cost = 0;
+  for (int c = 0; c < n; ++c) {
+    const double d = curve.Nearest(data->frames[c + 1].p, first, last).distance;
+    cost += d * d;
+  }
+  return cost;
+}
+
+int Refiner::Run(const Chain& chain, const Backbone& curve, const Pose& target, const WlnParams& wln_params,
+                 bool position_only, double* q, int iterations, double min_gain) {
+  const int n = chain.joints();
+  if (iterations <= 0 || n <= 6) return 0;
+  const int links = n - 1;  // the last link end is fixed by the end constraint
+  const int extra = position_only ? 3 : 0;
+  const double w_rot = kOrientationWeight * chain.link_length(n - 1);
+  const int rows = position_only ? 3 : 6;
+  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3 * kMaxModuleJoints + 3, kMaxModuleJoints>;
+  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxModuleJoints + 3, 1>;
+  using Sq = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxModuleJoints, kMaxModuleJoints>;
+  WlnParams wp = wln_params;
+  wp.max_iterations = kProjectIterations;
+  const TaskMode mode = position_only ? TaskMode::kPosition : TaskMode::kPose;
+  Mat A(3 * links + extra, n), Jp(3, n);
+  Vec r(3 * links + extra);
+  ModuleJacobian J6(6, n);
+  ModuleVector qn(n), dq(n);
+  int hint[kMaxModuleJoints];
+  std::fill(hint, hint + n, 0);
+
+  // cost with nearest points searched near the previous ones
+  auto evaluate = [&](const double* qq, bool fill) {
+    ForwardKinematics(chain, Pose(), qq, &data_);
+    evaluations_ += n;
+    double cost = 0;
+    for (int c = 0; c < links; ++c) {
+      const Eigen::Vector3d& p = data_.frames[c + 1].p;
+      const NearestPoint np = curve.Nearest(p, hint[c] - kSearchWindow, hint[c] + kSearchWindow);
+      cost += np.distance * np.distance;
+      if (fill) {
+        hint[c] = np.segment;
+        r.segment<3>(3 * c) = p - np.point;
+        PointJacobian(chain, data_, c, Jp);
+        A.middleRows<3>(3 * c) = Jp;
+      }
+    }
+    if (position_only || fill) FrameJacobian(chain, data_, n - 1, J6);
+    if (position_only) {
+      const Eigen::Vector3d eo = OrientationError(target.R, data_.frames[n].R);
+      cost += w_rot * w_rot * eo.squaredNorm();
+      if (fill) {
+        r.tail<3>() = -w_rot * eo;
+        A.bottomRows<3>() = w_rot * J6.bottomRows<3>();
+      }
+    }
+    return cost;
+  };
+  // seed the search hints with a full search
+  ForwardKinematics(chain, Pose(), q, &data_);
+  evaluations_ += n;
+  for (int c = 0; c < links; ++c) hint[c] = curve.Nearest(data_.frames[c + 1].p).segment;
+
+  // the end errors a refined configuration must not exceed
+  const WlnResult base = wln_.Solve(chain, target, wp, q, q, mode);
+  evaluations_ += base.evaluations;
+  double cost = evaluate(q, true);
+  int it = 0;
+  for (; it < iterations; ++it) {
+    const Pose& E = data_.frames[n];
+    Eigen::Matrix<double, 6, 1> e6;
+    e6.head<3>() = target.p - E.p;
+    e6.tail<3>() = OrientationError(target.R, E.R);
+    const auto J = J6.topRows(rows);
+    const auto e = e6.head(rows);
+    // null space of J from the QR of J^T: J^T = Q [R; 0]
+    Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxModuleJoints, 6>> qr(J.transpose());
+    const Sq Q = qr.householderQ();
+    const auto Q1 = Q.leftCols(rows);
+    const auto Q2 = Q.rightCols(n - rows);
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> R =
+        qr.matrixQR().topRows(rows).template triangularView<Eigen::Upper>();
+    // minimum-norm correction of the end error: J dq0 = e
+    const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> y = R.transpose().template triangularView<Eigen::Lower>().solve(e);
+    const ModuleVector dq0 = Q1 * y;
+    // shape step in the null space: min |r + A (dq0 + Q2 z)|^2 + mu |z|^2
+    const Mat AQ2 = A * Q2;
+    Sq H = AQ2.transpose() * AQ2;
+    H.diagonal().array() += kDamping;
+    const ModuleVector g = AQ2.transpose() * (r + A * dq0);
+    const ModuleVector z = -H.ldlt().solve(g);
+    dq = dq0 + Q2 * z;
+    if (!dq.allFinite()) break;
+    // line search; each trial is projected back onto the constraints by WLN
+    bool accepted = false;
+    double gain = 0;
+    for (double alpha = 1.0; alpha >= 0.124; alpha *= 0.5) {
+      for (int i = 0; i < n; ++i) qn(i) = std::clamp(q[i] + alpha * dq(i), chain.lower(i), chain.upper(i));
+      const WlnResult wr = wln_.Solve(chain, target, wp, qn.data(), qn.data(), mode);
+      evaluations_ += wr.evaluations;
+      const bool ends_ok = wr.status == SolveStatus::kConverged ||
+                           (wr.pos_error <= base.pos_error * (1 + 1e-6) + 1e-12 &&
+                            wr.rot_error <= base.rot_error * (1 + 1e-6) + 1e-12);
+      if (!ends_ok) continue;
+      const double c_new = evaluate(qn.data(), false);
+      if (c_new < cost - 1e-12 * std::max(1.0, cost)) {
+        std::copy(qn.data(), qn.data() + n, q);
+        gain = (cost - c_new) / std::max(cost, 1e-300);
+        cost = evaluate(q, true);
+        accepted = true;
+        break;
+      }
+    }
+    if (!accepted) break;
+    if (gain < min_gain) {
+      ++it;
+      break;
+    }
+  }
+  return it;
+}
+
+}  // namespace hf
