@@ -21,7 +21,7 @@ std::vector<ModuleTask> SurveyTasks(const Chain& chain, const Backbone& curve, c
   Pose X;
   X.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
   const Segmentation seg = Segment(chain, curve, X, p);
-  const Layers layers = CandidateFrames(curve, seg, FirstCandidates(seg, 4, std::vector<int>(seg.full + 1, 1), 8, true));
+  const Layers layers = CandidateFrames(curve, seg, FirstCandidates(seg, 4, std::vector<int>(seg.full + 1, 1), 8, true, false));
   const Scheme scheme(chain, p);
   std::vector<ModuleTask> tasks;
   for (int j = 0; j < 3; ++j) tasks.push_back(MakeTask(chain, curve, seg, layers, j, 8, scheme.Settings()));
@@ -154,7 +154,7 @@ TEST(Candidates, FramesSitOnTheCurveAlongItsTangentEquationOnesFirst) {
   Pose X;
   X.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
   const Segmentation seg = Segment(chain, curve, X, SchemeParams());
-  const Layers layers = CandidateFrames(curve, seg, FirstCandidates(seg, 4, {2, 2, 2, 2}, 8, true));
+  const Layers layers = CandidateFrames(curve, seg, FirstCandidates(seg, 4, {2, 2, 2, 2}, 8, true, false));
   ASSERT_EQ(layers.size(), 4u);
   EXPECT_EQ(layers[0].size(), 20u);  // the base: rolls only, as many as a junction's candidates
   for (int j = 0; j <= 3; ++j) {

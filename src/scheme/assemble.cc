@@ -17,8 +17,8 @@ Pose ReachedBase(const Chain& chain, const Pose& X_WB, const std::vector<double>
 }
 
 bool MeasureJunctions(const Chain& chain, const Pose& X_WB, const std::vector<double>& q, const Backbone& curve,
-                      const std::vector<EndFrame>& junctions, std::vector<ModuleReport>* modules, double* tip_error,
-                      double* tip_angle_error) {
+                      const std::vector<EndFrame>& junctions, bool free_roll, std::vector<ModuleReport>* modules,
+                      double* tip_error, double* tip_angle_error) {
   ChainData data(chain);
   ForwardKinematics(chain, X_WB, q.data(), &data);
   bool met = true;
@@ -29,7 +29,8 @@ bool MeasureJunctions(const Chain& chain, const Pose& X_WB, const std::vector<do
     const Pose& E = data.frames[mr.first_joint + mr.solution.q.size()];
     const EndFrame& target = junctions[j + 1];
     mr.junction_pos_error = (E.p - target.frame.p).norm();
-    mr.junction_rot_error = RotationAngle(E.R, target.frame.R);
+    mr.junction_rot_error = free_roll ? std::acos(std::clamp(E.R.col(0).dot(target.frame.R.col(0)), -1.0, 1.0))
+                                      : RotationAngle(E.R, target.frame.R);
     mr.junction_curve_distance = curve.Nearest(E.p, 0, target.index).distance;
     if (mr.junction_pos_error > 1e-6 || mr.junction_rot_error > 1e-6) met = false;
     last_full = static_cast<int>(j);

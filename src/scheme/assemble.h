@@ -38,9 +38,10 @@ Pose ReachedBase(const Chain& chain, const Pose& X_WB, const std::vector<double>
 /// The junction errors of every module against its chosen end frame `junctions[j + 1]`, whether
 /// every controlled module met it (1e-6), and the tip's errors against the last end: fills the
 /// reports; returns whether all were met.
+/// `free_roll`: the orientation error is the angle of the x axes (the roll was the module's).
 bool MeasureJunctions(const Chain& chain, const Pose& X_WB, const std::vector<double>& q, const Backbone& curve,
-                      const std::vector<EndFrame>& junctions, std::vector<ModuleReport>* modules, double* tip_error,
-                      double* tip_angle_error);
+                      const std::vector<EndFrame>& junctions, bool free_roll, std::vector<ModuleReport>* modules,
+                      double* tip_error, double* tip_angle_error);
 
 /// Shape metrics of link ends [0, links) of the full chain against `curve` up to arc length
 /// `covered` (world).

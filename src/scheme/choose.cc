@@ -1,11 +1,12 @@
 #include "scheme/choose.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace hf {
 
 std::vector<LayerSpec> FirstCandidates(const Segmentation& seg, int rolls, const std::vector<int>& widen, int step,
-                                       bool base_roll) {
+                                       bool base_roll, bool full_turn) {
   std::vector<LayerSpec> spec(seg.full + 1);
   const int base_rolls = base_roll ? (2 * widen[0] + 1) * rolls : 1;
   spec[0].points = {0};
@@ -17,14 +18,15 @@ std::vector<LayerSpec> FirstCandidates(const Segmentation& seg, int rolls, const
     // Eq. 1's point first, then alternately after and before it (the tip: back only)
     for (int k = 0; k < positions; ++k)
       spec[j].points.push_back(tip ? eq1 - k * step : eq1 + (k + 1) / 2 * (k % 2 ? step : -step));
-    for (int r = 0; r < rolls; ++r) spec[j].rolls.push_back(M_PI * r / rolls);
+    const double span = full_turn ? 2 * M_PI : M_PI;
+    for (int r = 0; r < rolls; ++r) spec[j].rolls.push_back(span * r / rolls);
   }
   return spec;
 }
 
 std::vector<LayerSpec> CandidatesAround(const Backbone& curve, const Segmentation& seg, const Layers& layers,
-                                        const Choice& choice, int shifts, int step, double roll_step,
-                                        bool base_roll) {
+                                        const std::vector<Survey>& surveys, const Choice& choice, int shifts, int step,
+                                        double roll_step, bool base_roll) {
   std::vector<LayerSpec> spec(seg.full + 1);
   const int positions = 2 * shifts + 1;
   const EndFrame& base = layers[0][choice.node[0]];
@@ -35,7 +37,9 @@ std::vector<LayerSpec> CandidatesAround(const Backbone& curve, const Segmentatio
     for (int k = 1; k < positions; ++k) spec[0].rolls.push_back(base_roll0 + (k + 1) / 2 * (k % 2 ? roll_step : -roll_step));
   for (int j = 1; j <= seg.full; ++j) {
     const bool tip = j == seg.full && !seg.partial;
-    const EndFrame& e = layers[j][choice.node[j]];
+    // the roll the module before reached on the path (its candidate's when the roll is fixed)
+    EndFrame e = layers[j][choice.node[j]];
+    e.frame.R = surveys[j - 1].edges[choice.edge[j - 1]].reached.R;
     const double roll = RollOf(curve, seg, j, e);
     if (step > 0) {
       for (int k = 0; k < positions; ++k)
@@ -49,71 +53,93 @@ std::vector<LayerSpec> CandidatesAround(const Backbone& curve, const Segmentatio
   return spec;
 }
 
-Choice ChooseJunctions(const Layers& layers, const std::vector<Survey>& surveys, bool partial) {
+std::vector<Choice> ChooseJunctions(const Layers& layers, const std::vector<Survey>& surveys, bool partial, int k) {
   const int full = static_cast<int>(layers.size()) - 1;
-  Choice c;
-  // cost[j][a]: the cheapest path from the base to candidate a of layer j; via[j][a]: its last edge
-  std::vector<std::vector<double>> cost(full + 1);
-  std::vector<std::vector<int>> via(full + 1);
-  for (int j = 0; j <= full; ++j) {
-    cost[j].assign(layers[j].size(), INFINITY);
-    via[j].assign(layers[j].size(), -1);
-  }
-  for (double& x : cost[0]) x = 0;
+  // the k cheapest paths from the base to each candidate: labels (cost, last edge, its label at
+  // the edge's start), cheapest first
+  struct Label {
+    double cost;
+    int edge, parent;
+  };
+  std::vector<std::vector<std::vector<Label>>> labels(full + 1);
+  for (int j = 0; j <= full; ++j) labels[j].resize(layers[j].size());
+  for (auto& l : labels[0]) l.push_back({0.0, -1, -1});
+  auto insert = [k](std::vector<Label>* v, Label x) {
+    // (ties keep the earlier: Eq. 1's candidates and edges come first)
+    auto it = std::upper_bound(v->begin(), v->end(), x, [](const Label& a, const Label& b) { return a.cost < b.cost; });
+    if (it - v->begin() >= k) return;
+    v->insert(it, x);
+    if (static_cast<int>(v->size()) > k) v->pop_back();
+  };
+  int deepest = 0;
   for (int j = 0; j < full; ++j) {
     const std::vector<Edge>& edges = surveys[j].edges;
     for (int e = 0; e < static_cast<int>(edges.size()); ++e) {
-      const Edge& ed = edges[e];
-      const double x = cost[j][ed.start] + ed.cost;
-      if (x < cost[j + 1][ed.end]) {
-        cost[j + 1][ed.end] = x;
-        via[j + 1][ed.end] = e;
-      }
+      const std::vector<Label>& from = labels[j][edges[e].start];
+      for (int l = 0; l < static_cast<int>(from.size()); ++l)
+        insert(&labels[j + 1][edges[e].end], {from[l].cost + edges[e].cost, e, l});
     }
     bool any = false;
-    for (double x : cost[j + 1]) any = any || std::isfinite(x);
+    for (const auto& l : labels[j + 1]) any = any || !l.empty();
     if (!any) break;
-    c.deepest = j + 1;
+    deepest = j + 1;
   }
-  // the path's last node
-  int last = -1;
-  int partial_edge = -1;
-  double best = INFINITY;
+  // the paths' last nodes: (partial module edge or -1, node, label), best first
+  struct End {
+    int partial_edge, node, label;
+    double cost;
+  };
+  std::vector<End> ends;
   if (partial) {
-    // the partial module's fit from each reached start
     const std::vector<Edge>& edges = surveys[full].edges;
     for (int e = 0; e < static_cast<int>(edges.size()); ++e) {
-      const double x = cost[full][edges[e].start] + edges[e].cost;
-      if (x < best) {
-        best = x;
-        last = edges[e].start;
-        partial_edge = e;
-      }
+      const std::vector<Label>& from = labels[full][edges[e].start];
+      for (int l = 0; l < static_cast<int>(from.size()); ++l) ends.push_back({e, edges[e].start, l, from[l].cost + edges[e].cost});
     }
+    std::stable_sort(ends.begin(), ends.end(), [](const End& a, const End& b) { return a.cost < b.cost; });
   } else {
-    for (int a = 0; a < static_cast<int>(layers[full].size()); ++a) {
-      if (!std::isfinite(cost[full][a])) continue;
-      const bool farther = last >= 0 && layers[full][a].index > layers[full][last].index;
-      const bool same = last >= 0 && layers[full][a].index == layers[full][last].index;
-      if (last < 0 || farther || (same && cost[full][a] < best)) {
-        last = a;
-        best = cost[full][a];
-      }
+    for (int a = 0; a < static_cast<int>(layers[full].size()); ++a)
+      for (int l = 0; l < static_cast<int>(labels[full][a].size()); ++l) ends.push_back({-1, a, l, labels[full][a][l].cost});
+    // the tip as far along the curve as any path reaches, then the cheapest
+    std::stable_sort(ends.begin(), ends.end(), [&](const End& a, const End& b) {
+      const int ia = layers[full][a.node].index, ib = layers[full][b.node].index;
+      return ia != ib ? ia > ib : a.cost < b.cost;
+    });
+    if (!ends.empty()) {
+      const int tip = layers[full][ends[0].node].index;
+      ends.erase(std::remove_if(ends.begin(), ends.end(), [&](const End& x) { return layers[full][x.node].index != tip; }),
+                 ends.end());
     }
   }
-  if (last < 0) return c;
-  c.complete = true;
-  c.cost = best;
-  c.node.assign(full + 1, 0);
-  c.edge.assign(full + (partial ? 1 : 0), -1);
-  if (partial) c.edge[full] = partial_edge;
-  c.node[full] = last;
-  for (int j = full; j > 0; --j) {
-    const int e = via[j][c.node[j]];
-    c.edge[j - 1] = e;
-    c.node[j - 1] = surveys[j - 1].edges[e].start;
+  std::vector<Choice> out;
+  for (int i = 0; i < static_cast<int>(ends.size()) && i < k; ++i) {
+    Choice c;
+    c.complete = true;
+    c.deepest = deepest;
+    c.cost = ends[i].cost;
+    c.node.assign(full + 1, 0);
+    c.edge.assign(full + (partial ? 1 : 0), -1);
+    if (partial) c.edge[full] = ends[i].partial_edge;
+    c.node[full] = ends[i].node;
+    int l = ends[i].label;
+    for (int j = full; j > 0; --j) {
+      const Label& x = labels[j][c.node[j]][l];
+      c.edge[j - 1] = x.edge;
+      c.node[j - 1] = surveys[j - 1].edges[x.edge].start;
+      l = x.parent;
+    }
+    out.push_back(c);
   }
-  return c;
+  if (out.empty()) {
+    Choice c;
+    c.deepest = deepest;
+    out.push_back(c);
+  }
+  return out;
+}
+
+Choice ChooseJunctions(const Layers& layers, const std::vector<Survey>& surveys, bool partial) {
+  return ChooseJunctions(layers, surveys, partial, 1)[0];
 }
 
 }  // namespace hf

@@ -76,7 +76,7 @@ Pipeline PipelineOf(Method method) {
   Pipeline p;
   switch (method) {
     case Method::kModular:
-      p.candidates = p.refine = p.repair = true;
+      p.candidates = p.refine = p.repair = p.free_roll = true;
       break;
     case Method::kPaper:
       p.bounded = false;

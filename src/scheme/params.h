@@ -87,6 +87,8 @@ struct Pipeline {
   bool bounded = true;      // ... with the bounded step (else the paper's clamped one)
   bool refine = false;      // null-space refinement and extra starts
   bool repair = false;      // re-solve a module from the frame reached upstream
+  bool free_roll = false;   // each module picks its own end roll (position and tangent at the
+                            // junctions), solved in order from the frame reached before it
 };
 Pipeline PipelineOf(Method method);
 

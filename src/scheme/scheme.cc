@@ -32,6 +32,12 @@ constexpr int kMaxWiden = 2;
 // ... and then finer around the path chosen so far: rounds of rolls (45, then 22.5 degrees with
 // 4 rolls) and of positions (0.075, then 0.0375 on the paper's robot), in turn.
 constexpr int kFineRounds = 4;
+// The cheapest paths of the last round the module controllers solve side by side (with the
+// first complete round's and Eq. 1's): a path's tested cost only estimates its solved shape.
+constexpr int kPathsSolved = 3;
+// A module solved from the frame its predecessor reached starts from its survey's fit and test
+// when that frame is within this of its candidate (rad), else from a fit of its own.
+constexpr double kSeedAngle = 0.2;
 
 bool SameFrames(const std::vector<EndFrame>& a, const std::vector<EndFrame>& b) {
   if (a.size() != b.size()) return false;
@@ -59,6 +65,7 @@ ModuleSettings Scheme::Settings() const {
   s.fit_stage = pipeline_.fit;
   s.wln_stage = pipeline_.wln;
   s.refine_stage = pipeline_.refine;
+  s.free_end_roll = pipeline_.free_roll;
   return s;
 }
 
@@ -92,7 +99,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   r.solve_seconds = Since(tm);
 
   // 4. modules whose base was not reached are re-solved from the frame they reached
-  if (pipeline_.repair) {
+  if (pipeline_.repair && !r.free_roll) {
     const auto tr = std::chrono::steady_clock::now();
     Repair(path, &r);
     r.repair_seconds = Since(tr);
@@ -140,7 +147,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
   // on either side of it widen along the curve, then every layer takes twice the rolls
   std::vector<int> widen(seg.full + 1, 0);
   int rolls = cp.rolls;
-  Path p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll), nullptr);
+  Path p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll, pipeline_.free_roll), nullptr);
   while (!p.choice.complete) {
     const int d = p.choice.deepest;  // module d joins layer d to layer d + 1
     bool wider = false;
@@ -155,7 +162,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
     }
     r->choice.escalated = true;
     const Path before = std::move(p);
-    p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll), wider ? &before : nullptr);
+    p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll, pipeline_.free_roll), wider ? &before : nullptr);
   }
   if (!p.choice.complete) return paths;
   paths.push_back(p);
@@ -167,7 +174,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
     const bool rolls_round = round % 2 == 0;
     if (rolls_round) roll_step /= 2;
     else fine = std::max(1, fine / 2);
-    Path q = survey(CandidatesAround(curve, seg, p.layers, p.choice, cp.shifts, rolls_round ? 0 : fine, roll_step,
+    Path q = survey(CandidatesAround(curve, seg, p.layers, p.surveys, p.choice, cp.shifts, rolls_round ? 0 : fine, roll_step,
                                      params_.base_roll),
                     nullptr);
     const int tip = p.layers.back()[p.choice.node.back()].index;
@@ -175,9 +182,14 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
     // (the tip as far along the curve, then the cheaper path)
     if (tip_q > tip || (tip_q == tip && q.choice.cost < p.choice.cost)) p = std::move(q);
   }
-  if (p.choice.node != paths[0].choice.node || p.layers.size() != paths[0].layers.size() ||
-      !SameFrames(p.layers.back(), paths[0].layers.back()))
-    paths.push_back(std::move(p));
+  // the finer rounds' best paths
+  const std::vector<Choice> best = ChooseJunctions(p.layers, p.surveys, seg.partial, kPathsSolved);
+  for (const Choice& c : best) {
+    if (!c.complete) continue;
+    Path q = p;
+    q.choice = c;
+    paths.push_back(std::move(q));
+  }
   // and Eq. 1's own junctions, solved as the scheme without candidates solves them: the choice
   // is never worse than theirs where they are all met
   paths.push_back(EquationOnePath(curve, seg, inject_fault_module));
@@ -186,8 +198,10 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
 
 Scheme::Path Scheme::EquationOnePath(const Backbone& curve, const Segmentation& seg, int inject_fault_module) const {
   Path p;
+  p.fixed = true;
   p.layers = PaperJunctions(seg);
   p.tasks = Tasks(curve, seg, p.layers, inject_fault_module);
+  for (ModuleTask& t : p.tasks) t.settings.free_end_roll = false;  // the paper's six constraints
   p.choice.node.assign(p.layers.size(), 0);
   return p;
 }
@@ -216,7 +230,54 @@ const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<
       solve.push_back(Narrow(p.tasks[j], a, b, q_fit, q_seed));
     }
   main->Stop();
-  const std::vector<ModuleSolution> sols = SolveAll(solve, previous);
+  // a path whose modules pick their own end rolls is solved module after module, each from the
+  // frame its predecessor reached (the paths side by side); the others' modules all at once
+  std::vector<ModuleSolution> sols;
+  if (pipeline_.free_roll) {
+    sols.resize(solve.size());
+    pool_->Run(static_cast<int>(paths.size()), [&](int worker, int k) {
+      const Pose X_WB = paths[k].layers[0][paths[k].choice.node[0]].frame * chain_.root_offset().Inverse();
+      std::vector<double> q(chain_.joints(), 0.0);
+      auto take = [&](int j, const ModuleSolution& sol) {
+        sols[k * m + j] = sol;
+        for (int i = 0; i < sol.q.size(); ++i) q[j * params_.module_joints + i] = sol.q(i);
+      };
+      for (int j = 0; j < m; ++j) {
+        const ModuleTask& planned = solve[k * m + j];
+        if (j == 0 || j >= controlled || paths[k].fixed) {
+          take(j, SolveOne(controllers_[worker], planned, previous));
+          continue;
+        }
+        // from the frame reached; the survey's fit and test, from its candidate, seed it only
+        // when that frame is near the candidate
+        ModuleTask t = planned;
+        t.starts[0].frame = ReachedBase(chain_, X_WB, q, j * params_.module_joints);
+        if (RotationAngle(t.starts[0].frame.R, planned.starts[0].frame.R) > kSeedAngle) {
+          t.q_fit.resize(0);
+          t.q_seed.resize(0);
+        }
+        const ModuleSolution sol = SolveOne(controllers_[worker], t, previous);
+        if (sol.status == SolveStatus::kConverged || seg.kinds[j] != ModuleKind::kFull) {
+          take(j, sol);
+          continue;
+        }
+        // not reached from there: the module before ends on the candidate frame instead (its
+        // six constraints), where the survey reached this module's end
+        ModuleTask before = solve[k * m + j - 1];
+        if (j - 1 > 0) before.starts[0].frame = ReachedBase(chain_, X_WB, q, (j - 1) * params_.module_joints);
+        before.settings.free_end_roll = false;
+        const ModuleSolution fixed = SolveOne(controllers_[worker], before, previous);
+        if (fixed.status != SolveStatus::kConverged) {
+          take(j, sol);
+          continue;
+        }
+        take(j - 1, fixed);
+        take(j, SolveOne(controllers_[worker], planned, previous));
+      }
+    });
+  } else {
+    sols = SolveAll(solve, previous);
+  }
   // the path whose modules all met their end frames at the least shape cost (else the first)
   main->Start();
   size_t best = 0;
@@ -237,6 +298,7 @@ const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<
   const Path& path = paths[best];
   r->choice.cost = path.choice.cost;
   for (size_t j = 0; j < path.layers.size(); ++j) r->junctions.push_back(path.layers[j][path.choice.node[j]]);
+  r->free_roll = pipeline_.free_roll && !path.fixed;
   // the robot assembled from the chosen path's answers
   const int nm = params_.module_joints;
   r->base = r->junctions[0].frame * chain_.root_offset().Inverse();  // the base roll may have turned
@@ -268,11 +330,13 @@ void Scheme::Report(const Backbone& curve, SchemeResult* r) const {
   if (seg.full > 0)
     r->choice.tip_shift = curve.arc(r->junctions[seg.full].index) - curve.arc(seg.end_index[seg.full - 1]);
   for (int j = 0; j <= seg.full; ++j) {
-    const double roll = RollOf(curve, seg, j, r->junctions[j]) / kDeg;
+    EndFrame e = r->junctions[j];
+    if (r->free_roll && j > 0) e.frame.R = ReachedBase(chain_, r->base, r->q, j * params_.module_joints).R;  // as reached
+    const double roll = RollOf(curve, seg, j, e) / kDeg;
     r->choice.rolls_deg.push_back(roll > 360 - 1e-7 ? 0.0 : roll);
   }
-  r->all_met =
-      MeasureJunctions(chain_, r->base, r->q, curve, r->junctions, &r->modules, &r->tip_error, &r->tip_angle_error);
+  r->all_met = MeasureJunctions(chain_, r->base, r->q, curve, r->junctions, r->free_roll, &r->modules, &r->tip_error,
+                                &r->tip_angle_error);
   const int controlled = seg.full + (seg.partial ? 1 : 0);
   const int links = std::min(chain_.joints(), controlled * params_.module_joints);
   r->shape = MeasureShape(chain_, r->base, r->q.data(), curve, seg.covered_length, links);
@@ -308,27 +372,28 @@ std::vector<Survey> Scheme::SurveyAll(const std::vector<ModuleTask>& tasks, Sche
   return surveys;
 }
 
+ModuleSolution Scheme::SolveOne(ModuleController& controller, const ModuleTask& t, const std::vector<double>* previous) const {
+  try {
+    return controller.Solve(t);
+  } catch (const std::exception& e) {
+    // a failed controller: keep the module's previous target and say so
+    ModuleSolution s;
+    s.index = t.index;
+    s.status = SolveStatus::kFailed;
+    s.message = e.what();
+    const int n = t.chain.joints();
+    const int first = t.index * params_.module_joints;
+    s.q.setZero(n);
+    if (previous && static_cast<int>(previous->size()) == chain_.joints())
+      for (int i = 0; i < n; ++i) s.q(i) = (*previous)[first + i];
+    s.q_fit = s.q;
+    return s;
+  }
+}
+
 std::vector<ModuleSolution> Scheme::SolveAll(const std::vector<ModuleTask>& tasks, const std::vector<double>* previous) {
   std::vector<ModuleSolution> sols(tasks.size());
-  pool_->Run(static_cast<int>(tasks.size()), [&](int worker, int j) {
-    const ModuleTask& t = tasks[j];
-    try {
-      sols[j] = controllers_[worker].Solve(t);
-    } catch (const std::exception& e) {
-      // a failed controller: keep the module's previous target and say so
-      ModuleSolution& s = sols[j];
-      s = ModuleSolution();
-      s.index = j;
-      s.status = SolveStatus::kFailed;
-      s.message = e.what();
-      const int n = t.chain.joints();
-      const int first = j * params_.module_joints;
-      s.q.setZero(n);
-      if (previous && static_cast<int>(previous->size()) == chain_.joints())
-        for (int i = 0; i < n; ++i) s.q(i) = (*previous)[first + i];
-      s.q_fit = s.q;
-    }
-  });
+  pool_->Run(static_cast<int>(tasks.size()), [&](int worker, int j) { sols[j] = SolveOne(controllers_[worker], tasks[j], previous); });
   return sols;
 }
 
@@ -404,7 +469,7 @@ SchemeResult Scheme::SolveSingle(const Backbone& curve, const Pose& X_WB) {
   r.modules[0].solution.load = single;
   for (const auto& l : PaperJunctions(seg)) r.junctions.push_back(l[0]);
   r.seconds = Since(t0);
-  r.all_met = MeasureJunctions(chain_, r.base, r.q, curve, r.junctions, &r.modules, &r.tip_error, &r.tip_angle_error);
+  r.all_met = MeasureJunctions(chain_, r.base, r.q, curve, r.junctions, false, &r.modules, &r.tip_error, &r.tip_angle_error);
   const int controlled = seg.full + (seg.partial ? 1 : 0);
   r.shape = MeasureShape(chain_, r.base, r.q.data(), curve, seg.covered_length, std::min(n, controlled * nm));
   return r;

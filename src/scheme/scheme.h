@@ -47,6 +47,9 @@ struct SchemeResult {
   double tip_error = 0;         // tip vs the last chosen junction's point
   double tip_angle_error = 0;   // last link's x axis vs the curve tangent there (rad)
   bool all_met = false;         // every controlled module met its end frame (1e-6)
+  bool free_roll = false;       // the modules picked their own end rolls: the junctions are met
+                                // in position and tangent, each module solved from the frame
+                                // its predecessor reached
   int repaired = 0;             // modules re-solved from the frame reached upstream
   SchemeLoad load;
   std::vector<ModuleTask> solve_tasks;  // each module's solve task on the chosen path
@@ -106,6 +109,7 @@ class Scheme {
   // one path through one set of candidates: the layers, the tasks that carry them, the
   // surveys' answers and the choice
   struct Path {
+    bool fixed = false;  // Eq. 1's junctions: six constraints at each, never a free end roll
     Layers layers;
     std::vector<ModuleTask> tasks;
     std::vector<Survey> surveys;
@@ -128,6 +132,8 @@ class Scheme {
   // the module controllers' surveys, in parallel (a failed one reaches nothing), but for the
   // modules `skip` marks
   std::vector<Survey> SurveyAll(const std::vector<ModuleTask>& tasks, SchemeResult* r, const std::vector<char>& skip);
+  // one module controller's solve (a failed one keeps `previous`)
+  ModuleSolution SolveOne(ModuleController& controller, const ModuleTask& task, const std::vector<double>* previous) const;
   // the module controllers' solves, in parallel (a failed one keeps `previous`)
   std::vector<ModuleSolution> SolveAll(const std::vector<ModuleTask>& tasks, const std::vector<double>* previous);
   // re-solves each module whose base was not reached from the frame it actually reached

@@ -184,6 +184,7 @@ std::vector<std::uint8_t> Encode(const ModuleTask& t) {
   w.Raw(static_cast<std::uint8_t>(s.fit_stage));
   w.Raw(static_cast<std::uint8_t>(s.wln_stage));
   w.Raw(static_cast<std::uint8_t>(s.refine_stage));
+  w.Raw(static_cast<std::uint8_t>(s.free_end_roll));
   w.Module(t.q_fit);
   w.Module(t.q_seed);
   w.Raw(static_cast<std::uint8_t>(t.inject_fault));
@@ -250,6 +251,7 @@ ModuleTask DecodeTask(const std::vector<std::uint8_t>& bytes) {
   s.fit_stage = r.Raw<std::uint8_t>() != 0;
   s.wln_stage = r.Raw<std::uint8_t>() != 0;
   s.refine_stage = r.Raw<std::uint8_t>() != 0;
+  s.free_end_roll = r.Raw<std::uint8_t>() != 0;
   s.fit.Check();
   s.wln.Check();
   s.refine.Check();
@@ -270,6 +272,7 @@ std::vector<std::uint8_t> Encode(const Survey& s) {
     w.Raw(static_cast<std::int32_t>(e.end));
     w.Raw(e.cost);
     w.Module(e.q);
+    w.Pose_(e.reached);
   });
   w.Raw(static_cast<std::int32_t>(s.tests));
   w.Load_(s.load);
@@ -289,6 +292,7 @@ Survey DecodeSurvey(const std::vector<std::uint8_t>& bytes) {
     e.end = r.Raw<std::int32_t>();
     e.cost = r.Raw<double>();
     e.q = r.Module();
+    e.reached = r.Pose_();
   }
   s.tests = r.Raw<std::int32_t>();
   s.load = r.Load_();

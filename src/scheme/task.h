@@ -46,6 +46,8 @@ struct ModuleSettings {
   bool fit_stage = true;     // grid fit (else start from the straight pose)
   bool wln_stage = true;     // meet the end constraints
   bool refine_stage = true;  // null-space refinement and extra starts
+  bool free_end_roll = false;  // the end constraint is the end frame's position and x axis (five
+                               // constraints): the module picks its own roll about the tangent
 };
 
 /// One module's task: its own chain, its stretch of the curve and the candidate frames at both
@@ -85,6 +87,8 @@ struct Edge {
   int end = -1;     // index into the task's ends (-1: a partial module, no end)
   double cost = 0;  // shape cost of q: squared link-end distances to the segment between them
   ModuleVector q;   // the tested configuration (meets the end frame to the test's tolerance)
+  Pose reached;     // its end frame (world): the end candidate's, or with a free end roll the
+                    // roll the module took there
 };
 
 /// A module controller's answer to a survey.
@@ -108,7 +112,8 @@ struct ModuleSolution {
   int starts = 0;                            // extra starts run
   double shape_cost_fit = 0, shape_cost = 0;  // squared link-end distances to the segment
   double pos_error = 0;                      // |end - target| (model units)
-  double rot_error = 0;                      // angle between end and target frames (rad)
+  double rot_error = 0;                      // angle between end and target frames (rad; the
+                                             // x axes' angle when the end roll is free)
   bool repaired = false;                     // re-solved from the upstream frame actually reached
   std::string message;                       // why, when not converged
   Load load;

@@ -28,6 +28,13 @@ WlnParams TestWln(const WlnParams& wln) {
   return wp;
 }
 
+// the end frame's orientation error: the angle between the frames, or between their x axes
+// when the end roll is free
+double EndAngle(const Pose& target, const Pose& end, bool free_roll) {
+  if (!free_roll) return RotationAngle(target.R, end.R);
+  return std::acos(std::clamp(target.R.col(0).dot(end.R.col(0)), -1.0, 1.0));
+}
+
 void Throw(const ModuleTask& task) {
   throw std::runtime_error("injected fault in module " + std::to_string(task.index + 1));
 }
@@ -74,23 +81,41 @@ Survey ModuleController::Answer(const ModuleTask& task) {
           fitter_.Fit(chain, curve, start.index, far, start.frame, task.settings.fit, q_fit.data(), fitted).evaluations;
     s.fits.push_back(q_fit);
     if (partial) {
-      s.edges.push_back({a, -1, ShapeCost(chain, start.frame, curve, start.index, far, q_fit.data(), &data, true), q_fit});
+      s.edges.push_back(
+          {a, -1, ShapeCost(chain, start.frame, curve, start.index, far, q_fit.data(), &data, true), q_fit, Pose()});
       s.load.evaluations += n;
       continue;
     }
-    // 2. a reachability test towards each end candidate (Eqs. 4-8), from the fit
+    // 2. a reachability test towards each end candidate (Eqs. 4-8), from the fit; with a free
+    // end roll one test per end point, the edge going to the candidate of the roll reached there
     const Pose X_base = start.frame.Inverse();
+    const TaskMode mode = task.settings.free_end_roll ? TaskMode::kPositionAxis : TaskMode::kPose;
     for (int b = 0; b < static_cast<int>(task.ends.size()); ++b) {
       const EndFrame& end = task.ends[b];
       if (end.index <= start.index + 1) continue;
+      if (task.settings.free_end_roll && b > 0 && task.ends[b - 1].index == end.index) continue;  // point tested
       const Pose target = X_base * end.frame;
       if (target.p.norm() >= chain.length() || !WristWithinReach(chain, target)) continue;
       ++s.tests;
       ModuleVector q = q_fit;
-      const WlnResult w = wln.Solve(chain, target, wp, q_fit.data(), q.data());
+      const WlnResult w = wln.Solve(chain, target, wp, q_fit.data(), q.data(), mode);
       s.load.evaluations += w.evaluations;
       if (!(w.pos_error <= kTestTol && w.rot_error <= kTestTol)) continue;
-      s.edges.push_back({a, b, ShapeCost(chain, start.frame, curve, start.index, end.index, q.data(), &data), q});
+      int to = b;
+      Pose reached = end.frame;
+      if (task.settings.free_end_roll) {
+        ForwardKinematics(chain, start.frame, q.data(), &data);
+        reached = data.frames[n];
+        double nearest = INFINITY;
+        for (int c = b; c < static_cast<int>(task.ends.size()) && task.ends[c].index == end.index; ++c) {
+          const double d = RotationAngle(data.frames[n].R, task.ends[c].frame.R);
+          if (d < nearest) {
+            nearest = d;
+            to = c;
+          }
+        }
+      }
+      s.edges.push_back({a, to, ShapeCost(chain, start.frame, curve, start.index, end.index, q.data(), &data), q, reached});
       s.load.evaluations += n;
     }
   }
@@ -142,7 +167,7 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     sol.shape_cost = sol.shape_cost_fit;
     ForwardKinematics(chain, Pose(), sol.q.data(), &data);
     sol.pos_error = partial ? 0 : (data.frames[n].p - target.p).norm();
-    sol.rot_error = partial ? 0 : RotationAngle(data.frames[n].R, target.R);
+    sol.rot_error = partial ? 0 : EndAngle(target, data.frames[n], set.free_end_roll);
     sol.status = !partial && sol.pos_error <= set.wln.tol_pos && sol.rot_error <= set.wln.tol_rot
                      ? SolveStatus::kConverged
                      : SolveStatus::kNotRun;
@@ -152,11 +177,12 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   }
 
   // 2. weighted least norm from the fitted angles, or from the survey's test (Eqs. 4-8)
-  WlnResult r = wln.Solve(chain, target, set.wln, sol.q_fit.data(), sol.q.data());
+  const TaskMode mode = set.free_end_roll ? TaskMode::kPositionAxis : TaskMode::kPose;
+  WlnResult r = wln.Solve(chain, target, set.wln, sol.q_fit.data(), sol.q.data(), mode);
   sol.load.evaluations += r.evaluations;
   if (r.status != SolveStatus::kConverged && task.q_seed.size() == n) {
     ModuleVector q = sol.q_fit;  // the test's start did not converge: try from the fit
-    const WlnResult f = wln.Solve(chain, target, set.wln, sol.q_fit.data(), q.data());
+    const WlnResult f = wln.Solve(chain, target, set.wln, sol.q_fit.data(), q.data(), mode);
     sol.load.evaluations += f.evaluations;
     if (f.status == SolveStatus::kConverged) {
       r = f;
@@ -169,18 +195,18 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   if (set.refine_stage && set.refine.iterations > 0 && n > 6) {
     Refiner refiner(chain);
     const bool position_only = r.status != SolveStatus::kConverged;
-    sol.refine_iterations = refiner.Run(chain, segment, target, set.wln, position_only, sol.q.data(), set.refine.iterations);
+    const TaskMode kept = position_only ? TaskMode::kPosition : mode;
+    sol.refine_iterations = refiner.Run(chain, segment, target, set.wln, kept, sol.q.data(), set.refine.iterations);
     sol.load.evaluations += refiner.evaluations();
-    const WlnResult f = wln.Solve(chain, target, set.wln, sol.q.data(), sol.q.data(),
-                                  position_only ? TaskMode::kPosition : TaskMode::kPose);
+    const WlnResult f = wln.Solve(chain, target, set.wln, sol.q.data(), sol.q.data(), kept);
     sol.load.evaluations += f.evaluations;
     sol.wln_iterations += f.iterations;
     r.status = f.status;
     if (position_only && f.status == SolveStatus::kConverged) {
       // the position is met; the orientation stays as the refinement left it
       ForwardKinematics(chain, Pose(), sol.q.data(), &data);
-      r.status = RotationAngle(target.R, data.frames[n].R) <= set.wln.tol_rot ? SolveStatus::kConverged
-                                                                             : SolveStatus::kUnreachable;
+      r.status = EndAngle(target, data.frames[n], set.free_end_roll) <= set.wln.tol_rot ? SolveStatus::kConverged
+                                                                                       : SolveStatus::kUnreachable;
     }
   }
   sol.status = r.status;
@@ -190,7 +216,7 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   // the end errors and why, when not converged
   ForwardKinematics(chain, Pose(), sol.q.data(), &data);
   sol.pos_error = (data.frames[n].p - target.p).norm();
-  sol.rot_error = RotationAngle(target.R, data.frames[n].R);
+  sol.rot_error = EndAngle(target, data.frames[n], set.free_end_roll);
   if (sol.status != SolveStatus::kConverged)
     sol.message = std::string("end constraints ") + ToString(sol.status) + ": position error " +
                   std::to_string(sol.pos_error) + ", orientation error " + std::to_string(sol.rot_error) + " rad";
@@ -210,6 +236,7 @@ void ModuleController::ExtraStarts(const Chain& chain, const Backbone& segment, 
   ChainData data(chain);
   WlnSolver wln(chain);
   Refiner refiner(chain);
+  const TaskMode mode = set.free_end_roll ? TaskMode::kPositionAxis : TaskMode::kPose;
   // random starts, deterministic per module: half anywhere in the limits, half near straight;
   // each put on the end constraints, refined kStartIterations and kept if the best so far
   bool from_start = false;
@@ -221,13 +248,13 @@ void ModuleController::ExtraStarts(const Chain& chain, const Backbone& segment, 
     ModuleVector q(n);
     const double scale = k % 2 ? 1.0 : 0.3;
     for (int i = 0; i < n; ++i) q(i) = scale * std::uniform_real_distribution<double>(chain.lower(i), chain.upper(i))(rng);
-    WlnResult s = wln.Solve(chain, target, set.wln, q.data(), q.data());
+    WlnResult s = wln.Solve(chain, target, set.wln, q.data(), q.data(), mode);
     sol.load.evaluations += s.evaluations;
     sol.wln_iterations += s.iterations;
     if (s.status != SolveStatus::kConverged) continue;
-    sol.refine_iterations += refiner.Run(chain, segment, target, set.wln, false, q.data(),
+    sol.refine_iterations += refiner.Run(chain, segment, target, set.wln, mode, q.data(),
                                          std::min(set.refine.iterations, kStartIterations));
-    s = wln.Solve(chain, target, set.wln, q.data(), q.data());
+    s = wln.Solve(chain, target, set.wln, q.data(), q.data(), mode);
     sol.load.evaluations += s.evaluations;
     sol.wln_iterations += s.iterations;
     if (s.status != SolveStatus::kConverged) continue;
@@ -243,8 +270,8 @@ void ModuleController::ExtraStarts(const Chain& chain, const Backbone& segment, 
     // the winner gets the rest of the refinement
     ModuleVector q = sol.q;
     sol.refine_iterations +=
-        refiner.Run(chain, segment, target, set.wln, false, q.data(), set.refine.iterations - kStartIterations, kFinishMinGain);
-    const WlnResult s = wln.Solve(chain, target, set.wln, q.data(), q.data());
+        refiner.Run(chain, segment, target, set.wln, mode, q.data(), set.refine.iterations - kStartIterations, kFinishMinGain);
+    const WlnResult s = wln.Solve(chain, target, set.wln, q.data(), q.data(), mode);
     sol.load.evaluations += s.evaluations;
     if (s.status == SolveStatus::kConverged && ShapeCost(chain, segment, q.data(), &data) <= best) sol.q = q;
   }

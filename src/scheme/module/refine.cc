@@ -35,22 +35,26 @@ double ShapeCost(const Chain& chain, const Pose& base, const Backbone& curve, in
 }
 
 int Refiner::Run(const Chain& chain, const Backbone& curve, const Pose& target, const WlnParams& wln_params,
-                 bool position_only, double* q, int iterations, double min_gain) {
+                 TaskMode mode, double* q, int iterations, double min_gain) {
   const int n = chain.joints();
   if (iterations <= 0 || n <= 6) return 0;
   const int links = n - 1;  // the last link end is fixed by the end constraint
+  // an unreachable end frame (kPosition): keep the position exact and weigh the orientation
+  const bool position_only = mode == TaskMode::kPosition;
   const int extra = position_only ? 3 : 0;
   const double w_rot = kOrientationWeight * chain.link_length(n - 1);
-  const int rows = position_only ? 3 : 6;
+  const int rows = mode == TaskMode::kPose ? 6 : mode == TaskMode::kPositionAxis ? 5 : 3;
   using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3 * kMaxModuleJoints + 3, kMaxModuleJoints>;
   using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3 * kMaxModuleJoints + 3, 1>;
   using Sq = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxModuleJoints, kMaxModuleJoints>;
   WlnParams wp = wln_params;
   wp.max_iterations = kProjectIterations;
-  const TaskMode mode = position_only ? TaskMode::kPosition : TaskMode::kPose;
   Mat A(3 * links + extra, n), Jp(3, n);
   Vec r(3 * links + extra);
   ModuleJacobian J6(6, n);
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, kMaxModuleJoints> Jc(rows, n);
+  // the plane normal to the end frame's x axis (kPositionAxis: the axis error's two components)
+  const Eigen::Vector3d xd = target.R.col(0), b1 = xd.unitOrthogonal(), b2 = xd.cross(b1);
   ModuleVector qn(n), dq(n);
   int hint[kMaxModuleJoints];
   std::fill(hint, hint + n, 0);
@@ -94,10 +98,21 @@ int Refiner::Run(const Chain& chain, const Backbone& curve, const Pose& target, 
   int it = 0;
   for (; it < iterations; ++it) {
     const Pose& E = data_.frames[n];
+    // the end constraints' error and Jacobian
     Eigen::Matrix<double, 6, 1> e6;
     e6.head<3>() = target.p - E.p;
-    e6.tail<3>() = OrientationError(target.R, E.R);
-    const auto J = J6.topRows(rows);
+    Jc.topRows(3) = J6.topRows(3);
+    if (mode == TaskMode::kPose) {
+      e6.tail<3>() = OrientationError(target.R, E.R);
+      Jc.bottomRows(3) = J6.bottomRows(3);
+    } else if (mode == TaskMode::kPositionAxis) {
+      const Eigen::Vector3d ea = E.R.col(0).cross(xd);
+      e6(3) = b1.dot(ea);
+      e6(4) = b2.dot(ea);
+      Jc.row(3) = b1.transpose() * J6.bottomRows<3>();
+      Jc.row(4) = b2.transpose() * J6.bottomRows<3>();
+    }
+    const auto& J = Jc;
     const auto e = e6.head(rows);
     // null space of J from the QR of J^T: J^T = Q [R; 0]
     Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxModuleJoints, 6>> qr(J.transpose());

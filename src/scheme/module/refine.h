@@ -21,15 +21,16 @@ double ShapeCost(const Chain& chain, const Pose& base, const Backbone& curve, in
 /// searched near the previous ones) in the null space of the end constraints: each step is the
 /// minimum-norm correction of the end error plus the damped shape step projected on the null
 /// space of the end Jacobian, line-searched, each trial put back on the constraints by WLN.
-/// An unreachable end frame (`position_only`) keeps the position exact and weighs the
-/// orientation error into the cost as the displacement it causes one link further on.
+/// `mode`: the end constraints kept, kPose (the end frame), kPositionAxis (its position and x
+/// axis, the roll free) or kPosition (an unreachable end frame: the position exact, the
+/// orientation error weighed into the cost as the displacement it causes one link further on).
 class Refiner {
  public:
   explicit Refiner(const Chain& chain) : data_(chain), wln_(chain) {}
   /// Refines q (in/out, module base frame) on `segment` towards `target`; at most `iterations`
   /// outer iterations, stopping at one that gains less than `min_gain` of the cost. Returns the
   /// iterations run.
-  int Run(const Chain& chain, const Backbone& segment, const Pose& target, const WlnParams& wln, bool position_only,
+  int Run(const Chain& chain, const Backbone& segment, const Pose& target, const WlnParams& wln, TaskMode mode,
           double* q, int iterations, double min_gain = 0);
   long evaluations() const { return evaluations_; }  // link-end positions evaluated so far
 
