@@ -173,7 +173,7 @@ TEST(Scheme, PaperCurvesMeetTheAcceptanceFigures) {
     EXPECT_FALSE(rp.choice.complete);
     EXPECT_EQ(rp.modules[0].solution.status, SolveStatus::kUnreachable);
     EXPECT_FALSE(rp.all_met);
-    EXPECT_LT(rp.tip_error, 1e-4);
+    EXPECT_GE(rp.repaired, 1);  // the modules after it, from the frame it reached
   }
 }
 

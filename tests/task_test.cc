@@ -113,7 +113,7 @@ TEST(Choose, TheCheapestPathIsExactForTheCandidatesGiven) {
     for (int j = 0; j < full; ++j)
       for (int a = 0; a < static_cast<int>(layers[j].size()); ++a)
         for (int b = 0; b < static_cast<int>(layers[j + 1].size()); ++b)
-          if (rng() % 3) surveys[j].edges.push_back({a, b, std::uniform_real_distribution<double>(0, 1)(rng), {}});
+          if (rng() % 3) surveys[j].edges.push_back({a, b, std::uniform_real_distribution<double>(0, 1)(rng), {}, Pose()});
     // brute force over every path of candidate indices
     double best = INFINITY;
     std::vector<int> path(full + 1, 0);

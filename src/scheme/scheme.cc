@@ -317,6 +317,8 @@ const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<
     }
   }
   Assemble(r->modules, &r->q);
+  if (r->free_roll)  // the junction frames as reached: their points, the modules' rolls
+    for (int j = 1; j <= seg.full; ++j) r->junctions[j].frame.R = ReachedBase(chain_, r->base, r->q, j * nm).R;
   r->solve_tasks.assign(solve.begin() + best * m, solve.begin() + (best + 1) * m);
   main->Stop();
   return path;
@@ -330,9 +332,7 @@ void Scheme::Report(const Backbone& curve, SchemeResult* r) const {
   if (seg.full > 0)
     r->choice.tip_shift = curve.arc(r->junctions[seg.full].index) - curve.arc(seg.end_index[seg.full - 1]);
   for (int j = 0; j <= seg.full; ++j) {
-    EndFrame e = r->junctions[j];
-    if (r->free_roll && j > 0) e.frame.R = ReachedBase(chain_, r->base, r->q, j * params_.module_joints).R;  // as reached
-    const double roll = RollOf(curve, seg, j, e) / kDeg;
+    const double roll = RollOf(curve, seg, j, r->junctions[j]) / kDeg;
     r->choice.rolls_deg.push_back(roll > 360 - 1e-7 ? 0.0 : roll);
   }
   r->all_met = MeasureJunctions(chain_, r->base, r->q, curve, r->junctions, r->free_roll, &r->modules, &r->tip_error,
