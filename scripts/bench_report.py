@@ -128,6 +128,9 @@ def main():
         s = g(name)
         return 1.0 / s if s else None
 
+    def ratio(a, b):
+        return a / b if a is not None and b else None
+
     m = g("scheme/2d/modular_serial/k:2", "modules") or 3
     peak_names = ["peak/avx512_fma", "peak/avx2_fma", "peak/scalar_fma", "peak/sse2_mul_add"]
     peaks = {n.split("/")[1]: g(n, "flops_per_s") for n in peak_names}
@@ -155,7 +158,15 @@ def main():
       + (f", bench.sh wall time {args.seconds:.0f} s" if args.seconds else ""))
     w("- robot: models/snake24.xml (24 yaw-pitch joints, links 1.5, +-70 deg), 3 modules of 8, "
       "grid +-70 deg step 5 deg, epsilon 0.05, curve spacing 0.02 (scenarios/paper_*.yaml) unless "
-      "stated; `modular` = fit + bounded WLN + null-space refinement + repair (the default method)")
+      "stated; `modular` is the default method: the main controller segments the curve (Eq. 1) and "
+      "offers candidate junction frames, the module controllers survey them (grid fit per start, "
+      "reachability test per end), the main controller chooses paths through the layered candidate "
+      "graph, the module controllers solve them (WLN, null-space refinement, extra starts), and a "
+      "module whose base was not reached is repaired (docs/design.md)")
+    w("- counters: `main CPU` is the main controller's own thread CPU time, `max module` and "
+      "`module CPU` the module controllers' (largest, and sum); `survey`, `solve` and `repair` are "
+      "the wall times of those stages of `Scheme::Solve`; evaluations are link-end positions computed "
+      "(grid fits, tests, WLN, refinement); all per solve")
     w()
 
     # ---------------------------------------------------------------- summary
@@ -174,18 +185,14 @@ def main():
                        "" if f is None or f >= tgt else f"{fmt(tgt / f)}x too slow")
     for c in (2, 3):
         for k in (1, 2, 3):
-            mm = g(f"scheme/{c}d/modular_serial/k:{k}", "max_module_s")
-            single = g(f"scheme/{c}d/single/k:{k}", "cpu_s")
-            if mm and single:
-                ratio = mm / single
-                fit_ratio = (g(f"scheme/{c}d/modular_serial/k:{k}", "max_module_fit_s") or 0) / \
-                    (g(f"scheme/{c}d/single/k:{k}", "max_module_fit_s") or 1)
-                ev = (g(f"scheme/{c}d/modular_serial/k:{k}", "max_module_evals") or 0) / \
-                    (g(f"scheme/{c}d/single/k:{k}", "max_module_evals") or 1)
-                target_row(f"largest module controller / single controller, {c}-D, k = {k}", fmt(ratio),
-                           f"<= 1/m + 10 % = {fmt(1.1 / m)}", ratio <= 1.1 / m,
-                           f"{fmt(ratio * m)} x 1/m; fit stage alone {fmt(fit_ratio)}, "
-                           f"fit evaluations {fmt(ev)}")
+            mod, sgl = f"scheme/{c}d/modular_serial/k:{k}", f"scheme/{c}d/single/k:{k}"
+            r_ = ratio(g(mod, "max_module_s"), g(sgl, "max_module_s"))
+            if r_ is None:
+                continue
+            ev = ratio(g(mod, "max_module_evals"), g(sgl, "max_module_evals"))
+            target_row(f"largest module controller / single controller (CPU), {c}-D, k = {k}", fmt(r_),
+                       f"<= 1/m + 10 % = {fmt(1.1 / m)}", r_ <= 1.1 / m,
+                       f"{fmt(r_ * m)} x 1/m; evaluations {fmt(ev)}")
     for c in (2, 3):
         s1, s2 = g(f"scheme/{c}d/modular_serial/k:2"), g(f"scheme/{c}d/modular_parallel/k:2")
         if s1 and s2:
@@ -194,8 +201,9 @@ def main():
     big = [n for n in (48, 96, 192, 384) if g(f"scale/joints:{n}/modular_parallel")]
     for n in big[-2:]:
         s1, s2 = g(f"scale/joints:{n}/modular_serial"), g(f"scale/joints:{n}/modular_parallel")
-        target_row(f"parallel speed-up ({cores} threads), {n} joints helix, k = 2", fmt(s1 / s2), ">= 1.9",
-                   s1 / s2 >= 1.9)
+        if s1 and s2:
+            target_row(f"parallel speed-up ({cores} threads), {n} joints helix, k = 2", fmt(s1 / s2), ">= 1.9",
+                       s1 / s2 >= 1.9)
     for tol in ("1e-9", "1e-6"):
         ours, kdl = g(f"wln/ours/eq7_weights/tol:{tol}", "median_us"), g(f"wln/kdl/eq7_weights/tol:{tol}", "median_us")
         so, sk = g(f"wln/ours/eq7_weights/tol:{tol}", "success_rate"), g(f"wln/kdl/eq7_weights/tol:{tol}", "success_rate")
@@ -204,18 +212,42 @@ def main():
                        kdl / ours >= 3 and so >= sk, f"success ours {fmt(so)}, KDL {fmt(sk)}")
     for c in (2, 3):
         ours, plain = g(f"scheme/{c}d/modular_serial/k:2"), g(f"scheme/{c}d/modular_plain/k:2")
-        one, eq1 = g(f"scheme/{c}d/modular_planned_one_start/k:2"), g(f"scheme/{c}d/modular_eq1_junctions/k:2")
+        one, eq1 = g(f"scheme/{c}d/modular_candidates_one_start/k:2"), g(f"scheme/{c}d/modular_eq1_junctions/k:2")
         if ours and plain:
-            target_row(f"default (planned junctions, extra starts) / plain modular (Eq. 1's junctions, one start), "
+            target_row(f"default (candidate junctions, extra starts) / plain modular (Eq. 1's junctions, one start), "
                        f"whole solve, {c}-D, k = 2", fmt(ours / plain), "<= 2", ours / plain <= 2,
                        f"all met: default {fmt(g(f'scheme/{c}d/modular_serial/k:2', 'all_met'))}, "
-                       f"plain {fmt(g(f'scheme/{c}d/modular_plain/k:2', 'all_met'))}; planned junctions alone "
+                       f"plain {fmt(g(f'scheme/{c}d/modular_plain/k:2', 'all_met'))}; candidates alone "
                        f"{fmt(one / plain) if one else '-'}x, extra starts alone {fmt(eq1 / plain) if eq1 else '-'}x")
     a = g("alloc/solve/modular_serial", "mallocs_per_call")
     an = g("alloc/solve/modular_serial", "news_per_call")
     target_row("heap allocations per solve (modular, serial)", f"{fmt(a)} mallocs ({fmt(an)} operator new)", "0",
                None if a is None else a == 0)
     R.table(["quantity", "measured", "claim / target", "met", "note"], rows)
+
+    # load per controller
+    w("### Load per controller")
+    w()
+    w("Per curve and k, from `modular_serial` (one thread) and `single`: the main controller's share "
+      "of all controllers' CPU (main CPU / (main CPU + module CPU)); the largest module controller "
+      "over the modules' mean (max module / (module CPU / modules); 1 = evenly loaded); the largest "
+      "module controller's CPU and link-end evaluations over the single controller's (the paper's "
+      "claim for both: 1/m).")
+    w()
+    lr = []
+    for c in (2, 3):
+        for k in (1, 2, 3):
+            mod, sgl = f"scheme/{c}d/modular_serial/k:{k}", f"scheme/{c}d/single/k:{k}"
+            main_cpu, cpu, mm = g(mod, "main_cpu_s"), g(mod, "cpu_s"), g(mod, "max_module_s")
+            mods = g(mod, "modules")
+            if None in (main_cpu, cpu, mm) or not mods:
+                continue
+            lr.append([f"{c}-D", k, fmt(ratio(main_cpu, main_cpu + cpu)), fmt(ratio(mm, cpu / mods)),
+                       fmt(ratio(mm, g(sgl, "max_module_s"))), fmt(ratio(g(mod, "max_module_evals"),
+                                                                         g(sgl, "max_module_evals"))),
+                       fmt(1 / mods), ms(main_cpu), ms(cpu), ms(g(sgl, "max_module_s"))])
+    R.table(["curve", "k", "main share of CPU", "largest module / mean module", "largest module / single (CPU)",
+             "largest module / single (evaluations)", "1/m", "main CPU ms", "module CPU ms", "single CPU ms"], lr)
 
     # ratios the issue asks for
     w("### The ratios")
@@ -224,26 +256,29 @@ def main():
     for c in (2, 3):
         for k in (1, 2, 3):
             base = f"scheme/{c}d/"
-            mm, single_cpu = g(base + f"modular_serial/k:{k}", "max_module_s"), g(base + f"single/k:{k}", "cpu_s")
-            ser, par, sgl = g(base + f"modular_serial/k:{k}"), g(base + f"modular_parallel/k:{k}"), g(base + f"single/k:{k}")
-            cpu = g(base + f"modular_serial/k:{k}", "cpu_s")
-            if None in (mm, single_cpu, ser, par, sgl, cpu):
+            mod = base + f"modular_serial/k:{k}"
+            mm, single_cpu = g(mod, "max_module_s"), g(base + f"single/k:{k}", "cpu_s")
+            ser, par, sgl = g(mod), g(base + f"modular_parallel/k:{k}"), g(base + f"single/k:{k}")
+            cpu, main_cpu = g(mod, "cpu_s"), g(mod, "main_cpu_s")
+            if None in (mm, single_cpu, ser, par, sgl, cpu, main_cpu) or not single_cpu:
                 continue
             makespan = max(mm, cpu / cores)
             ideal = ser / (ser - cpu + makespan)
-            ev = (g(base + f"modular_serial/k:{k}", "max_module_evals") or 0) / (g(base + f"single/k:{k}", "max_module_evals") or 1)
-            rr.append([f"{c}-D", k, fmt(mm / single_cpu), fmt(ev), fmt(1 / m), fmt(cpu / single_cpu), fmt(ser / sgl),
+            sgl_all = single_cpu + (g(base + f"single/k:{k}", "main_cpu_s") or 0)
+            rr.append([f"{c}-D", k, fmt(1 / m), fmt(cpu / single_cpu), fmt((cpu + main_cpu) / sgl_all),
+                       fmt(ratio(g(mod, "evals"), g(base + f"single/k:{k}", "evals"))), fmt(ser / sgl),
                        fmt(ser / par), fmt(ideal)])
-    w("Per curve and k: largest module controller's time / the single controller's time (the paper's "
-      "claim: 1/m), total module-controller CPU modular / single, whole solve wall time modular "
-      "(one thread) / single, and the wall-time speed-up parallel / serial.")
+    w("Per curve and k: all module controllers' CPU modular / single, all controllers' CPU (main "
+      "included) modular / single, all link-end evaluations modular / single, whole solve wall time "
+      "modular (one thread) / single, and the wall-time speed-up parallel / serial.")
     w()
-    R.table(["curve", "k", "largest module / single (time)", "largest module / single (fit evaluations)", "1/m",
-             "CPU modular / single", "wall modular / single", f"speed-up ({cores} threads)",
+    R.table(["curve", "k", "1/m", "module CPU modular / single", "all CPU modular / single",
+             "evaluations modular / single", "wall modular / single", f"speed-up ({cores} threads)",
              "speed-up bound from module times"], rr)
     w("The speed-up bound is serial wall / (serial wall - module CPU + max(largest module, module "
-      f"CPU / {cores})): what {cores} free cores could give with the serial part (segmentation, repair, "
-      "metrics) unchanged.")
+      f"CPU / {cores})): what {cores} free cores could give with everything outside the module "
+      "controllers (segmentation, candidate frames and tasks, the choice, metrics) left serial. It "
+      "ignores that along one path the modules solve one after another.")
     w()
 
     # exponents
@@ -295,11 +330,12 @@ def main():
                        "n^1 (single); n^0 per module controller", "n^1"])
         if v == "modular_serial" and all(x is not None for x in mods) and len(mods) > 1:
             b2 = slope(ns, mods)
-            er.append(["largest module controller time vs joints, modular serial", f"n^{fmt(b2)}",
+            er.append(["largest module controller's CPU vs joints, modular serial", f"n^{fmt(b2)}",
                        "n^0 (fixed module size)", "n^0"])
-            for key, what in (("cpu_s", "module controllers' CPU (sum) vs joints"),
-                              ("evals", "fit evaluations (all modules) vs joints"),
-                              ("max_module_evals", "largest module's fit evaluations vs joints")):
+            for key, what, expo in (("cpu_s", "module controllers' CPU (sum) vs joints", "n^1"),
+                                    ("main_cpu_s", "main controller's CPU vs joints", "-"),
+                                    ("evals", "link-end evaluations (all modules) vs joints", "n^1"),
+                                    ("max_module_evals", "largest module's link-end evaluations vs joints", "n^0")):
                 xs, ys = [], []
                 for n in (24, 48, 96, 192, 384):
                     val = g(f"scale/joints:{n}/modular_serial", key)
@@ -308,8 +344,7 @@ def main():
                         ys.append(math.log(val))
                 b3 = slope(xs, ys)
                 if b3 is not None:
-                    er.append([what + ", modular", f"n^{fmt(b3)}", "n^1" if key != "max_module_evals" else "n^0",
-                               "n^1" if key != "max_module_evals" else "n^0"])
+                    er.append([what + ", modular", f"n^{fmt(b3)}", expo, expo])
     R.table(["cost", "measured", "Eq. 13", "grid enumeration"], er)
 
     # other ratios
@@ -368,11 +403,25 @@ def main():
 
     w("## The whole scheme on the paper curves (`hf::Scheme::Solve`)")
     w()
-    w("Wall time per solve; `main controller` is segmentation with junction planning (feasibility-aware "
-      "segmentation, the modular method's reachability tests); `max module` and `CPU` are the module controllers' own timers "
-      "(largest, and sum); stages are summed over modules (fit / WLN / refinement incl. its WLN "
-      "projections); `repair` is the serial downstream re-solve after the parallel section.")
+    w("Wall time per solve (`ms`) and its stages: `survey` (candidate frames and tasks, the module "
+      "controllers' surveys, the main controller's choice, in rounds), `solve` (the module controllers' "
+      "solves of the chosen paths, side by side on the threads), `repair` (re-solves of modules whose "
+      "base was not reached) and `rest` (segmentation and the metrics `Scheme::Solve` reports: shape "
+      "RMS, Fréchet distance, junction and tip errors). `main CPU`, `max module` and `module CPU` are "
+      "the controllers' own thread CPU times; `evals` all module controllers' link-end evaluations. "
+      "For `single` the one controller's fit is both `max module` and `module CPU`, and `solve`.")
     w()
+
+    def stage_row(n):
+        wall = g(n)
+        parts = [g(n, "survey_s"), g(n, "solve_s"), g(n, "repair_s")]
+        rest = wall - sum(p_ or 0 for p_ in parts) if wall is not None else None
+        return [ms(wall), fmt(1 / wall) if wall else "n/a", ms(parts[0]), ms(parts[1]), ms(parts[2]), ms(rest),
+                ms(g(n, "main_cpu_s")), ms(g(n, "max_module_s")), ms(g(n, "cpu_s")), fmt(g(n, "evals")),
+                fmt(g(n, "max_module_evals")), fmt(g(n, "all_met")), fmt(g(n, "shape_rms"))]
+
+    stage_header = ["ms", "Hz", "survey ms", "solve ms", "repair ms", "rest ms", "main CPU ms", "max module ms",
+                    "module CPU ms", "evals", "max module evals", "all met", "shape RMS"]
     sr = []
     for c in (2, 3):
         for k in (1, 2, 3):
@@ -380,35 +429,45 @@ def main():
                 n = f"scheme/{c}d/{v}/k:{k}"
                 if g(n) is None:
                     continue
-                sr.append([f"{c}-D", k, v, ms(g(n)), fmt(1 / g(n)), ms(g(n, "segment_s")), ms(g(n, "max_module_s")),
-                           ms(g(n, "cpu_s")),
-                           ms(g(n, "stage_fit_s")), ms(g(n, "stage_wln_s")), ms(g(n, "stage_refine_s")),
-                           ms(g(n, "repair_s")), fmt(g(n, "max_module_evals")), fmt(g(n, "shape_rms"))])
-    R.table(["curve", "k", "variant", "ms", "Hz", "main controller ms", "max module ms", "CPU ms", "fit ms", "WLN ms",
-             "refine ms",
-             "repair ms", "max module evals", "shape RMS"], sr)
+                sr.append([f"{c}-D", k, v] + stage_row(n))
+    R.table(["curve", "k", "variant"] + stage_header, sr)
+
+    w("### Candidates and extra starts (k = 2, one thread)")
+    w()
+    w("`modular_serial` is the default (candidate junctions, `refine.starts` extra starts); "
+      "`modular_plain` solves Eq. 1's junctions (six constraints each) with one start; "
+      "`modular_candidates_one_start` and `modular_eq1_junctions` add one of the two alone.")
+    w()
+    pr_ = []
+    for c in (2, 3):
+        for v in ("modular_serial", "modular_candidates_one_start", "modular_eq1_junctions", "modular_plain"):
+            n = f"scheme/{c}d/{v}/k:2"
+            if g(n) is None:
+                continue
+            pr_.append([f"{c}-D", v] + stage_row(n))
+    R.table(["curve", "variant"] + stage_header, pr_)
 
     w("## Scaling in the number of joints (helix of the robot's length, 8-joint modules, k = 2)")
     w()
     sc = []
     for n in (24, 48, 96, 192, 384):
+        ser = f"scale/joints:{n}/modular_serial"
         row = [n]
         for v in ("modular_serial", "modular_parallel", "single", "single_fit"):
             row.append(ms(g(f"scale/joints:{n}/{v}")))
-        row += [ms(g(f"scale/joints:{n}/modular_serial", "max_module_s")),
-                ms(g(f"scale/joints:{n}/modular_serial", "repair_s")),
-                fmt(g(f"scale/joints:{n}/modular_serial", "repaired")),
-                fmt((g(f"scale/joints:{n}/modular_serial") or 0) / (g(f"scale/joints:{n}/modular_parallel") or 1)),
-                fmt(g(f"scale/joints:{n}/modular_serial", "shape_rms")),
-                fmt(g(f"scale/joints:{n}/single", "shape_rms"))]
+        row += [ms(g(ser, "survey_s")), ms(g(ser, "solve_s")), ms(g(ser, "repair_s")), ms(g(ser, "main_cpu_s")),
+                ms(g(ser, "max_module_s")), ms(g(ser, "cpu_s")), fmt(g(ser, "repaired")),
+                fmt(ratio(g(ser), g(f"scale/joints:{n}/modular_parallel"))),
+                fmt(g(ser, "shape_rms")), fmt(g(f"scale/joints:{n}/single", "shape_rms"))]
         sc.append(row)
-    w("`single` is `Scheme::Solve` with the single method, which only runs up to 32 joints (it keeps "
-      "the whole robot in a fixed-capacity `ModuleVector`; beyond that it overflows it, a bug reported "
-      "to the scheme's owner); `single fit` calls the single controller's work, `GridFitter::Fit` over "
-      "the whole robot along the whole covered curve, directly.")
+    w("`single` is `Scheme::Solve` with the single method, which runs up to 32 joints (it holds the "
+      "whole robot in a fixed-capacity `ModuleVector`, `kMaxModuleJoints`); `single fit` calls the "
+      "single controller's work, `GridFitter::Fit` over the whole robot along the whole covered curve, "
+      "directly. The stage and CPU columns are the modular serial solve's.")
     w()
-    R.table(["joints", "modular serial ms", "modular parallel ms", "single ms", "single fit ms", "max module ms",
-             "repair ms", "modules repaired", "speed-up", "RMS modular", "RMS single"], sc)
+    R.table(["joints", "modular serial ms", "modular parallel ms", "single ms", "single fit ms", "survey ms",
+             "solve ms", "repair ms", "main CPU ms", "max module ms", "module CPU ms", "modules repaired",
+             "speed-up", "RMS modular", "RMS single"], sc)
 
     w("## Module size at 24 joints (2-D curve, k = 2, one thread)")
     w()
@@ -417,11 +476,11 @@ def main():
         n = f"module_size/2d/joints:{nm}"
         if g(n) is None:
             continue
-        ms_rows.append([nm, fmt(g(n, "modules")), ms(g(n)), ms(g(n, "max_module_s")), ms(g(n, "stage_fit_s")),
-                        ms(g(n, "stage_wln_s")), ms(g(n, "stage_refine_s")), fmt(g(n, "shape_rms")),
-                        fmt(g(n, "all_met"))])
-    R.table(["module joints", "modules", "ms", "max module ms", "fit ms", "WLN ms", "refine ms", "shape RMS",
-             "all junctions met"], ms_rows)
+        ms_rows.append([nm, fmt(g(n, "modules")), ms(g(n)), ms(g(n, "survey_s")), ms(g(n, "solve_s")),
+                        ms(g(n, "repair_s")), ms(g(n, "main_cpu_s")), ms(g(n, "max_module_s")), ms(g(n, "cpu_s")),
+                        fmt(g(n, "max_module_evals")), fmt(g(n, "shape_rms")), fmt(g(n, "all_met"))])
+    R.table(["module joints", "modules", "ms", "survey ms", "solve ms", "repair ms", "main CPU ms", "max module ms",
+             "module CPU ms", "max module evals", "shape RMS", "all junctions met"], ms_rows)
 
     w("## Weighted least norm vs Orocos KDL (one 8-joint module)")
     w()

@@ -35,7 +35,7 @@ lines = [
     f"max curvature <= {g['max_curvature']} ({sm['rejected_walks']} walks rejected).",
     "",
     f"**All junction constraints met** (every full module's end within {st['tolerances']['position']:g} "
-    f"and {st['tolerances']['rotation_rad']:g} rad of its desired frame): "
+    f"of its junction's point and {st['tolerances']['rotation_rad']:g} rad of its frame, the tangent): "
     f"**{sm['all_constraints_met']} / {sm['curves']} = {100 * sm['success_rate']:.1f} %**.",
     f"Non-finite results: {sm['non_finite']}; exceptions: {sm['curves'] - sm['solved']}.",
     "",

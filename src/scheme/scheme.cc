@@ -65,7 +65,7 @@ ModuleSettings Scheme::Settings() const {
   s.fit_stage = pipeline_.fit;
   s.wln_stage = pipeline_.wln;
   s.refine_stage = pipeline_.refine;
-  s.free_end_roll = pipeline_.free_roll;
+  s.free_end_roll = free_roll_;
   return s;
 }
 
@@ -86,17 +86,36 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
 
   // 2. the module controllers survey candidate junctions; the main controller chooses paths
   // through them (Eq. 1's junctions when there is no survey, or no path reaches every module)
-  const auto ts = std::chrono::steady_clock::now();
-  std::vector<Path> paths;
-  if (pipeline_.candidates && params_.candidates.survey && r.segmentation.full > 0) paths = SurveyPaths(curve, inject_fault_module, &r, &main);
-  r.choice.complete = !paths.empty();
-  if (paths.empty()) paths.push_back(EquationOnePath(curve, r.segmentation, inject_fault_module));
-  r.survey_seconds = Since(ts);
-
-  // 3. the module controllers solve each path's segments, in parallel; the best path is kept
-  const auto tm = std::chrono::steady_clock::now();
-  const Path& path = SolvePaths(curve, paths, previous, &r, &main);
-  r.solve_seconds = Since(tm);
+  // 3. the module controllers solve each path's segments; the best path is kept. First with
+  // each module picking its own end roll; if no path's modules all meet their ends that way,
+  // again with the candidates' rolls fixed
+  Path path;
+  const bool survey = pipeline_.candidates && params_.candidates.survey && r.segmentation.full > 0;
+  const SchemeResult segmented = r;
+  for (const bool free : {pipeline_.free_roll, false}) {
+    free_roll_ = free;
+    SchemeResult attempt = segmented;
+    attempt.load = r.load;  // the work of every attempt counts, whichever is kept
+    const auto ts = std::chrono::steady_clock::now();
+    std::vector<Path> paths;
+    if (survey) paths = SurveyPaths(curve, inject_fault_module, &attempt, &main);
+    attempt.choice.complete = !paths.empty();
+    if (paths.empty()) paths.push_back(EquationOnePath(curve, attempt.segmentation, inject_fault_module));
+    attempt.survey_seconds = Since(ts);
+    const auto tm = std::chrono::steady_clock::now();
+    bool met = false;
+    const Path& best = SolvePaths(curve, paths, previous, &attempt, &main, &met);
+    attempt.solve_seconds = Since(tm);
+    const bool first = free == pipeline_.free_roll;
+    attempt.load.main = r.load.main;  // (the main clock counts into r)
+    if (first || met) {
+      r = std::move(attempt);
+      path = best;
+    } else {
+      r.load = attempt.load;
+    }
+    if (met || !free) break;
+  }
 
   // 4. modules whose base was not reached are re-solved from the frame they reached
   if (pipeline_.repair && !r.free_roll) {
@@ -147,7 +166,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
   // on either side of it widen along the curve, then every layer takes twice the rolls
   std::vector<int> widen(seg.full + 1, 0);
   int rolls = cp.rolls;
-  Path p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll, pipeline_.free_roll), nullptr);
+  Path p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll, free_roll_), nullptr);
   while (!p.choice.complete) {
     const int d = p.choice.deepest;  // module d joins layer d to layer d + 1
     bool wider = false;
@@ -162,7 +181,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
     }
     r->choice.escalated = true;
     const Path before = std::move(p);
-    p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll, pipeline_.free_roll), wider ? &before : nullptr);
+    p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll, free_roll_), wider ? &before : nullptr);
   }
   if (!p.choice.complete) return paths;
   paths.push_back(p);
@@ -207,7 +226,8 @@ Scheme::Path Scheme::EquationOnePath(const Backbone& curve, const Segmentation& 
 }
 
 const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths,
-                                       const std::vector<double>* previous, SchemeResult* r, MainClockRef main) {
+                                       const std::vector<double>* previous, SchemeResult* r, MainClockRef main,
+                                       bool* met) {
   const Segmentation& seg = r->segmentation;
   const int m = static_cast<int>(seg.kinds.size());
   const int controlled = seg.full + (seg.partial ? 1 : 0);
@@ -233,7 +253,7 @@ const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<
   // a path whose modules pick their own end rolls is solved module after module, each from the
   // frame its predecessor reached (the paths side by side); the others' modules all at once
   std::vector<ModuleSolution> sols;
-  if (pipeline_.free_roll) {
+  if (free_roll_) {
     sols.resize(solve.size());
     pool_->Run(static_cast<int>(paths.size()), [&](int worker, int k) {
       const Pose X_WB = paths[k].layers[0][paths[k].choice.node[0]].frame * chain_.root_offset().Inverse();
@@ -256,7 +276,15 @@ const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<
           t.q_fit.resize(0);
           t.q_seed.resize(0);
         }
-        const ModuleSolution sol = SolveOne(controllers_[worker], t, previous);
+        ModuleSolution sol = SolveOne(controllers_[worker], t, previous);
+        if (sol.status != SolveStatus::kConverged && seg.kinds[j] == ModuleKind::kFull) {
+          // the other start: the survey's seeds if they were left out, else a fit of its own
+          ModuleTask u = t;
+          u.q_fit = t.q_fit.size() ? ModuleVector() : planned.q_fit;
+          u.q_seed = t.q_seed.size() ? ModuleVector() : planned.q_seed;
+          const ModuleSolution other = SolveOne(controllers_[worker], u, previous);
+          if (other.status == SolveStatus::kConverged) sol = other;
+        }
         if (sol.status == SolveStatus::kConverged || seg.kinds[j] != ModuleKind::kFull) {
           take(j, sol);
           continue;
@@ -296,9 +324,10 @@ const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<
     }
   }
   const Path& path = paths[best];
+  *met = std::isfinite(best_cost);
   r->choice.cost = path.choice.cost;
   for (size_t j = 0; j < path.layers.size(); ++j) r->junctions.push_back(path.layers[j][path.choice.node[j]]);
-  r->free_roll = pipeline_.free_roll && !path.fixed;
+  r->free_roll = free_roll_ && !path.fixed;
   // the robot assembled from the chosen path's answers
   const int nm = params_.module_joints;
   r->base = r->junctions[0].frame * chain_.root_offset().Inverse();  // the base roll may have turned
@@ -317,8 +346,12 @@ const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<
     }
   }
   Assemble(r->modules, &r->q);
-  if (r->free_roll)  // the junction frames as reached: their points, the modules' rolls
-    for (int j = 1; j <= seg.full; ++j) r->junctions[j].frame.R = ReachedBase(chain_, r->base, r->q, j * nm).R;
+  if (r->free_roll)  // the junction frames: their points and tangents, the rolls the modules took
+    for (int j = 1; j <= seg.full; ++j) {
+      Pose& F = r->junctions[j].frame;
+      const Eigen::Matrix3d R = ReachedBase(chain_, r->base, r->q, j * nm).R;
+      F.R = MinimalRotation(R.col(0), F.R.col(0)) * R;
+    }
   r->solve_tasks.assign(solve.begin() + best * m, solve.begin() + (best + 1) * m);
   main->Stop();
   return path;

@@ -122,8 +122,9 @@ class Scheme {
   Path EquationOnePath(const Backbone& curve, const Segmentation& seg, int inject_fault_module) const;
   // every path's segments solved by the module controllers (in parallel); assembles the best
   // path (all modules met, least shape cost) into r and returns it
+  // (`met`: whether that path's modules all met their ends)
   const Path& SolvePaths(const Backbone& curve, const std::vector<Path>& paths, const std::vector<double>* previous,
-                         SchemeResult* r, MainClockRef main);
+                         SchemeResult* r, MainClockRef main, bool* met);
   // shifts, rolls, junction and shape metrics of the result
   void Report(const Backbone& curve, SchemeResult* r) const;
   // the module tasks of `layers`, one per module
@@ -144,6 +145,7 @@ class Scheme {
   Chain chain_;
   SchemeParams params_;
   Pipeline pipeline_;
+  bool free_roll_ = false;  // the solve being run lets each module pick its end roll
   std::unique_ptr<ThreadPool> pool_;
   std::vector<ModuleController> controllers_;
 };
