@@ -1,4 +1,6 @@
 // Module tasks are plain values: bytes and back, and an answer that depends on the task alone.
+#include <functional>
+
 #include <gtest/gtest.h>
 
 #include "scheme/choose.h"
@@ -207,27 +209,22 @@ TEST(Params, EachStageChecksItsOwnSettings) {
     }
     return false;
   };
+  // one wrong value per stage, and the key its message names
+  const std::vector<std::pair<std::function<void(SchemeParams*)>, std::string>> cases = {
+      {[](SchemeParams* x) { x->fit.k = 9; }, "scheme.k"},
+      {[](SchemeParams* x) { x->fit.commit = 3; }, "scheme.commit"},
+      {[](SchemeParams* x) { x->fit.step = 0; }, "scheme.grid.step_deg"},
+      {[](SchemeParams* x) { x->candidates.rolls = 0; }, "scheme.candidates.rolls"},
+      {[](SchemeParams* x) { x->wln.tol_pos = NAN; }, "scheme.wln.tol"},
+      {[](SchemeParams* x) { x->epsilon = -1; }, "scheme.epsilon"},
+      {[](SchemeParams* x) { x->threads = -2; }, "scheme.threads"},
+  };
   SchemeParams q = p;
-  q.fit.k = 9;
-  EXPECT_TRUE(fails(q, "scheme.k"));
-  q = p;
-  q.fit.commit = 3;
-  EXPECT_TRUE(fails(q, "scheme.commit"));
-  q = p;
-  q.fit.step = 0;
-  EXPECT_TRUE(fails(q, "scheme.grid.step_deg"));
-  q = p;
-  q.candidates.rolls = 0;
-  EXPECT_TRUE(fails(q, "scheme.candidates.rolls"));
-  q = p;
-  q.wln.tol_pos = NAN;
-  EXPECT_TRUE(fails(q, "scheme.wln.tol"));
-  q = p;
-  q.epsilon = -1;
-  EXPECT_TRUE(fails(q, "scheme.epsilon"));
-  q = p;
-  q.threads = -2;
-  EXPECT_TRUE(fails(q, "scheme.threads"));
+  for (const auto& [change, key] : cases) {
+    q = p;
+    change(&q);
+    EXPECT_TRUE(fails(q, key)) << key;
+  }
   EXPECT_THROW(Scheme(Snake24(), q), std::invalid_argument);  // the constructor checks too
 }
 

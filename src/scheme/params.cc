@@ -73,26 +73,15 @@ void SchemeParams::Check() const {
 }
 
 Pipeline PipelineOf(Method method) {
-  Pipeline p;
+  //               single candidates fit    wln    bounded refine repair free_roll
   switch (method) {
-    case Method::kModular:
-      p.candidates = p.refine = p.repair = p.free_roll = true;
-      break;
-    case Method::kPaper:
-      p.bounded = false;
-      break;
-    case Method::kSingle:
-      p.single = true;
-      p.wln = false;
-      break;
-    case Method::kFitOnly:
-      p.wln = false;
-      break;
-    case Method::kWlnOnly:
-      p.fit = false;
-      break;
+    case Method::kModular: return {false, true, true, true, true, true, true, true};
+    case Method::kPaper: return {false, false, true, true, false, false, false, false};
+    case Method::kSingle: return {true, false, true, false, true, false, false, false};
+    case Method::kFitOnly: return {false, false, true, false, true, false, false, false};
+    case Method::kWlnOnly: return {false, false, false, true, true, false, false, false};
   }
-  return p;
+  return {};
 }
 
 void UseEquationOneJunctions(SchemeParams* params) {

@@ -142,18 +142,14 @@ ModuleTask MakeTask(const Chain& chain, const Backbone& curve, const Segmentatio
 }
 
 ModuleTask Narrow(const ModuleTask& task, int start, int end, const ModuleVector& q_fit, const ModuleVector& q_seed) {
-  ModuleTask t;
-  t.index = task.index;
-  t.kind = task.kind;
-  t.chain = task.chain;
-  t.settings = task.settings;
-  t.inject_fault = task.inject_fault;
+  ModuleTask t = task;
   if (task.kind == ModuleKind::kUncontrolled) return t;
   // the stretch narrowed to the segment between the two frames
   const int lo = task.starts[start].index;
   const int hi = end >= 0 ? task.ends[end].index : task.stretch.size() - 1;
   t.stretch = task.stretch.Slice(lo, hi);
-  t.starts.push_back({0, task.starts[start].frame});
+  t.starts = {{0, task.starts[start].frame}};
+  t.ends.clear();
   if (end >= 0) t.ends.push_back({hi - lo, task.ends[end].frame});
   t.q_fit = q_fit;
   t.q_seed = q_seed;
