@@ -70,7 +70,7 @@ if [ "${1:-}" = "--baseline" ]; then
       [ "$which" = baseline ] && bin=$base_bin
       echo "bench: round $r/$rounds, $which"
       "$bin" --benchmark_filter="$filter" --benchmark_min_time=0.3 \
-        --benchmark_out="$out_dir/$which-$r.json" --benchmark_out_format=json >/dev/null
+        --benchmark_out="$out_dir/$which-$r.json" --benchmark_out_format=json >/dev/null 2>"$out_dir/$which-$r.log"
     done
   done
   uptime >> "$out_dir/load.txt"

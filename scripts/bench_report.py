@@ -453,17 +453,18 @@ def main():
     for n in (24, 48, 96, 192, 384):
         ser = f"scale/joints:{n}/modular_serial"
         row = [n]
+        big_single = n > 32 and g(f"scale/joints:{n}/single") is None  # not run (see below)
         for v in ("modular_serial", "modular_parallel", "single", "single_fit"):
-            row.append(ms(g(f"scale/joints:{n}/{v}")))
+            row.append("-" if v == "single" and big_single else ms(g(f"scale/joints:{n}/{v}")))
         row += [ms(g(ser, "survey_s")), ms(g(ser, "solve_s")), ms(g(ser, "repair_s")), ms(g(ser, "main_cpu_s")),
                 ms(g(ser, "max_module_s")), ms(g(ser, "cpu_s")), fmt(g(ser, "repaired")),
                 fmt(ratio(g(ser), g(f"scale/joints:{n}/modular_parallel"))),
-                fmt(g(ser, "shape_rms")), fmt(g(f"scale/joints:{n}/single", "shape_rms"))]
+                fmt(g(ser, "shape_rms")), "-" if big_single else fmt(g(f"scale/joints:{n}/single", "shape_rms"))]
         sc.append(row)
     w("`single` is `Scheme::Solve` with the single method, which runs up to 32 joints (it holds the "
       "whole robot in a fixed-capacity `ModuleVector`, `kMaxModuleJoints`); `single fit` calls the "
       "single controller's work, `GridFitter::Fit` over the whole robot along the whole covered curve, "
-      "directly. The stage and CPU columns are the modular serial solve's.")
+      "directly (`-`: not run). The stage and CPU columns are the modular serial solve's.")
     w()
     R.table(["joints", "modular serial ms", "modular parallel ms", "single ms", "single fit ms", "survey ms",
              "solve ms", "repair ms", "main CPU ms", "max module ms", "module CPU ms", "modules repaired",

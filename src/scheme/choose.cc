@@ -15,9 +15,11 @@ std::vector<LayerSpec> FirstCandidates(const Segmentation& seg, int rolls, const
     const bool tip = j == seg.full && !seg.partial;
     const int eq1 = seg.end_index[j - 1];
     const int positions = 2 * widen[j] + 1;
-    // Eq. 1's point first, then alternately after and before it (the tip: back only)
+    // Eq. 1's point first, then alternately after and before it (the tip: back only, in a
+    // quarter of the step, as Eq. 1's slack is short)
+    const int tip_step = std::max(1, step / 4);
     for (int k = 0; k < positions; ++k)
-      spec[j].points.push_back(tip ? eq1 - k * step : eq1 + (k + 1) / 2 * (k % 2 ? step : -step));
+      spec[j].points.push_back(tip ? eq1 - k * tip_step : eq1 + (k + 1) / 2 * (k % 2 ? step : -step));
     const double span = full_turn ? 2 * M_PI : M_PI;
     for (int r = 0; r < rolls; ++r) spec[j].rolls.push_back(span * r / rolls);
   }

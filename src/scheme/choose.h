@@ -18,10 +18,10 @@ struct Choice {
 };
 
 /// The main controller's first candidates: junction j at Eq. 1's point and widen[j] steps of
-/// `step` points on each side (the tip: back from Eq. 1's end), each with `rolls` rolls over
-/// 180 degrees (360 with `full_turn`: the rolls a free end roll may reach); the base with rolls
-/// only, rolls x (2 widen[0] + 1) of them over 180 degrees (when it may roll, else Eq. 1's
-/// alone).
+/// `step` points on each side (the tip: back from Eq. 1's end, a quarter step at a time), each
+/// with `rolls` rolls over 180 degrees (360 with `full_turn`: the rolls a free end roll may
+/// reach); the base with rolls only, rolls x (2 widen[0] + 1) of them over 180 degrees (when it
+/// may roll, else Eq. 1's alone).
 std::vector<LayerSpec> FirstCandidates(const Segmentation& seg, int rolls, const std::vector<int>& widen, int step,
                                        bool base_roll, bool full_turn);
 

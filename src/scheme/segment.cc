@@ -62,6 +62,7 @@ Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB
     if (full) {
       ++seg.controlled_modules;
       ++seg.full;
+      seg.tip_min_arc += lm - params.epsilon;
     } else {
       seg.partial = true;
       ended = true;
@@ -94,7 +95,9 @@ Layers CandidateFrames(const Backbone& curve, const Segmentation& seg, const std
     const bool tip = j == seg.full && !seg.partial;
     const int next = j == 0 ? 0 : tip ? curve.size() - 1 : seg.end_index[j];
     for (int i : spec[j].points) {
-      const bool ok = j == 0 ? i == 0 : (i == eq1 || (i > prev + 1 && i < next && i < curve.size() - 1));
+      const bool ok = j == 0 ? i == 0
+                             : (i == eq1 || (i > prev + 1 && i < next && i < curve.size() - 1 &&
+                                             !(tip && curve.arc(i) < seg.tip_min_arc - 1e-12)));
       if (!ok) continue;
       const Pose F = j == 0 ? seg.frames[0] : NextFrame(curve, seg.frames[j - 1], i);
       for (double r : spec[j].rolls) layers[j].push_back({i, Rolled(F, r)});

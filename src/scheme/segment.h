@@ -21,6 +21,8 @@ struct Segmentation {
   double ignored_length = 0;            // arc length beyond the robot (ignored, reported)
   int controlled_modules = 0;           // modules with a full segment
   int full = 0;                         // modules 0..full-1 are full
+  double tip_min_arc = 0;               // the least arc length of the tip Eq. 1 allows: the sum
+                                        // over the full modules of (module length - epsilon)
   bool partial = false;                 // ... and module `full` is partial
 };
 
@@ -51,7 +53,8 @@ struct LayerSpec {
 /// The candidate frames of `spec` (one spec per layer): at each point, Eq. 1's frame there (the
 /// minimal rotation from the previous Eq. 1 frame taking its x axis onto the tangent; the
 /// base: frame 0) turned by each roll. Points outside the curve, or not strictly between the
-/// neighbouring layers' Eq. 1 points, are dropped (a layer keeps at least Eq. 1's).
+/// neighbouring layers' Eq. 1 points, and tip points short of tip_min_arc, are dropped (a layer
+/// keeps at least Eq. 1's).
 Layers CandidateFrames(const Backbone& curve, const Segmentation& seg, const std::vector<LayerSpec>& spec);
 
 /// The roll of candidate `e` of layer j about the tangent from Eq. 1's frame at its point
