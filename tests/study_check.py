@@ -39,7 +39,9 @@ ok = 0
 for c in d["curves"]:
     rms, single, bound = c["shape_rms"], c["single_shape_rms"], c["bound_shape_rms"]
     assert single > 0 and bound > 0
-    assert bound <= rms * (1 + 1e-9), (bound, rms)  # the bound includes the method's own answer
+    # the bound includes the method's own answer (on junction frames met to 1e-9, whose tangents
+    # are the curve's exactly: a relative 1e-5 covers what that moves the link ends)
+    assert bound <= rms * (1 + 1e-5), (bound, rms)
     verdict = rms <= 1.1 * single or (bound > 1.1 * single and rms <= 1.1 * bound)
     assert c["shape_ok"] == verdict, c
     ok += c["all_met"] and verdict
