@@ -75,7 +75,8 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   const auto t0 = std::chrono::steady_clock::now();
   SchemeResult r;
   r.method = params_.method;
-  MainClock main(&r.load.main);
+  Load main_load;  // the main controller's, over every attempt (r is replaced by the one kept)
+  MainClock main(&main_load);
 
   // 1. the main controller segments the curve (Eq. 1)
   main.Start();
@@ -89,7 +90,6 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   // 3. the module controllers solve each path's segments; the best path is kept. First with
   // each module picking its own end roll; if no path's modules all meet their ends that way,
   // again with the candidates' rolls fixed
-  Path path;
   const bool survey = pipeline_.candidates && params_.candidates.survey && r.segmentation.full > 0;
   const SchemeResult segmented = r;
   for (const bool free : {pipeline_.free_roll, false}) {
@@ -103,14 +103,11 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
     if (paths.empty()) paths.push_back(EquationOnePath(curve, attempt.segmentation, inject_fault_module));
     attempt.survey_seconds = Since(ts);
     const auto tm = std::chrono::steady_clock::now();
-    bool met = false;
-    const Path& best = SolvePaths(curve, paths, previous, &attempt, &main, &met);
+    const bool met = SolvePaths(curve, paths, previous, &attempt, &main);
     attempt.solve_seconds = Since(tm);
     const bool first = free == pipeline_.free_roll;
-    attempt.load.main = r.load.main;  // (the main clock counts into r)
     if (first || met) {
       r = std::move(attempt);
-      path = best;
     } else {
       r.load = attempt.load;
     }
@@ -120,10 +117,11 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
   // 4. modules whose base was not reached are re-solved from the frame they reached
   if (pipeline_.repair && !r.free_roll) {
     const auto tr = std::chrono::steady_clock::now();
-    Repair(path, &r);
+    Repair(&r);
     r.repair_seconds = Since(tr);
   }
   r.seconds = Since(t0);
+  r.load.main = main_load;
 
   // what the result is worth (not part of the controllers' work)
   Report(curve, &r);
@@ -134,7 +132,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
                                               MainClockRef main) {
   const Segmentation& seg = r->segmentation;
   const int m = static_cast<int>(seg.kinds.size());
-  const int controlled = seg.full + (seg.partial ? 1 : 0);
+  const int controlled = seg.controlled();
   const CandidateParams& cp = params_.candidates;
   r->choice.surveyed = true;
   // junction candidates move along the curve in steps of kShiftLinks mean links
@@ -225,12 +223,11 @@ Scheme::Path Scheme::EquationOnePath(const Backbone& curve, const Segmentation& 
   return p;
 }
 
-const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths,
-                                       const std::vector<double>* previous, SchemeResult* r, MainClockRef main,
-                                       bool* met) {
+bool Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths, const std::vector<double>* previous,
+                        SchemeResult* r, MainClockRef main) {
   const Segmentation& seg = r->segmentation;
   const int m = static_cast<int>(seg.kinds.size());
-  const int controlled = seg.full + (seg.partial ? 1 : 0);
+  const int controlled = seg.controlled();
   // each module's task narrowed to its pair on each path, from the survey's fit and test
   main->Start();
   std::vector<ModuleTask> solve;
@@ -324,7 +321,6 @@ const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<
     }
   }
   const Path& path = paths[best];
-  *met = std::isfinite(best_cost);
   r->choice.cost = path.choice.cost;
   for (size_t j = 0; j < path.layers.size(); ++j) r->junctions.push_back(path.layers[j][path.choice.node[j]]);
   r->free_roll = free_roll_ && !path.fixed;
@@ -346,15 +342,18 @@ const Scheme::Path& Scheme::SolvePaths(const Backbone& curve, const std::vector<
     }
   }
   Assemble(r->modules, &r->q);
-  if (r->free_roll)  // the junction frames: their points and tangents, the rolls the modules took
+  if (r->free_roll) {  // the junction frames: their points and tangents, the rolls the modules took
+    ChainData data(chain_);
+    ForwardKinematics(chain_, r->base, r->q.data(), &data);
     for (int j = 1; j <= seg.full; ++j) {
       Pose& F = r->junctions[j].frame;
-      const Eigen::Matrix3d R = ReachedBase(chain_, r->base, r->q, j * nm).R;
+      const Eigen::Matrix3d& R = data.frames[j * nm].R;
       F.R = MinimalRotation(R.col(0), F.R.col(0)) * R;
     }
+  }
   r->solve_tasks.assign(solve.begin() + best * m, solve.begin() + (best + 1) * m);
   main->Stop();
-  return path;
+  return std::isfinite(best_cost);
 }
 
 void Scheme::Report(const Backbone& curve, SchemeResult* r) const {
@@ -370,7 +369,7 @@ void Scheme::Report(const Backbone& curve, SchemeResult* r) const {
   }
   r->all_met = MeasureJunctions(chain_, r->base, r->q, curve, r->junctions, r->free_roll, &r->modules, &r->tip_error,
                                 &r->tip_angle_error);
-  const int controlled = seg.full + (seg.partial ? 1 : 0);
+  const int controlled = seg.controlled();
   const int links = std::min(chain_.joints(), controlled * params_.module_joints);
   r->shape = MeasureShape(chain_, r->base, r->q.data(), curve, seg.covered_length, links);
 }
@@ -430,10 +429,10 @@ std::vector<ModuleSolution> Scheme::SolveAll(const std::vector<ModuleTask>& task
   return sols;
 }
 
-void Scheme::Repair(const Path&, SchemeResult* r) {
+void Scheme::Repair(SchemeResult* r) {
   const std::vector<ModuleTask>& solve = r->solve_tasks;
   // serial: a module's base depends on every module before it
-  const int controlled = r->segmentation.full + (r->segmentation.partial ? 1 : 0);
+  const int controlled = r->segmentation.controlled();
   for (int j = 1; j < controlled; ++j) {
     ModuleReport& mr = r->modules[j];
     if (mr.solution.status == SolveStatus::kFailed) continue;
@@ -503,7 +502,7 @@ SchemeResult Scheme::SolveSingle(const Backbone& curve, const Pose& X_WB) {
   for (const auto& l : PaperJunctions(seg)) r.junctions.push_back(l[0]);
   r.seconds = Since(t0);
   r.all_met = MeasureJunctions(chain_, r.base, r.q, curve, r.junctions, false, &r.modules, &r.tip_error, &r.tip_angle_error);
-  const int controlled = seg.full + (seg.partial ? 1 : 0);
+  const int controlled = seg.controlled();
   r.shape = MeasureShape(chain_, r.base, r.q.data(), curve, seg.covered_length, std::min(n, controlled * nm));
   return r;
 }

@@ -121,10 +121,9 @@ class Scheme {
   // Eq. 1's junctions, one candidate each, no survey
   Path EquationOnePath(const Backbone& curve, const Segmentation& seg, int inject_fault_module) const;
   // every path's segments solved by the module controllers (in parallel); assembles the best
-  // path (all modules met, least shape cost) into r and returns it
-  // (`met`: whether that path's modules all met their ends)
-  const Path& SolvePaths(const Backbone& curve, const std::vector<Path>& paths, const std::vector<double>* previous,
-                         SchemeResult* r, MainClockRef main, bool* met);
+  // path (all modules met, least shape cost) into r; returns whether its modules all met their ends
+  bool SolvePaths(const Backbone& curve, const std::vector<Path>& paths, const std::vector<double>* previous,
+                  SchemeResult* r, MainClockRef main);
   // shifts, rolls, junction and shape metrics of the result
   void Report(const Backbone& curve, SchemeResult* r) const;
   // the module tasks of `layers`, one per module
@@ -138,7 +137,7 @@ class Scheme {
   // the module controllers' solves, in parallel (a failed one keeps `previous`)
   std::vector<ModuleSolution> SolveAll(const std::vector<ModuleTask>& tasks, const std::vector<double>* previous);
   // re-solves each module whose base was not reached from the frame it actually reached
-  void Repair(const Path& path, SchemeResult* r);
+  void Repair(SchemeResult* r);
   // the single controller: one grid fit of every joint along the curve
   SchemeResult SolveSingle(const Backbone& curve, const Pose& X_WB);
 

@@ -24,6 +24,8 @@ struct Segmentation {
   double tip_min_arc = 0;               // the least arc length of the tip Eq. 1 allows: the sum
                                         // over the full modules of (module length - epsilon)
   bool partial = false;                 // ... and module `full` is partial
+  /// Modules with a segment to fit: the full ones and the partial one.
+  int controlled() const { return full + (partial ? 1 : 0); }
 };
 
 /// Splits `curve` into one segment per module of `chain`, each at most the module's length and
