@@ -54,3 +54,8 @@ endif()
 if(HYPERFIT_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+# the Python module (build/python/hyperfit*.so) when pybind11 and /usr/bin/python3 are found
+option(HYPERFIT_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+if(HYPERFIT_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

@@ -88,6 +88,16 @@ Problem LoadProblem(const std::string& scenario_path, const Overrides& o) {
       throw BadInput("--junctions: '" + o.junctions + "' is not one of paper, candidates");
     if (o.junctions == "paper") UseEquationOneJunctions(&s.scheme);
   }
+  LoadProblemModel(&p);
+  p.curve = LoadProblemCurve(s, p.chain);
+  p.base = BuildBase(s, p.curve, p.chain.model_base());
+  if (!o.tip.empty() && o.tip.size() != 3) throw BadInput("--tip: expected X,Y,Z");
+  return p;
+}
+
+void LoadProblemModel(Problem* problem) {
+  Problem& p = *problem;
+  Scenario& s = p.scenario;
   try {
     s.scheme.Check();
   } catch (const std::invalid_argument& e) {
@@ -142,20 +152,23 @@ Problem LoadProblem(const std::string& scenario_path, const Overrides& o) {
                      " modules");
   if (!s.render.camera.empty() && mj_name2id(p.model.get(), mjOBJ_CAMERA, s.render.camera.c_str()) < 0)
     throw BadInput(s.path + ": render.camera: no camera named '" + s.render.camera + "' in " + s.model);
+}
+
+Backbone LoadProblemCurve(const Scenario& s, const Chain& chain) {
+  const double module_length = chain.Sub(0, s.scheme.module_joints).length();
+  Backbone curve;
   try {
-    p.curve = BuildCurve(s);
+    curve = BuildCurve(s);
   } catch (const ScenarioError& e) {
     throw BadInput(e.what());
   }
-  if (p.curve.length() < module_length - s.scheme.epsilon)
-    throw BadInput(s.path + ": curve: length " + std::to_string(p.curve.length()) + " is shorter than one module (" +
+  if (curve.length() < module_length - s.scheme.epsilon)
+    throw BadInput(s.path + ": curve: length " + std::to_string(curve.length()) + " is shorter than one module (" +
                    std::to_string(module_length) + ")");
   if (s.curve.spacing > s.scheme.epsilon)
     throw BadInput(s.path + ": curve.spacing: " + std::to_string(s.curve.spacing) +
                    " exceeds scheme.epsilon: no segment end within epsilon can be found");
-  p.base = BuildBase(s, p.curve, p.chain.model_base());
-  if (!o.tip.empty() && o.tip.size() != 3) throw BadInput("--tip: expected X,Y,Z");
-  return p;
+  return curve;
 }
 
 SchemeResult SolveProblem(Problem& p, Scheme* scheme_out) {
@@ -169,6 +182,11 @@ SchemeResult SolveProblem(Problem& p, Scheme* scheme_out) {
 }
 
 int SolveCommand(const std::string& scenario, const Overrides& o) {
+  std::cout << SolveJson(scenario, o).dump(2) << "\n";
+  return kExitOk;
+}
+
+Json SolveJson(const std::string& scenario, const Overrides& o) {
   Problem p = LoadProblem(scenario, o);
   Scheme scheme(p.chain, p.scenario.scheme);
   const SchemeResult r = SolveProblem(p, &scheme);
@@ -209,8 +227,7 @@ int SolveCommand(const std::string& scenario, const Overrides& o) {
                      {"max_body_motion", t.max_body_motion},
                      {"q", t.q}};
   }
-  std::cout << j.dump(2) << "\n";
-  return kExitOk;
+  return j;
 }
 
 }  // namespace hf

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "io/report.h"
 #include "io/scenario.h"
 #include "model/chain.h"
 #include "model/mujoco_util.h"
@@ -51,8 +52,20 @@ void CheckOutputFolder(const std::string& option, const std::string& dir);
 /// Loads everything a scenario names; throws BadInput with a one-line message.
 Problem LoadProblem(const std::string& scenario_path, const Overrides& o);
 
+/// LoadProblem's model stage: loads p->scenario's model into p->model and p->chain and checks
+/// them against the scenario's scheme (and sim/render) settings; throws BadInput.
+void LoadProblemModel(Problem* p);
+
+/// LoadProblem's curve stage: builds the scenario's curve and checks it against the chain and
+/// the scheme (length, spacing); throws BadInput.
+Backbone LoadProblemCurve(const Scenario& s, const Chain& chain);
+
 /// Solves the problem's scheme; throws BadInput for parameters the robot cannot take.
 SchemeResult SolveProblem(Problem& p, Scheme* scheme_out = nullptr);
+
+/// What `hyperfit solve` prints: the scenario's solve report (and its bound and tip move when
+/// asked); throws BadInput.
+Json SolveJson(const std::string& scenario, const Overrides& o);
 
 int SolveCommand(const std::string& scenario, const Overrides& o);
 int RunCommand(const std::string& scenario, const Overrides& o, const std::string& out, bool render);
