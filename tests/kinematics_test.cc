@@ -1,4 +1,8 @@
 // Chain kinematics against MuJoCo and against finite differences.
+#include <fstream>
+#include <random>
+#include <sstream>
+
 #include <gtest/gtest.h>
 
 #include "test_util.h"
@@ -180,6 +184,127 @@ TEST(Kinematics, RejectsWhatIsNotASerialHingeChain) {
                      "<body name='a'><joint name='j1' limited='false'/><geom size='0.1'/><site name='tip'/></body>" + tail,
                  "j1");
   ExpectRejected("<mujoco><worldbody><geom type='plane' size='1 1 1'/></worldbody></mujoco>", "no joints");
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+// models/snake24_insertion.xml: snake24 on a carriage (slide joint and actuator 'insertion').
+// The chain is the 24 hinges, as in snake24; the slide is described apart, and the base moves
+// with it along the slide axis.
+TEST(Kinematics, InsertionModelLoadsWith24HingesAndAnInsertionJoint) {
+  MjModelPtr m = LoadModel(test::Source("models/scene_insertion.xml"));
+  MjModelPtr plain = LoadModel(test::Source("models/snake24.xml"));
+  EXPECT_EQ(m->njnt, 25);
+  EXPECT_EQ(m->nu, 25);
+  const Chain c = Chain::FromModel(m.get(), "scene_insertion.xml");
+  const Chain p = Chain::FromModel(plain.get(), "snake24.xml");
+  ASSERT_EQ(c.joints(), 24);
+  const int js = mj_name2id(m.get(), mjOBJ_JOINT, "insertion");
+  ASSERT_GE(js, 0);
+  EXPECT_EQ(c.insertion_joint(), js);
+  EXPECT_EQ(m->jnt_type[js], mjJNT_SLIDE);
+  EXPECT_EQ(c.insertion_qpos_adr(), m->jnt_qposadr[js]);
+  EXPECT_EQ(c.insertion_dof_adr(), m->jnt_dofadr[js]);
+  EXPECT_EQ(c.insertion_body(), mj_name2id(m.get(), mjOBJ_BODY, "carriage"));
+  EXPECT_NEAR((c.insertion_axis() - Eigen::Vector3d::UnitX()).norm(), 0, 1e-12);
+  EXPECT_EQ(c.insertion_lower(), 0.0);
+  EXPECT_EQ(c.insertion_upper(), 12.0);
+  const int a = mj_name2id(m.get(), mjOBJ_ACTUATOR, "insertion");
+  ASSERT_GE(a, 0);
+  EXPECT_EQ(m->actuator_trnid[2 * a], js);
+  // the hinges: the same chain as snake24's, root body link1, every hinge actuated
+  EXPECT_EQ(c.root_body(), mj_name2id(m.get(), mjOBJ_BODY, "link1"));
+  for (int i = 0; i < 24; ++i) {
+    EXPECT_EQ(c.joint_name(i), "j" + std::to_string(i + 1));
+    EXPECT_EQ(m->jnt_type[m->dof_jntid[c.dof_adr(i)]], mjJNT_HINGE);
+    EXPECT_NEAR((c.axis(i) - p.axis(i)).norm(), 0, 1e-12);
+    EXPECT_NEAR((c.link(i).p - p.link(i).p).norm(), 0, 1e-12);
+    EXPECT_EQ(c.lower(i), p.lower(i));
+    EXPECT_EQ(c.upper(i), p.upper(i));
+  }
+  EXPECT_NEAR((c.model_base().p - p.model_base().p).norm(), 0, 1e-12);
+  EXPECT_NEAR((c.model_base().R - p.model_base().R).norm(), 0, 1e-12);
+  // without a carriage nothing changes
+  EXPECT_EQ(p.insertion_joint(), -1);
+  EXPECT_EQ(p.insertion_qpos_adr(), -1);
+  EXPECT_NEAR((p.BaseAtInsertion(p.model_base(), 3.0).p - p.model_base().p).norm(), 0, 0);
+  // the committed files are the generator's output (hyperfit_gen --name snake24_insertion --insertion 12)
+  SnakeSpec spec;
+  spec.name = "snake24_insertion";
+  spec.insertion = 12;
+  EXPECT_EQ(SnakeXml(spec), ReadFile(test::Source("models/snake24_insertion.xml")));
+  EXPECT_EQ(SceneXml(spec, "snake24_insertion.xml"), ReadFile(test::Source("models/scene_insertion.xml")));
+  // sub-chains and joined chains carry no MuJoCo ids, hence no insertion
+  EXPECT_EQ(c.Sub(0, 8).insertion_joint(), -1);
+  EXPECT_EQ(Chain::Concat(c, c.Sub(0, 8)).insertion_joint(), -1);
+
+  // MuJoCo at insertion s and joint angles q: every joint anchor and the tip where the chain's
+  // forward kinematics puts them from BaseAtInsertion(model_base, s)
+  std::mt19937 rng(7);
+  MjDataPtr d(mj_makeData(m.get()));
+  for (double s : {0.0, 4.5, 12.0}) {
+    const std::vector<double> q = test::RandomQ(c, rng);
+    d->qpos[c.insertion_qpos_adr()] = s;
+    for (int i = 0; i < 24; ++i) d->qpos[c.qpos_adr(i)] = q[i];
+    mj_kinematics(m.get(), d.get());
+    ChainData cd(c);
+    ForwardKinematics(c, c.BaseAtInsertion(c.model_base(), s), q.data(), &cd);
+    for (int i = 0; i < 24; ++i) {
+      const Eigen::Vector3d anchor(d->xanchor + 3 * m->dof_jntid[c.dof_adr(i)]);
+      EXPECT_NEAR((cd.frames[i].p - anchor).norm(), 0, 1e-9) << "s " << s << " joint " << i;
+    }
+    const Eigen::Vector3d tip(d->site_xpos + 3 * c.tip_site());
+    EXPECT_NEAR((cd.frames[24].p - tip).norm(), 0, 1e-9) << "s " << s;
+  }
+}
+
+TEST(Kinematics, RejectsTwoSlidesOrASlideInsideTheChain) {
+  const std::string head = "<mujoco><worldbody>";
+  const std::string tail = "</worldbody></mujoco>";
+  const std::string hinge_with_tip =
+      "<body name='a'><joint name='j1' limited='true' range='-1 1'/><geom size='0.1'/><site name='tip'/></body>";
+  auto slide = [](const std::string& name) {
+    return "<joint name='" + name + "' type='slide' axis='1 0 0' limited='true' range='0 1'/><geom size='0.1'/>";
+  };
+  // one carriage is fine, two stacked carriages are not
+  EXPECT_EQ(Chain::FromModel(LoadModelFromString(head + "<body name='c'>" + slide("s1") + hinge_with_tip + "</body>" + tail).get(),
+                             "ok.xml")
+                .joints(),
+            1);
+  ExpectRejected(head + "<body name='c1'>" + slide("s1") + "<body name='c2'>" + slide("s2") + hinge_with_tip +
+                     "</body></body>" + tail,
+                 "'s1' and 's2' are both slide joints");
+  // two slides on the carriage body
+  ExpectRejected(head + "<body name='c'>" + slide("s1") +
+                     "<joint name='s2' type='slide' axis='0 1 0' limited='true' range='0 1'/>" + hinge_with_tip +
+                     "</body>" + tail,
+                 "body 'c' has 2 joints");
+  // a slide inside the chain: the current error, naming the joint
+  ExpectRejected(head +
+                     "<body name='a'><joint name='j1' limited='true' range='-1 1'/><geom size='0.1'/>"
+                     "<body name='b' pos='1 0 0'>" + slide("sb") +
+                     "<body name='c' pos='1 0 0'><joint name='j3' limited='true' range='-1 1'/><geom size='0.1'/>"
+                     "<site name='tip'/></body></body></body>" + tail,
+                 "joint 'sb' is a slide joint; only hinge joints are supported");
+  // a slide after the chain, on a body of its own
+  ExpectRejected(head + hinge_with_tip + "<body name='z' pos='0 3 0'>" + slide("sz") + "</body>" + tail,
+                 "joint 'sz' is a slide joint; only hinge joints are supported");
+  // a slide that does not carry the chain
+  ExpectRejected(head + "<body name='z' pos='0 3 0'>" + slide("sz") + "</body>" + hinge_with_tip + tail,
+                 "slide joint 'sz' is not on an ancestor of the first hinge");
+  // an unlimited carriage
+  ExpectRejected(head + "<body name='c'><joint name='s1' type='slide' axis='1 0 0'/><geom size='0.1'/>" + hinge_with_tip +
+                     "</body>" + tail,
+                 "joint 's1' has no limits");
+  // other joint types on the carriage's place: the current errors
+  ExpectRejected(head + "<body name='c'><joint name='bj' type='ball'/><geom size='0.1'/>" + hinge_with_tip + "</body>" +
+                     tail,
+                 "joint 'bj' is a ball joint; only hinge joints are supported");
 }
 
 TEST(Kinematics, MissingAndMalformedFilesNameTheFile) {

@@ -10,8 +10,10 @@ namespace {
 
 void Usage() {
   std::cerr << "usage: hyperfit_gen [--name NAME] [--joints N] [--module N] [--pattern P] [--link L]\n"
-               "                    [--out FILE] [--scene FILE]\n"
+               "                    [--insertion LENGTH] [--out FILE] [--scene FILE]\n"
                "  P: yaw-pitch (default), pitch-yaw, planar, universal, yaw-pitch-roll\n"
+               "  --insertion LENGTH: the chain on a carriage, slide joint and position actuator\n"
+               "  'insertion' along the base's x axis, range [0, LENGTH] (0: none, the default)\n"
                "  without --out the robot MJCF goes to stdout; --scene also writes a scene\n"
                "  that <include>s the robot file (by its file name, same folder).\n";
 }
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
       else if (a == "--module") spec.module_joints = std::stoi(value());
       else if (a == "--pattern") spec.pattern = value();
       else if (a == "--link") spec.link_length = std::stod(value());
+      else if (a == "--insertion") spec.insertion = std::stod(value());
       else if (a == "--out") out = value();
       else if (a == "--scene") scene = value();
       else if (a == "-h" || a == "--help") { Usage(); return 0; }

@@ -33,19 +33,34 @@ Chain Chain::FromModel(const mjModel* m, const std::string& source) {
   auto fail = [&](const std::string& what) { throw std::runtime_error(source + ": " + what); };
   if (m->njnt < 1) fail("model has no joints; hyperfit needs a serial chain of hinge joints");
 
-  // the jointed bodies, in tree order; each must hold exactly one hinge
+  // the jointed bodies, in tree order; each must hold exactly one hinge, except one insertion
+  // carriage before the first hinge (checked below: an ancestor of it)
   std::vector<int> bodies;
+  int carriage = -1;
   for (int b = 1; b < m->nbody; ++b) {
     if (m->body_jntnum[b] == 0) continue;
     if (m->body_jntnum[b] > 1)
       fail(BodyName(m, b) + " has " + std::to_string(m->body_jntnum[b]) +
            " joints; a serial chain needs one hinge per body");
     const int j = m->body_jntadr[b];
+    if (m->jnt_type[j] == mjJNT_SLIDE && bodies.empty()) {
+      if (carriage >= 0)
+        fail(std::string("joints '") + JointName(m, m->body_jntadr[carriage]) + "' and '" + JointName(m, j) +
+             "' are both slide joints; at most one slide joint (the insertion) may carry the chain");
+      carriage = b;
+      continue;
+    }
     if (m->jnt_type[j] != mjJNT_HINGE)
       fail(std::string("joint '") + JointName(m, j) + "' is a " + JointTypeName(m->jnt_type[j]) +
-           " joint; only hinge joints are supported");
+           " joint; only hinge joints are supported" +
+           (m->jnt_type[j] == mjJNT_SLIDE
+                ? " (a slide joint only as the insertion: on a jointless ancestor of the first hinge's body)"
+                : ""));
     bodies.push_back(b);
   }
+  if (bodies.empty())  // a slide joint carrying no chain is just a slide joint
+    fail(std::string("joint '") + JointName(m, m->body_jntadr[carriage]) +
+         "' is a slide joint; only hinge joints are supported");
 
   // nearest jointed ancestor of each jointed body must be the previous one (no branches)
   auto jointed_ancestor = [&](int b, Pose* X_AB) {
@@ -59,11 +74,30 @@ Chain Chain::FromModel(const mjModel* m, const std::string& source) {
     return a;  // 0: the world
   };
 
+  // the carriage: the first hinge under it through jointless bodies (and it under the world the
+  // same way: any jointed body above it would come first in tree order, and was rejected above)
+  Pose X_WC;  // the carriage at insertion 0 (slide qpos 0: its body pose moved by -ref along the axis)
+  if (carriage >= 0) {
+    const int js = m->body_jntadr[carriage];
+    Pose X_AC;
+    jointed_ancestor(carriage, &X_AC);
+    Pose X_CR;
+    if (jointed_ancestor(bodies[0], &X_CR) != carriage)
+      fail(std::string("slide joint '") + JointName(m, js) + "' is not on an ancestor of the first hinge's body (" +
+           BodyName(m, bodies[0]) + "); a slide joint is accepted only as the insertion carrying the chain");
+    if (!m->jnt_limited[js])
+      fail(std::string("joint '") + JointName(m, js) + "' has no limits (set limited=\"true\" and a range)");
+    if (!(m->jnt_range[2 * js] < m->jnt_range[2 * js + 1]))
+      fail(std::string("joint '") + JointName(m, js) + "' has an empty range");
+    const Eigen::Vector3d u(m->jnt_axis[3 * js], m->jnt_axis[3 * js + 1], m->jnt_axis[3 * js + 2]);
+    X_WC = X_AC * Pose::Translation(-m->qpos0[m->jnt_qposadr[js]] * u.normalized());
+  }
+
   Chain c;
   const int n = static_cast<int>(bodies.size());
   std::vector<Pose> parent_to_body(n);
   for (int i = 0; i < n; ++i) {
-    const int expected = i == 0 ? 0 : bodies[i - 1];
+    const int expected = i == 0 ? (carriage >= 0 ? carriage : 0) : bodies[i - 1];
     const int a = jointed_ancestor(bodies[i], &parent_to_body[i]);
     if (a != expected) {
       fail(i == 0 ? BodyName(m, bodies[i]) + " is under jointed " + BodyName(m, a) +
@@ -103,7 +137,20 @@ Chain Chain::FromModel(const mjModel* m, const std::string& source) {
     c.name_.push_back(JointName(m, j));
   }
   // E_{-1} = root body * Trans(a_0);  L_i = Trans(-a_i) * (body i -> body i+1) * Trans(a_{i+1})
-  c.model_base_ = parent_to_body[0];
+  // parent_to_body[0] is the root body in the carriage frame when there is one
+  c.model_base_ = carriage >= 0 ? X_WC * parent_to_body[0] : parent_to_body[0];
+  if (carriage >= 0) {
+    const int js = m->body_jntadr[carriage];
+    c.insertion_joint_ = js;
+    c.insertion_qpos_adr_ = m->jnt_qposadr[js];
+    c.insertion_dof_adr_ = m->jnt_dofadr[js];
+    c.insertion_body_ = carriage;
+    c.insertion_axis_ =
+        Eigen::Vector3d(m->jnt_axis[3 * js], m->jnt_axis[3 * js + 1], m->jnt_axis[3 * js + 2]).normalized();
+    c.insertion_frame_ = X_WC;
+    c.insertion_lower_ = m->jnt_range[2 * js];
+    c.insertion_upper_ = m->jnt_range[2 * js + 1];
+  }
   c.root_offset_ = Pose::Translation(c.anchor_[0]);
   for (int i = 0; i < n; ++i) {
     const Pose next = i + 1 < n ? parent_to_body[i + 1] * Pose::Translation(c.anchor_[i + 1]) : X_tip;
@@ -177,6 +224,11 @@ Chain Chain::Concat(const Chain& a, const Chain& b) {
   c.root_offset_ = a.root_offset_;
   c.model_base_ = a.model_base_;
   return c;
+}
+
+Pose Chain::BaseAtInsertion(const Pose& X_WB0, double s) const {
+  if (insertion_joint_ < 0) return X_WB0;
+  return Pose::Translation(s * (insertion_frame_.R * insertion_axis_)) * X_WB0;
 }
 
 double Chain::length() const {

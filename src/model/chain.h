@@ -27,7 +27,14 @@ class Chain {
  public:
   /// Reads the chain from a compiled model. `source` (a file name) prefixes every error.
   /// Throws std::runtime_error if the joints are not a serial chain of limited hinges ending
-  /// in a site named `tip`.
+  /// in a site named `tip`, optionally on one insertion carriage: a body with a single limited
+  /// slide joint, a jointless-path ancestor of the first hinge's body (and itself under the
+  /// world through jointless bodies only). Any other joint is rejected.
+  ///
+  /// The chain is the hinges only: joints(), root_body() and every hinge's data are the same
+  /// with or without a carriage. The insertion joint is described apart (insertion_joint()...).
+  /// model_base() is the root body's world pose at insertion 0; at insertion s the whole chain,
+  /// base included, is translated by s along the slide axis: see BaseAtInsertion.
   static Chain FromModel(const mjModel* m, const std::string& source);
 
   /// A sub-chain (identity root offset, no MuJoCo ids or names) from its joints' axes, links
@@ -67,8 +74,29 @@ class Chain {
   const std::string& joint_name(int i) const { return name_[i]; }
   /// Anchor of joint i in its body frame (MuJoCo's jnt_pos), for body-frame comparisons.
   const Eigen::Vector3d& anchor(int i) const { return anchor_[i]; }
-  /// World pose of the root body as the model file places it.
+  /// World pose of the root body as the model file places it (at insertion 0 if there is a
+  /// carriage).
   const Pose& model_base() const { return model_base_; }
+
+  /// The insertion (slide) joint carrying the chain, if the model has one (full chains only).
+  /// MuJoCo joint id, -1 if none; its qpos and dof addresses (-1 if none).
+  int insertion_joint() const { return insertion_joint_; }
+  int insertion_qpos_adr() const { return insertion_qpos_adr_; }
+  int insertion_dof_adr() const { return insertion_dof_adr_; }
+  /// The carriage: the body holding the slide joint (-1 if none).
+  int insertion_body() const { return insertion_body_; }
+  /// Unit slide axis in the carriage's body frame (zero if none).
+  const Eigen::Vector3d& insertion_axis() const { return insertion_axis_; }
+  /// World pose of the carriage at insertion 0 (identity if none); the slide axis in the world
+  /// is insertion_frame().R * insertion_axis().
+  const Pose& insertion_frame() const { return insertion_frame_; }
+  /// Insertion limits (the slide joint's range; 0, 0 if none).
+  double insertion_lower() const { return insertion_lower_; }
+  double insertion_upper() const { return insertion_upper_; }
+  /// The chain's base X_WB at insertion s, given X_WB0 its base at insertion 0 (e.g. the
+  /// solver's base): X_WB0 translated by s along the slide axis in the world. X_WB0 itself
+  /// without a carriage.
+  Pose BaseAtInsertion(const Pose& X_WB0, double s) const;
 
  private:
   std::vector<Eigen::Vector3d> axis_, anchor_;
@@ -78,6 +106,11 @@ class Chain {
   std::vector<std::string> name_;
   Pose root_offset_, model_base_;
   int root_body_ = -1, tip_site_ = -1;
+  // the insertion carriage (full chains read from a model only)
+  int insertion_joint_ = -1, insertion_qpos_adr_ = -1, insertion_dof_adr_ = -1, insertion_body_ = -1;
+  Eigen::Vector3d insertion_axis_ = Eigen::Vector3d::Zero();
+  Pose insertion_frame_;
+  double insertion_lower_ = 0, insertion_upper_ = 0;
 };
 
 /// Workspace for Chain kinematics, allocated once (cf. mjData, pinocchio::Data).
