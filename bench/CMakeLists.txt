@@ -10,6 +10,7 @@ add_executable(hyperfit_bench
   bench_scheme.cc
   bench_wln_kdl.cc
   bench_misc.cc
+  bench_track.cc
 )
 target_include_directories(hyperfit_bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(hyperfit_bench PRIVATE hyperfit hyperfit_io ${orocos_kdl_LIBRARIES}

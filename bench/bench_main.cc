@@ -9,6 +9,7 @@ namespace hf::bench {
 void RegisterSchemeBenchmarks();
 void RegisterWlnBenchmarks();
 void RegisterMiscBenchmarks();
+void RegisterTrackBenchmarks();
 }  // namespace hf::bench
 
 int main(int argc, char** argv) {
@@ -16,6 +17,7 @@ int main(int argc, char** argv) {
   hf::bench::RegisterSchemeBenchmarks();
   hf::bench::RegisterWlnBenchmarks();
   hf::bench::RegisterMiscBenchmarks();
+  hf::bench::RegisterTrackBenchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::AddCustomContext("hardware_threads", std::to_string(hf::bench::Cores()));

@@ -26,6 +26,8 @@ def main(paths):
     for p in paths:
         with open(p) as f:
             s = json.load(f)
+        if "motion" in s:
+            continue  # a moving scenario: scripts/moving_table.py
         sol, fin = s["solver"], s["final"]
         name = s["scenario"]
         robot = "%d joints, %d modules" % (len(sol["q"]), len(sol["modules"]))

@@ -201,6 +201,81 @@ TEST(Scheme, ParallelEqualsSerialBitForBit) {
   EXPECT_EQ(b.q, c.q);
 }
 
+// the paper's 3-D curve with its control points swaying: tick i of a 200 Hz control loop
+Backbone SwayingCurve(int tick) {
+  std::vector<Eigen::Vector3d> c = kPaper3d;
+  const double t = tick / 200.0;
+  for (size_t k = 1; k < c.size(); ++k)
+    c[k] += 0.8 * Eigen::Vector3d(std::sin(2 * M_PI * 0.5 * t + k), std::cos(2 * M_PI * 0.4 * t + 2 * k), 0.5 * std::sin(2 * M_PI * 0.3 * t));
+  return BezierBackbone(c, 0.02);
+}
+
+TEST(Track, WarmTicksMeetEveryJunctionAndKeepTheChoice) {
+  const Chain chain = Snake24();
+  SchemeParams sp;
+  sp.threads = 1;
+  sp.base_roll = false;
+  Scheme scheme(chain, sp);
+  const Backbone c0 = SwayingCurve(0);
+  const Pose base = TangentBase(c0);
+  SchemeResult r = scheme.Solve(c0, base);
+  ASSERT_TRUE(r.all_met);
+  int warm = 0;
+  for (int tick = 1; tick <= 40; ++tick) {
+    const Backbone c = SwayingCurve(tick);
+    const SchemeResult next = scheme.Track(c, base, r);
+    ASSERT_TRUE(next.all_met) << "tick " << tick;
+    EXPECT_EQ(next.load.main.evaluations, 0);
+    warm += next.warm;
+    if (next.warm) {
+      // the junctions keep their shifts from Eq. 1's points and their rolls move little
+      for (size_t j = 1; j < next.junctions.size(); ++j) {
+        EXPECT_LT((next.junctions[j].frame.p - r.junctions[j].frame.p).norm(), 0.2) << "tick " << tick;
+        EXPECT_LT(RotationAngle(next.junctions[j].frame.R, r.junctions[j].frame.R), 0.2) << "tick " << tick;
+      }
+      // a tick moves every joint a little: the previous answer seeds it
+      double dq = 0;
+      for (size_t i = 0; i < r.q.size(); ++i) dq = std::max(dq, std::abs(next.q[i] - r.q[i]));
+      EXPECT_LT(dq, 0.2) << "tick " << tick;
+      EXPECT_LT(next.shape.rms, 0.6) << "tick " << tick;
+    }
+    r = next;
+  }
+  EXPECT_GE(warm, 30);  // a swaying curve mostly keeps its junctions
+}
+
+TEST(Track, ParallelTicksEqualSerialOnesBitForBit) {
+  const Chain chain = Snake24();
+  SchemeParams serial, parallel;
+  serial.threads = 1;
+  parallel.threads = 3;
+  serial.base_roll = parallel.base_roll = false;
+  Scheme s1(chain, serial), s3(chain, parallel);
+  const Backbone c0 = SwayingCurve(0);
+  const Pose base = TangentBase(c0);
+  SchemeResult a = s1.Solve(c0, base), b = s3.Solve(c0, base);
+  for (int tick = 1; tick <= 10; ++tick) {
+    a = s1.Track(SwayingCurve(tick), base, a);
+    b = s3.Track(SwayingCurve(tick), base, b);
+    ASSERT_EQ(a.q, b.q) << "tick " << tick;
+  }
+}
+
+TEST(Track, ChoosesAgainWhenThePreviousAnswerDoesNotFit) {
+  // a previous result for another robot length (no modules) cannot seed a tick: Solve runs
+  const Chain chain = Snake24();
+  SchemeParams sp;
+  sp.threads = 1;
+  sp.base_roll = false;
+  Scheme scheme(chain, sp);
+  const Backbone c = SwayingCurve(0);
+  const SchemeResult r = scheme.Track(c, TangentBase(c), SchemeResult());
+  EXPECT_TRUE(r.rechosen);
+  EXPECT_FALSE(r.warm);
+  EXPECT_TRUE(r.all_met);
+  EXPECT_EQ(r.q, scheme.Solve(c, TangentBase(c)).q);
+}
+
 TEST(Wln, GivesUpOnlyAtItsIterationAndOnlyAboveItsError) {
   // a survey's tests give up early: a solve whose error at the give-up iteration is below the
   // threshold runs exactly as without it; one above it stops there

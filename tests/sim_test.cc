@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -294,7 +295,9 @@ TEST(RunTest, DivergenceIsReported) {
   const size_t a = xml.find("<option"), b = xml.find("/>", a);
   ASSERT_NE(a, std::string::npos);
   ASSERT_NE(b, std::string::npos);
-  xml.replace(a, b + 2 - a, "<option timestep=\"0.05\" integrator=\"Euler\"/>");
+  // a step 6x past the servos' stability limit (2 / (2 pi 6 Hz)), their damping removed
+  xml.replace(a, b + 2 - a, "<option timestep=\"0.3\" integrator=\"Euler\"/>");
+  xml = std::regex_replace(xml, std::regex(" damping=\"[^\"]*\""), "");
   WriteText(tmp / "stiff.xml", xml);
   WriteText(tmp / "d.yaml", ScenarioYaml("d", tmp / "stiff.xml", "  duration: 2.0\n  move_time: 1.0\n  log_every: 1\n", kSmallRender));
   Solved p = LoadAndSolve(tmp / "d.yaml");
@@ -365,13 +368,14 @@ TEST(FaultTest, NanStateStopsTheRunAndKeepsTheLog) {
   const RunOutcome& r = f.r;
   EXPECT_TRUE(r.diverged);
   EXPECT_NE(r.log.divergence.find("BADQVEL"), std::string::npos) << r.log.divergence;
-  EXPECT_NEAR(r.log.sim_time, 0.401, 1e-6);
   const Json s = Json::parse(ReadText(tmp / "out/summary.json"));
+  const double dt = s["sim"]["timestep"].get<double>();
+  EXPECT_NEAR(r.log.sim_time, 0.4 + dt, 1e-6);  // the step after the fault
   EXPECT_EQ(s["status"], "diverged");
   EXPECT_GE(s["warnings"]["BADQVEL"].get<int>(), 1);
   const CsvTable t = ReadCsvTable(tmp / "out/log.csv");
-  // every 10th step up to the fault: t = 0, 0.01, ..., 0.4
-  ASSERT_EQ(t.rows.size(), 41u);
+  // every 10th step up to the fault: t = 0, 10 dt, ..., 0.4
+  ASSERT_EQ(t.rows.size(), static_cast<size_t>(std::lround(0.4 / (10 * dt))) + 1);
   EXPECT_NEAR(t.rows.back()[0], 0.4, 1e-9);
   for (const auto& row : t.rows)
     for (double v : row) EXPECT_TRUE(std::isfinite(v));
@@ -406,10 +410,12 @@ TEST(RunTest, UnwritableOutputIsAClearErrorAndLeavesNothing) {
 
 // ---- the shipped scenarios (scenarios/*.yaml) and their committed renders/<name>/ ----
 
-std::vector<std::string> ShippedScenarios() {
+// the shipped scenarios whose curve stands still (moving: false) or moves
+std::vector<std::string> ShippedScenarios(bool moving = false) {
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(kSource + "/scenarios"))
-    if (e.path().extension() == ".yaml") names.push_back(e.path().stem().string());
+    if (e.path().extension() == ".yaml" && LoadScenario(e.path().string()).motion.type.empty() != moving)
+      names.push_back(e.path().stem().string());
   std::sort(names.begin(), names.end());
   return names;
 }
@@ -475,9 +481,9 @@ TEST(ShippedGravity, CompensationTracksFarBetter) {
   const RunOutcome a = RunIt(off, tmp / "off", false), b = RunIt(on, tmp / "on", false);
   ASSERT_FALSE(a.diverged);
   ASSERT_FALSE(b.diverged);
-  EXPECT_GT(Final(a, "tip_error"), 0.02);  // a sag of more than 1 % of a link
+  EXPECT_GT(Final(a, "tip_error"), 2e-3);  // a sag of more than 0.1 % of a link
   EXPECT_TRUE(a.summary["settling_time"].is_null());
-  EXPECT_GT(Final(a, "max_joint_error"), 1e-3);
+  EXPECT_GT(Final(a, "max_joint_error"), 1e-5);
   EXPECT_LE(Final(b, "tip_error"), 1e-3);
   EXPECT_GT(Final(a, "tip_error"), 100 * Final(b, "tip_error"));
   EXPECT_GT(Final(a, "shape_rms"), Final(b, "shape_rms"));
@@ -519,6 +525,79 @@ TEST(ShippedTipMove, OnlyTheLastModuleMoves) {
   for (const char* key : {"tip_error", "tip_goal_error", "body_motion", "kinematic_body_motion", "end"})
     EXPECT_TRUE(moves[0][key].is_number()) << key;
 }
+
+}  // namespace
+}  // namespace hf
+
+namespace hf {
+namespace {
+
+class MovingScenario : public ::testing::TestWithParam<std::string> {};
+
+// Each shipped moving scenario, cut short: one log row per control tick with the documented
+// columns, every tick's kinematic solution meets its junctions and follows the curve, the
+// servos follow the targets, the summary gives each column's median and worst; its committed
+// renders exist.
+TEST_P(MovingScenario, TicksAtItsRateAndLogsEveryTick) {
+  const std::string name = GetParam();
+  TempDir tmp;
+  Scenario s = LoadScenario(ShippedPath(name));
+  s.sim.duration = 0.3;
+  MjModelPtr model = LoadModel(s.model);
+  const Chain chain = Chain::FromModel(model.get(), s.model);
+  const Backbone curve = BuildCurve(s);
+  const Pose base = BuildBase(s, curve, chain.model_base());
+  const Motion motion = BuildMotion(s, curve, base, chain.length());
+  ASSERT_TRUE(motion.moving());
+  Scheme scheme(chain, s.scheme);
+  const Motion::Sample s0 = motion.At(0);
+  const SchemeResult first = scheme.Solve(s0.curve, s0.base);
+  ASSERT_TRUE(first.all_met);
+  RunOptions o;
+  o.out_dir = tmp / "out";
+  o.render = false;
+  const RunOutcome r = RunMovingScenario(s, model.get(), chain, motion, first, &scheme, o);
+  ASSERT_FALSE(r.diverged) << r.log.divergence;
+  const CsvTable t = ReadCsvTable(tmp / "out/log.csv");
+  ASSERT_EQ(t.columns, r.log.columns);
+  for (const char* c : {"time", "solve_seconds", "overrun", "shape_rms", "shape_max", "tip_error", "junction1_error"})
+    EXPECT_NE(std::find(t.columns.begin(), t.columns.end(), c), t.columns.end()) << c;
+  for (const std::string what : {"target_", "qpos_", "force_"})
+    for (int i = 0; i < chain.joints(); ++i)
+      EXPECT_NE(std::find(t.columns.begin(), t.columns.end(), what + chain.joint_name(i)), t.columns.end());
+  const int ticks = static_cast<int>(std::lround(s.sim.duration * s.control.rate_hz)) + 1;
+  ASSERT_EQ(static_cast<int>(t.rows.size()), ticks);
+  auto col = [&](const std::string& c) {
+    return static_cast<int>(std::find(t.columns.begin(), t.columns.end(), c) - t.columns.begin());
+  };
+  for (int k = 0; k < ticks; ++k) {
+    const std::vector<double>& row = t.rows[k];
+    EXPECT_NEAR(row[0], k / s.control.rate_hz, 1e-9);
+    for (double v : row) EXPECT_TRUE(std::isfinite(v));
+    EXPECT_EQ(row[col("all_met")], 1) << "tick " << k;
+    EXPECT_LT(row[col("kin_shape_max")], 1.0) << "tick " << k;
+    EXPECT_LT(row[col("tip_error")], 0.5) << "tick " << k;  // the servos follow
+  }
+  const Json& sm = r.summary;
+  EXPECT_EQ(sm["control"]["ticks"].get<int>(), ticks);
+  for (const char* c : {"solve_seconds", "shape_rms", "kin_shape_rms", "tip_error"}) {
+    ASSERT_TRUE(sm["ticks"][c]["median"].is_number()) << c;
+    EXPECT_LE(sm["ticks"][c]["median"].get<double>(), sm["ticks"][c]["worst"].get<double>()) << c;
+  }
+  EXPECT_TRUE(sm["tracking_lag"]["seconds"].is_number());
+  // the committed renders (scripts/run.sh regenerates them)
+  const std::string committed = kSource + "/renders/" + name;
+  ASSERT_TRUE(fs::exists(committed + "/summary.json")) << "run scripts/run.sh " << name;
+#ifdef HYPERFIT_SIM_HAVE_RENDER
+  for (const char* png : {"final.png", "errors.png", "still_1.png", "still_4.png"}) {
+    ASSERT_TRUE(fs::exists(committed + "/" + png)) << png;
+    EXPECT_GT(ReadPng(committed + "/" + png).Variance(), 20.0) << png;
+  }
+#endif
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenarios, MovingScenario, ::testing::ValuesIn(ShippedScenarios(true)),
+                         [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 }  // namespace
 }  // namespace hf

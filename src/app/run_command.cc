@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 
 #include "app/commands.h"
 #include "io/report.h"
@@ -40,6 +41,21 @@ int RunCommand(const std::string& scenario, const Overrides& o, const std::strin
                      std::to_string(s.render.height) + " exceeds the model's offscreen buffer (" + std::to_string(w) +
                      "x" + std::to_string(h) + ", <visual><global offwidth offheight>)");
   }
+  // a moving scenario starts from a cold solve of its curve at t = 0
+  const bool moving = !s.motion.type.empty();
+  std::unique_ptr<Motion> motion;
+  if (moving) {
+    if (!s.sim.tip_targets.empty() || !s.sim.faults.empty())
+      throw BadInput(s.path + ": sim.tip_targets/sim.faults: not with curve.motion (a moving scenario's ticks)");
+    try {
+      motion = std::make_unique<Motion>(BuildMotion(s, p.curve, p.base, p.chain.length()));
+      const Motion::Sample s0 = motion->At(0);
+      p.curve = s0.curve;
+      p.base = s0.base;
+    } catch (const ScenarioError& e) {
+      throw BadInput(e.what());
+    }
+  }
   Scheme scheme(p.chain, s.scheme);
   const auto t0 = std::chrono::steady_clock::now();
   const SchemeResult r = SolveProblem(p, &scheme);
@@ -63,7 +79,8 @@ int RunCommand(const std::string& scenario, const Overrides& o, const std::strin
   };
   RunOutcome res;
   try {
-    res = RunScenario(s, p.model.get(), p.chain, p.curve, r, &scheme, ro);
+    res = moving ? RunMovingScenario(s, p.model.get(), p.chain, *motion, r, &scheme, ro)
+                 : RunScenario(s, p.model.get(), p.chain, p.curve, r, &scheme, ro);
   } catch (const std::invalid_argument& e) {
     remove_made();
     throw BadInput(s.path + ": " + e.what());
@@ -71,11 +88,23 @@ int RunCommand(const std::string& scenario, const Overrides& o, const std::strin
     remove_made();
     throw;
   }
-  const Json& fin = res.summary["final"];
-  auto num = [&](const char* k) { return fin.contains(k) && fin[k].is_number() ? fin[k].get<double>() : NAN; };
-  std::printf("%s: %s, t = %.3f s, final tip_error %.3e, tip_goal_error %.3e, shape_rms %.3e; wrote %s\n",
-              s.name.c_str(), res.diverged ? "DIVERGED" : "ok", res.log.sim_time, num("tip_error"),
-              num("tip_goal_error"), num("shape_rms"), ro.out_dir.c_str());
+  if (moving) {
+    const Json& tk = res.summary["ticks"];
+    auto med = [&](const char* k) { return tk[k]["median"].is_number() ? tk[k]["median"].get<double>() : NAN; };
+    auto worst = [&](const char* k) { return tk[k]["worst"].is_number() ? tk[k]["worst"].get<double>() : NAN; };
+    std::printf("%s: %s, t = %.3f s, %ld ticks (%d overruns, %d rechosen), median shape_rms %.3e (kinematic %.3e), "
+                "worst shape_max %.3e, median solve %.3e s; wrote %s\n",
+                s.name.c_str(), res.diverged ? "DIVERGED" : "ok", res.log.sim_time,
+                res.summary["control"]["ticks"].get<long>(), res.summary["control"]["overruns"].get<int>(),
+                res.summary["control"]["rechosen"].get<int>(), med("shape_rms"), med("kin_shape_rms"),
+                worst("shape_max"), med("solve_seconds"), ro.out_dir.c_str());
+  } else {
+    const Json& fin = res.summary["final"];
+    auto num = [&](const char* k) { return fin.contains(k) && fin[k].is_number() ? fin[k].get<double>() : NAN; };
+    std::printf("%s: %s, t = %.3f s, final tip_error %.3e, tip_goal_error %.3e, shape_rms %.3e; wrote %s\n",
+                s.name.c_str(), res.diverged ? "DIVERGED" : "ok", res.log.sim_time, num("tip_error"),
+                num("tip_goal_error"), num("shape_rms"), ro.out_dir.c_str());
+  }
   if (!res.note.empty()) std::fprintf(stderr, "hyperfit: note: %s\n", res.note.c_str());
   // never an unseen warning or fault
   const Json& w = res.summary["warnings"];

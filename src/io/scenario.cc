@@ -21,6 +21,7 @@ constexpr size_t kMaxControlPoints = 64;     // de Casteljau is quadratic in the
 constexpr size_t kMaxPolylinePoints = 1000000;
 constexpr long kMaxCurvePoints = 2000000;    // resampled points (length / spacing)
 constexpr std::uintmax_t kMaxScenarioBytes = 1 << 20;
+constexpr double kSameStart = 1e-6;          // model units: a morph's two curves start at one point
 
 // a message on one line of at most 400 characters (values quoted in it may hold anything)
 std::string OneLine(std::string m) {
@@ -145,6 +146,144 @@ std::string Resolve(const std::string& scenario, const std::string& rel) {
   return p;
 }
 
+// a curve spec under `key` ("curve", or "curve.motion.to" for a morph's target)
+CurveSpec ReadCurve(const Reader& rd, const YAML::Node& c, const std::string& key, const std::string& path,
+                    double spacing, bool with_motion) {
+  CurveSpec spec;
+  spec.spacing = spacing;
+  std::set<std::string> keys = {"type", "control_points", "points", "file", "radius", "pitch", "turns", "center", "spacing"};
+  if (with_motion) keys.insert("motion");
+  rd.Keys(c, key, keys);
+  if (!c["type"]) rd.Fail(c, key + ".type", "missing (bezier, polyline or helix)");
+  spec.type = rd.Choice(c["type"], key + ".type", {"bezier", "polyline", "helix"});
+  if (c["spacing"]) spec.spacing = rd.Range(c["spacing"], key + ".spacing", 0.0, 10.0, true);
+  auto points = [&](const char* name) {
+    const YAML::Node p = c[name];
+    const std::string k = key + "." + name;
+    if (!p.IsSequence()) rd.Fail(p, k, "expected a list of [x, y, z] points");
+    const size_t most = spec.type == "bezier" ? kMaxControlPoints : kMaxPolylinePoints;
+    if (p.size() > most) rd.Fail(p, k, std::to_string(p.size()) + " points, more than " + std::to_string(most));
+    for (size_t i = 0; i < p.size(); ++i) spec.points.push_back(rd.Vec3(p[i], k + "[" + std::to_string(i) + "]"));
+  };
+  auto distinct = [&](const char* name) {
+    for (const Eigen::Vector3d& q : spec.points)
+      if ((q - spec.points.front()).norm() > 1e-12) return;
+    rd.Fail(c[name], key + "." + name, "fewer than two distinct points");
+  };
+  if (spec.type == "bezier") {
+    if (!c["control_points"]) rd.Fail(c, key + ".control_points", "missing");
+    points("control_points");
+    if (spec.points.size() < 2)
+      rd.Fail(c["control_points"], key + ".control_points", "a Bezier curve needs at least 2 control points");
+    distinct("control_points");
+  } else if (spec.type == "polyline") {
+    if (c["points"]) {
+      points("points");
+      if (spec.points.size() < 2) rd.Fail(c["points"], key + ".points", "a polyline needs at least 2 points");
+      distinct("points");
+    }
+    if (c["file"]) spec.file = Resolve(path, rd.String(c["file"], key + ".file"));
+    if (c["points"].IsDefined() == !spec.file.empty())
+      rd.Fail(c, key, "a polyline needs exactly one of 'points' or 'file'");
+    if (!spec.file.empty())
+      if (const std::string problem = FileProblem(spec.file); !problem.empty())
+        rd.Fail(c["file"], key + ".file", "file '" + spec.file + "' " + problem);
+  } else {
+    if (c["radius"]) spec.radius = rd.Range(c["radius"], key + ".radius", 0.0, 1e6, true);
+    if (c["pitch"]) spec.pitch = rd.Range(c["pitch"], key + ".pitch", -1e6, 1e6);
+    if (c["turns"]) spec.turns = rd.Range(c["turns"], key + ".turns", 0.0, 1e3, true);
+    if (c["center"]) spec.center = rd.Vec3(c["center"], key + ".center");
+  }
+  return spec;
+}
+
+std::string Point(const Eigen::Vector3d& v) {
+  std::ostringstream o;
+  o << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return o.str();
+}
+
+// the first point of a curve spec; a CSV file's error keeps its own "<file>:<line>:" form
+Eigen::Vector3d StartOf(const Reader& rd, const YAML::Node& node, const std::string& key, const CurveSpec& c) {
+  try {
+    return CurveStart(c);
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    if (!c.file.empty() && what.rfind(c.file, 0) == 0) throw ScenarioError(OneLine(what));
+    rd.Fail(node, key, what);
+  }
+}
+
+// curve.motion: the type and its settings (`curve`: the scenario's curve, already read)
+MotionSpec ReadMotion(const Reader& rd, const YAML::Node& m, const std::string& path, const CurveSpec& curve) {
+  const std::string mk = "curve.motion";
+  MotionSpec mo;
+  mo.spacing = curve.spacing;
+  if (!m.IsMap()) rd.Fail(m, mk, "expected a mapping of keys (type and its settings)");
+  if (!m["type"]) rd.Fail(m, mk + ".type", "missing (follow_the_leader, serpenoid, morph or tip_path)");
+  mo.type = rd.Choice(m["type"], mk + ".type", {"follow_the_leader", "serpenoid", "morph", "tip_path"});
+  if (mo.type == "follow_the_leader")
+    rd.Keys(m, mk, {"type", "speed", "travel", "profile"});
+  else if (mo.type == "serpenoid")
+    rd.Keys(m, mk, {"type", "amplitude", "wavelength", "frequency_hz", "spatial", "pitch_amplitude", "pitch_phase_deg"});
+  else if (mo.type == "morph")
+    rd.Keys(m, mk, {"type", "to", "duration"});
+  else
+    rd.Keys(m, mk, {"type", "control_points", "duration"});
+  auto need = [&](const char* name) {
+    if (!m[name]) rd.Fail(m, mk + "." + name, std::string("missing (curve.motion type ") + mo.type + " needs it)");
+    return m[name];
+  };
+  if (mo.type == "follow_the_leader") {
+    mo.speed = rd.Range(need("speed"), mk + ".speed", 0.0, 1e3, true);
+    mo.travel = rd.Range(need("travel"), mk + ".travel", 0.0, 1e6, true);
+    if (m["profile"]) mo.profile = rd.Choice(m["profile"], mk + ".profile", {"constant", "minimum_jerk"});
+    const double points = mo.travel / curve.spacing;
+    if (!(points <= kMaxCurvePoints))
+      rd.Fail(m["travel"], mk + ".travel",
+              "would give about " + std::to_string(static_cast<long long>(points)) + " lead-in points at curve.spacing (more than " +
+                  std::to_string(kMaxCurvePoints) + ")");
+  } else if (mo.type == "serpenoid") {
+    mo.amplitude = rd.Range(need("amplitude"), mk + ".amplitude", 0.0, 10.0);
+    mo.wavelength = rd.Range(need("wavelength"), mk + ".wavelength", 0.0, 1e6, true);
+    mo.frequency_hz = rd.Range(need("frequency_hz"), mk + ".frequency_hz", 0.0, 100.0, true);
+    if (m["spatial"]) mo.spatial = rd.Bool(m["spatial"], mk + ".spatial");
+    for (const char* name : {"pitch_amplitude", "pitch_phase_deg"})
+      if (m[name] && !mo.spatial) rd.Fail(m[name], mk + "." + name, "only with spatial: true");
+    if (mo.spatial) {
+      mo.pitch_amplitude = rd.Range(need("pitch_amplitude"), mk + ".pitch_amplitude", 0.0, 10.0);
+      if (m["pitch_phase_deg"]) mo.pitch_phase = rd.Range(m["pitch_phase_deg"], mk + ".pitch_phase_deg", -360, 360) * kDeg;
+    }
+    // the turn between two points: the wave must stay resolved by the curve's points
+    const double turn = std::hypot(mo.amplitude, mo.pitch_amplitude) * curve.spacing;
+    if (turn > Motion::kMaxWaveTurn) {
+      std::ostringstream o;
+      o << "curvature " << std::hypot(mo.amplitude, mo.pitch_amplitude) << " at curve.spacing " << curve.spacing
+        << " turns by " << turn << " rad per point (more than " << Motion::kMaxWaveTurn << "): lower it or curve.spacing";
+      rd.Fail(m["amplitude"], mk + ".amplitude", o.str());
+    }
+  } else if (mo.type == "morph") {
+    mo.to = ReadCurve(rd, need("to"), mk + ".to", path, curve.spacing, false);
+    mo.duration = rd.Range(need("duration"), mk + ".duration", 0.0, 3600, true);
+    const Eigen::Vector3d a = StartOf(rd, m, "curve", curve), b = StartOf(rd, m["to"], mk + ".to", mo.to);
+    if ((a - b).norm() > kSameStart)
+      rd.Fail(m["to"], mk + ".to",
+              "starts at " + Point(b) + ", not at the curve's first point " + Point(a) + ": a morph keeps the start");
+  } else {
+    const YAML::Node p = need("control_points");
+    const std::string k = mk + ".control_points";
+    if (!p.IsSequence()) rd.Fail(p, k, "expected a list of [x, y, z] points");
+    if (p.size() > kMaxControlPoints) rd.Fail(p, k, std::to_string(p.size()) + " points, more than " + std::to_string(kMaxControlPoints));
+    for (size_t i = 0; i < p.size(); ++i) mo.control_points.push_back(rd.Vec3(p[i], k + "[" + std::to_string(i) + "]"));
+    if (mo.control_points.size() < 2) rd.Fail(p, k, "a Bezier path needs at least 2 control points");
+    bool moves = false;
+    for (const Eigen::Vector3d& q : mo.control_points) moves = moves || (q - mo.control_points.front()).norm() > 1e-12;
+    if (!moves) rd.Fail(p, k, "fewer than two distinct points (a fixed tip target is sim.tip_targets)");
+    mo.duration = rd.Range(need("duration"), mk + ".duration", 0.0, 3600, true);
+  }
+  return mo;
+}
+
 }  // namespace
 
 namespace {
@@ -179,7 +318,7 @@ Scenario LoadFile(const std::string& path) {
   Scenario s;
   s.path = path;
   s.name = fs::path(path).stem().string();
-  rd.Keys(root, "", {"name", "description", "model", "curve", "base", "scheme", "sim", "render"});
+  rd.Keys(root, "", {"name", "description", "model", "curve", "base", "scheme", "sim", "render", "control"});
   if (root["name"]) {
     s.name = rd.String(root["name"], "name");
     // the name becomes a folder (renders/<name>): a plain file name, nothing that climbs out
@@ -199,47 +338,14 @@ Scenario LoadFile(const std::string& path) {
   if (!root["curve"]) rd.Fail(root, "curve", "missing");
   {
     const YAML::Node c = root["curve"];
-    rd.Keys(c, "curve", {"type", "control_points", "points", "file", "radius", "pitch", "turns", "center", "spacing"});
-    if (!c["type"]) rd.Fail(c, "curve.type", "missing (bezier, polyline or helix)");
-    s.curve.type = rd.Choice(c["type"], "curve.type", {"bezier", "polyline", "helix"});
-    if (c["spacing"]) s.curve.spacing = rd.Range(c["spacing"], "curve.spacing", 0.0, 10.0, true);
-    auto points = [&](const char* key) {
-      const YAML::Node p = c[key];
-      const std::string k = std::string("curve.") + key;
-      if (!p.IsSequence()) rd.Fail(p, k, "expected a list of [x, y, z] points");
-      const size_t most = s.curve.type == "bezier" ? kMaxControlPoints : kMaxPolylinePoints;
-      if (p.size() > most) rd.Fail(p, k, std::to_string(p.size()) + " points, more than " + std::to_string(most));
-      for (size_t i = 0; i < p.size(); ++i) s.curve.points.push_back(rd.Vec3(p[i], k + "[" + std::to_string(i) + "]"));
-    };
-    auto distinct = [&](const char* key) {
-      for (const Eigen::Vector3d& q : s.curve.points)
-        if ((q - s.curve.points.front()).norm() > 1e-12) return;
-      rd.Fail(c[key], std::string("curve.") + key, "fewer than two distinct points");
-    };
-    if (s.curve.type == "bezier") {
-      if (!c["control_points"]) rd.Fail(c, "curve.control_points", "missing");
-      points("control_points");
-      if (s.curve.points.size() < 2)
-        rd.Fail(c["control_points"], "curve.control_points", "a Bezier curve needs at least 2 control points");
-      distinct("control_points");
-    } else if (s.curve.type == "polyline") {
-      if (c["points"]) {
-        points("points");
-        if (s.curve.points.size() < 2) rd.Fail(c["points"], "curve.points", "a polyline needs at least 2 points");
-        distinct("points");
-      }
-      if (c["file"]) s.curve.file = Resolve(path, rd.String(c["file"], "curve.file"));
-      if (c["points"].IsDefined() == !s.curve.file.empty())
-        rd.Fail(c, "curve", "a polyline needs exactly one of 'points' or 'file'");
-      if (!s.curve.file.empty())
-        if (const std::string problem = FileProblem(s.curve.file); !problem.empty())
-          rd.Fail(c["file"], "curve.file", "file '" + s.curve.file + "' " + problem);
-    } else {
-      if (c["radius"]) s.curve.radius = rd.Range(c["radius"], "curve.radius", 0.0, 1e6, true);
-      if (c["pitch"]) s.curve.pitch = rd.Range(c["pitch"], "curve.pitch", -1e6, 1e6);
-      if (c["turns"]) s.curve.turns = rd.Range(c["turns"], "curve.turns", 0.0, 1e3, true);
-      if (c["center"]) s.curve.center = rd.Vec3(c["center"], "curve.center");
-    }
+    s.curve = ReadCurve(rd, c, "curve", path, s.curve.spacing, true);
+    if (const YAML::Node m = c["motion"]) s.motion = ReadMotion(rd, m, path, s.curve);
+  }
+
+  // control
+  if (const YAML::Node ctl = root["control"]) {
+    rd.Keys(ctl, "control", {"rate_hz"});
+    if (ctl["rate_hz"]) s.control.rate_hz = rd.Range(ctl["rate_hz"], "control.rate_hz", 0.0, 10000, true);
   }
 
   // base
@@ -249,6 +355,8 @@ Scenario LoadFile(const std::string& path) {
     if (b["pos"]) {
       s.base.has_pos = true;
       s.base.pos = rd.Vec3(b["pos"], "base.pos");
+      if (s.motion.type == "follow_the_leader")
+        rd.Fail(b["pos"], "base.pos", "not with curve.motion type follow_the_leader (the base starts at the lead-in's start)");
     }
     if (b["roll_deg"]) {
       if (b["roll_deg"].IsScalar() && b["roll_deg"].Scalar() == "auto") {
@@ -365,6 +473,8 @@ Scenario LoadFile(const std::string& path) {
         m.faults.push_back(f);
       }
     }
+    if (s.motion.type == "tip_path" && !m.tip_targets.empty())
+      rd.Fail(sm["tip_targets"], "sim.tip_targets", "not with curve.motion type tip_path (the motion gives the tip target)");
     if (m.move_time > m.duration) rd.Fail(sm["move_time"] ? sm["move_time"] : sm, "sim.move_time", "longer than sim.duration");
     for (size_t i = 0; i < m.tip_targets.size(); ++i)
       if (m.tip_targets[i].time >= m.duration)
@@ -420,10 +530,8 @@ double LengthBound(const CurveSpec& c, const std::vector<Eigen::Vector3d>& pts) 
   return len;
 }
 
-}  // namespace
-
-Backbone BuildCurve(const Scenario& s) {
-  const CurveSpec& c = s.curve;
+// `c` (the scenario's curve or morph's target, at `key`) built and checked against the limits
+Backbone BuildCurveAt(const Scenario& s, const CurveSpec& c, const std::string& key) {
   try {
     std::vector<Eigen::Vector3d> pts = c.file.empty() ? c.points : ReadPointsCsv(c.file);
     if (pts.size() > kMaxPolylinePoints)
@@ -431,28 +539,33 @@ Backbone BuildCurve(const Scenario& s) {
                           std::to_string(kMaxPolylinePoints));
     for (size_t i = 0; i < pts.size(); ++i)
       if (pts[i].cwiseAbs().maxCoeff() > kMaxCoordinate)
-        throw ScenarioError((c.file.empty() ? s.path : c.file) + ": curve: point " + std::to_string(i) +
+        throw ScenarioError((c.file.empty() ? s.path : c.file) + ": " + key + ": point " + std::to_string(i) +
                             " lies beyond 1e6 model units");
     const double points = LengthBound(c, pts) / c.spacing;
     std::ostringstream sp;
     sp << c.spacing;
     if (!(points <= kMaxCurvePoints))
-      throw ScenarioError(s.path + ": curve.spacing: " + sp.str() + " would give about " +
+      throw ScenarioError(s.path + ": " + key + ".spacing: " + sp.str() + " would give about " +
                           std::to_string(static_cast<long long>(std::min(points, 1e18))) +
                           " curve points (more than " + std::to_string(kMaxCurvePoints) +
                           "): raise the spacing or shorten the curve");
-    if (c.type == "bezier") return BezierBackbone(pts, c.spacing);
-    if (c.type == "helix") return HelixBackbone(c.radius, c.pitch, c.turns, c.center, c.spacing);
-    return Backbone::FromPoints(std::move(pts)).Resampled(c.spacing);
+    CurveSpec read = c;  // the CSV file's points, read once
+    read.points = std::move(pts);
+    read.file.clear();
+    return MakeCurve(read);
   } catch (const ScenarioError&) {
     throw;
   } catch (const std::exception& e) {
     const std::string what = e.what();
     // a CSV error already names its file and line
     if (!c.file.empty() && what.rfind(c.file, 0) == 0) throw ScenarioError(what);
-    throw ScenarioError(s.path + ": curve: " + what);
+    throw ScenarioError(s.path + ": " + key + ": " + what);
   }
 }
+
+}  // namespace
+
+Backbone BuildCurve(const Scenario& s) { return BuildCurveAt(s, s.curve, "curve"); }
 
 Pose BuildBase(const Scenario& s, const Backbone& curve, const Pose& model_base) {
   if (s.base.align == "model") return model_base;
@@ -461,6 +574,18 @@ Pose BuildBase(const Scenario& s, const Backbone& curve, const Pose& model_base)
   if (s.base.align == "tangent") X.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
   X.R = X.R * AxisRotation(Eigen::Vector3d::UnitX(), s.base.roll);
   return X;
+}
+
+Motion BuildMotion(const Scenario& s, const Backbone& curve, const Pose& base, double robot_length) {
+  if (s.motion.type == "morph") BuildCurveAt(s, s.motion.to, "curve.motion.to");  // its limits, named
+  try {
+    return Motion(s.motion, curve, base, robot_length);
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    // a CSV error already names its file and line
+    if (!s.motion.to.file.empty() && what.rfind(s.motion.to.file, 0) == 0) throw ScenarioError(OneLine(what));
+    throw ScenarioError(OneLine(s.path + ": " + what));
+  }
 }
 
 }  // namespace hf

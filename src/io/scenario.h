@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "curve/backbone.h"
+#include "curve/motion.h"
 #include "model/pose.h"
 #include "scheme/params.h"
 #include "scheme/task.h"
@@ -18,16 +19,6 @@ namespace hf {
 class ScenarioError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
-};
-
-/// The desired backbone curve.
-struct CurveSpec {
-  std::string type = "bezier";              // bezier | polyline | helix
-  std::vector<Eigen::Vector3d> points;      // Bézier control points or polyline points
-  std::string file;                         // polyline: CSV file of points (resolved path)
-  double radius = 5, pitch = 3, turns = 2;  // helix
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // helix axis point
-  double spacing = 0.02;                    // resampling spacing of the point set
 };
 
 /// Where the robot's root body sits in the world.
@@ -88,7 +79,9 @@ struct Scenario {
   std::string name;          // scenario name (default: file stem)
   std::string description;
   std::string model;         // MJCF scene or robot (resolved relative to the scenario)
-  CurveSpec curve;
+  CurveSpec curve;           // the desired curve (curve/motion.h)
+  MotionSpec motion;         // curve.motion: how the curve moves (type "" when static)
+  ControlSpec control;       // control: the control loop's rate
   BaseSpec base;
   SchemeParams scheme;
   SimSpec sim;
@@ -103,5 +96,10 @@ Backbone BuildCurve(const Scenario& s);
 
 /// The robot root body's world pose for the scenario (`model_base`: the MJCF's own).
 Pose BuildBase(const Scenario& s, const Backbone& curve, const Pose& model_base);
+
+/// The scenario's motion (curve.motion) for its curve (BuildCurve), base (BuildBase) and the
+/// robot's length: Motion's constructor with morph's target curve checked as BuildCurve checks
+/// the curve. Throws ScenarioError "<file>: <key>: <what is wrong>".
+Motion BuildMotion(const Scenario& s, const Backbone& curve, const Pose& base, double robot_length);
 
 }  // namespace hf

@@ -45,7 +45,7 @@ bool MeasureJunctions(const Chain& chain, const Pose& X_WB, const std::vector<do
 }
 
 ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve, double covered,
-                          int links) {
+                          int links, bool frechet) {
   ShapeMetrics s;
   ChainData data(chain);
   ForwardKinematics(chain, X_WB, q, &data);
@@ -63,6 +63,8 @@ ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q,
   if (links > 0) {
     s.rms = std::sqrt(sum2 / links);
     s.mean = sum / links;
+  }
+  if (links > 0 && frechet) {
     // both polylines sampled at about 0.1 link length, so the discrete distance approaches the
     // continuous Fréchet distance
     const double h = 0.1 * chain.length() / std::max(1, chain.joints()) + 1e-9;  // mean link (some are 0 long)

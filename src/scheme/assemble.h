@@ -44,9 +44,9 @@ bool MeasureJunctions(const Chain& chain, const Pose& X_WB, const std::vector<do
                       double* tip_error, double* tip_angle_error);
 
 /// Shape metrics of link ends [0, links) of the full chain against `curve` up to arc length
-/// `covered` (world).
+/// `covered` (world); the Fréchet distance (quadratic in the robot's length) only if `frechet`.
 ShapeMetrics MeasureShape(const Chain& chain, const Pose& X_WB, const double* q, const Backbone& curve,
-                          double covered, int links);
+                          double covered, int links, bool frechet = true);
 
 /// Discrete Fréchet distance between two polylines (Eiter & Mannila).
 double DiscreteFrechet(const std::vector<Eigen::Vector3d>& a, const std::vector<Eigen::Vector3d>& b);

@@ -38,6 +38,17 @@ constexpr int kPathsSolved = 3;
 // A module solved from the frame its predecessor reached starts from its survey's fit and test
 // when that frame is within this of its candidate (rad), else from a fit of its own.
 constexpr double kSeedAngle = 0.2;
+// A control tick's null-space refinement iterations: the previous answer is already near the
+// moved curve's best shape, and a tick must fit in a control period.
+constexpr int kTrackRefineIterations = 1;
+// A control tick whose module misses its junction moves the junction along the curve, within
+// this many survey steps of Eq. 1's point (as far as the survey widens, and one more), before
+// it chooses every junction again.
+constexpr int kTrackShifts = 3;
+// ... and a tick whose shape RMS grows past this factor of the last chosen junctions' chooses
+// them again too: each module picks its end roll for its own shape, and as the curve moves the
+// rolls drift from what the next module needs.
+constexpr double kRechooseAbove = 1.5;
 
 bool SameFrames(const std::vector<EndFrame>& a, const std::vector<EndFrame>& b) {
   if (a.size() != b.size()) return false;
@@ -71,7 +82,13 @@ ModuleSettings Scheme::Settings() const {
 
 SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
                            int inject_fault_module) {
+  return SolveFrom(curve, X_WB, previous, inject_fault_module, params_.base_roll);
+}
+
+SchemeResult Scheme::SolveFrom(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
+                               int inject_fault_module, bool base_roll) {
   if (pipeline_.single) return SolveSingle(curve, X_WB);
+  base_roll_ = base_roll;
   const auto t0 = std::chrono::steady_clock::now();
   SchemeResult r;
   r.method = params_.method;
@@ -125,6 +142,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
 
   // what the result is worth (not part of the controllers' work)
   Report(curve, &r);
+  r.reference_rms = r.shape.rms;
   return r;
 }
 
@@ -164,7 +182,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
   // on either side of it widen along the curve, then every layer takes twice the rolls
   std::vector<int> widen(seg.full + 1, 0);
   int rolls = cp.rolls;
-  Path p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll, free_roll_), nullptr);
+  Path p = survey(FirstCandidates(seg, rolls, widen, step, base_roll_, free_roll_), nullptr);
   while (!p.choice.complete) {
     const int d = p.choice.deepest;  // module d joins layer d to layer d + 1
     bool wider = false;
@@ -179,7 +197,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
     }
     r->choice.escalated = true;
     const Path before = std::move(p);
-    p = survey(FirstCandidates(seg, rolls, widen, step, params_.base_roll, free_roll_), wider ? &before : nullptr);
+    p = survey(FirstCandidates(seg, rolls, widen, step, base_roll_, free_roll_), wider ? &before : nullptr);
   }
   if (!p.choice.complete) return paths;
   paths.push_back(p);
@@ -192,7 +210,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
     if (rolls_round) roll_step /= 2;
     else fine = std::max(1, fine / 2);
     Path q = survey(CandidatesAround(curve, seg, p.layers, p.surveys, p.choice, cp.shifts, rolls_round ? 0 : fine, roll_step,
-                                     params_.base_roll),
+                                     base_roll_),
                     nullptr);
     const int tip = p.layers.back()[p.choice.node.back()].index;
     const int tip_q = q.choice.complete ? q.layers.back()[q.choice.node.back()].index : -1;
@@ -211,6 +229,11 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
   // is never worse than theirs where they are all met
   paths.push_back(EquationOnePath(curve, seg, inject_fault_module));
   return paths;
+}
+
+void Scheme::Keep(ModuleSolution* kept, ModuleSolution next) {
+  next.load += kept->load;  // the work of every try counts
+  *kept = std::move(next);
 }
 
 Scheme::Path Scheme::EquationOnePath(const Backbone& curve, const Segmentation& seg, int inject_fault_module) const {
@@ -326,22 +349,9 @@ bool Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths, c
   r->free_roll = free_roll_ && !path.fixed;
   // the robot assembled from the chosen path's answers
   const int nm = params_.module_joints;
-  r->base = r->junctions[0].frame * chain_.root_offset().Inverse();  // the base roll may have turned
-  r->q.assign(chain_.joints(), 0.0);
-  r->modules.resize(m);
-  for (int j = 0; j < m; ++j) {
-    ModuleReport& mr = r->modules[j];
-    mr.kind = seg.kinds[j];
-    mr.first_joint = j * nm;
-    mr.solution = sols[best * m + j];
+  Compose(curve, &sols[best * m], r);
+  for (int j = 0; j < m; ++j)
     for (size_t k = 0; k < paths.size(); ++k) r->load.modules[j] += sols[k * m + j].load;
-    if (j < controlled) {
-      const int a = r->junctions[j].index;
-      const int b = j < seg.full ? r->junctions[j + 1].index : seg.end_index[j];
-      mr.segment_length = curve.arc(b) - curve.arc(a);
-    }
-  }
-  Assemble(r->modules, &r->q);
   if (r->free_roll) {  // the junction frames: their points and tangents, the rolls the modules took
     ChainData data(chain_);
     ForwardKinematics(chain_, r->base, r->q.data(), &data);
@@ -356,7 +366,164 @@ bool Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths, c
   return std::isfinite(best_cost);
 }
 
-void Scheme::Report(const Backbone& curve, SchemeResult* r) const {
+void Scheme::Compose(const Backbone& curve, const ModuleSolution* sols, SchemeResult* r) const {
+  const Segmentation& seg = r->segmentation;
+  const int m = static_cast<int>(seg.kinds.size());
+  const int nm = params_.module_joints;
+  r->base = r->junctions[0].frame * chain_.root_offset().Inverse();  // the base roll may have turned
+  r->q.assign(chain_.joints(), 0.0);
+  r->modules.resize(m);
+  for (int j = 0; j < m; ++j) {
+    ModuleReport& mr = r->modules[j];
+    mr.kind = seg.kinds[j];
+    mr.first_joint = j * nm;
+    mr.solution = sols[j];
+    if (j < seg.controlled()) {
+      const int a = r->junctions[j].index;
+      const int b = j < seg.full ? r->junctions[j + 1].index : seg.end_index[j];
+      mr.segment_length = curve.arc(b) - curve.arc(a);
+    }
+  }
+  Assemble(r->modules, &r->q);
+}
+
+SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SchemeResult r;
+  r.method = params_.method;
+  Load main_load;
+  MainClock main(&main_load);
+  auto choose_again = [&] {
+    SchemeResult again = SolveFrom(curve, X_WB, &previous.q, -1, false);
+    again.rechosen = true;
+    again.load.main += main_load;
+    again.seconds = Since(t0);
+    return again;
+  };
+
+  // 1. the main controller segments the curve (Eq. 1)
+  main.Start();
+  r.segmentation = Segment(chain_, curve, X_WB, params_);
+  const Segmentation& seg = r.segmentation;
+  const Segmentation& before = previous.segmentation;
+  const int m = static_cast<int>(seg.kinds.size());
+  main.Stop();
+  if (pipeline_.single || seg.kinds != before.kinds || seg.full != before.full ||
+      static_cast<int>(previous.junctions.size()) != seg.full + 1 ||
+      static_cast<int>(previous.q.size()) != chain_.joints() || static_cast<int>(previous.modules.size()) != m)
+    return choose_again();
+
+  // 2. the previous junction choice on this curve: its shifts along the curve from Eq. 1's
+  // points, its frames' rolls carried onto the new tangents
+  main.Start();
+  r.segment_seconds = Since(t0);
+  r.warm = true;
+  r.junctions.push_back({0, X_WB * chain_.root_offset()});
+  for (int j = 1; j <= seg.full; ++j) {
+    const EndFrame& was = previous.junctions[j];
+    const std::vector<double>& shifts = previous.choice.shifts;
+    const double shift = j < seg.full ? (j - 1 < static_cast<int>(shifts.size()) ? shifts[j - 1] : 0.0)
+                                      : previous.choice.tip_shift;
+    const int lo = r.junctions.back().index + 1;
+    const int at = std::clamp(curve.IndexAtArc(curve.arc(seg.end_index[j - 1]) + shift + 1e-12), lo, curve.size() - 1);
+    Pose F = was.frame;
+    F.p = curve.point(at);
+    F.R = MinimalRotation(was.frame.R.col(0), curve.tangent(at)) * was.frame.R;
+    r.junctions.push_back({at, F});
+  }
+  // 3. each module controller's task, seeded by its previous answer
+  ModuleSettings settings = Settings();
+  settings.free_end_roll = true;
+  settings.refine.starts = 0;
+  settings.refine.iterations = std::min(settings.refine.iterations, kTrackRefineIterations);
+  auto task = [&](int j) {
+    Layers layers;
+    for (const EndFrame& e : r.junctions) layers.push_back({e});
+    ModuleTask t = MakeTask(chain_, curve, seg, layers, j, params_.module_joints, settings);
+    const ModuleVector q = previous.modules[j].solution.q;
+    if (j < seg.controlled()) t = Narrow(t, 0, j < seg.full ? 0 : -1, q, q);
+    return t;
+  };
+  std::vector<ModuleTask> tasks(m);
+  std::vector<ModuleSolution> sols(m);
+  r.load.modules.assign(m, Load());
+  main.Stop();
+  const auto ts = std::chrono::steady_clock::now();
+
+  // 4. base to tip, each module from the frame its predecessor reached to its junction's point
+  // and tangent (its own end roll), from its previous answer: at its junction's point, else at
+  // points shifted along the curve as the survey shifts them, else from a grid fit of its own.
+  // When one misses even so, the junctions are chosen again
+  const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 1.0;
+  const int step = std::max(1, static_cast<int>(std::lround(kShiftLinks * chain_.length() / chain_.joints() / spacing)));
+  // a task solved cold: from a grid fit of its own, with the scheme's extra starts
+  auto Cold = [&](ModuleTask t) {
+    t.q_fit.resize(0);
+    t.q_seed.resize(0);
+    t.settings.refine = params_.refine;
+    return t;
+  };
+  std::vector<double> q(chain_.joints(), 0.0);
+  for (int j = 0; j < m; ++j) {
+    if (j > 0 && j <= seg.full) r.junctions[j].frame = ReachedBase(chain_, X_WB, q, j * params_.module_joints);
+    tasks[j] = task(j);
+    Keep(&sols[j], SolveOne(controllers_[0], tasks[j], &previous.q));
+    if (j < seg.full && sols[j].status != SolveStatus::kConverged) {
+      const EndFrame planned = r.junctions[j + 1];
+      // within kTrackShifts steps of Eq. 1's point (the tip: back only), nearer to it first
+      const int eq1 = seg.end_index[j];
+      const int lo = std::max(r.junctions[j].index + 2, eq1 - kTrackShifts * step);
+      const int hi = j + 1 < seg.full ? std::min(r.junctions[j + 2].index - 2, eq1 + kTrackShifts * step) : eq1;
+      const int toward = planned.index > eq1 ? -step : step;
+      for (int k = 1; k <= 2 * kTrackShifts && sols[j].status != SolveStatus::kConverged; ++k) {
+        const int at = planned.index + (k + 1) / 2 * (k % 2 ? toward : -toward);  // +-1, +-2, ... steps
+        if (at < lo || at > hi) continue;
+        r.junctions[j + 1] = {at, planned.frame};
+        r.junctions[j + 1].frame.p = curve.point(at);
+        r.junctions[j + 1].frame.R = MinimalRotation(planned.frame.R.col(0), curve.tangent(at)) * planned.frame.R;
+        tasks[j] = task(j);
+        Keep(&sols[j], SolveOne(controllers_[0], tasks[j], &previous.q));
+      }
+      if (sols[j].status != SolveStatus::kConverged) {
+        r.junctions[j + 1] = planned;
+        tasks[j] = Cold(task(j));
+        Keep(&sols[j], SolveOne(controllers_[0], tasks[j], &previous.q));
+      }
+      if (sols[j].status != SolveStatus::kConverged) return choose_again();
+    }
+    for (int i = 0; i < sols[j].q.size(); ++i) q[j * params_.module_joints + i] = sols[j].q(i);
+  }
+  r.solve_seconds = Since(ts);
+
+  // 4. the robot assembled from the answers
+  main.Start();
+  Compose(curve, sols.data(), &r);
+  for (int j = 0; j < m; ++j) r.load.modules[j] += sols[j].load;
+  if (seg.full > 0) {  // the tip frame: its point and tangent, the roll the last module took
+    ChainData data(chain_);
+    ForwardKinematics(chain_, r.base, r.q.data(), &data);
+    Pose& F = r.junctions[seg.full].frame;
+    const Eigen::Matrix3d& R = data.frames[seg.full * params_.module_joints].R;
+    F.R = MinimalRotation(R.col(0), F.R.col(0)) * R;
+  }
+  r.solve_tasks = tasks;
+  r.free_roll = true;
+  main.Stop();
+  r.seconds = Since(t0);
+  r.load.main = main_load;
+  Report(curve, &r, false);
+  r.reference_rms = previous.reference_rms > 0 ? previous.reference_rms : r.shape.rms;
+  if (r.shape.rms > kRechooseAbove * r.reference_rms) {
+    SchemeResult again = choose_again();
+    if (again.all_met && again.shape.rms < r.shape.rms) return again;
+    r.load.main += again.load.main;  // tried: its work counts
+    for (size_t j = 0; j < r.load.modules.size() && j < again.load.modules.size(); ++j)
+      r.load.modules[j] += again.load.modules[j];
+  }
+  return r;
+}
+
+void Scheme::Report(const Backbone& curve, SchemeResult* r, bool frechet) const {
   const Segmentation& seg = r->segmentation;
   // the junctions' shifts and rolls from Eq. 1's
   for (int j = 1; j < seg.full; ++j)
@@ -371,7 +538,7 @@ void Scheme::Report(const Backbone& curve, SchemeResult* r) const {
                                 &r->tip_angle_error);
   const int controlled = seg.controlled();
   const int links = std::min(chain_.joints(), controlled * params_.module_joints);
-  r->shape = MeasureShape(chain_, r->base, r->q.data(), curve, seg.covered_length, links);
+  r->shape = MeasureShape(chain_, r->base, r->q.data(), curve, seg.covered_length, links, frechet);
 }
 
 std::vector<ModuleTask> Scheme::Tasks(const Backbone& curve, const Segmentation& seg, const Layers& layers,

@@ -51,6 +51,9 @@ struct SchemeResult {
                                 // in position and tangent, each module solved from the frame
                                 // its predecessor reached
   int repaired = 0;             // modules re-solved from the frame reached upstream
+  bool warm = false;            // a Track tick solved from the previous answers
+  bool rechosen = false;        // a Track tick chose the junctions again (Solve)
+  double reference_rms = 0;     // the shape RMS of the last solve that chose the junctions
   SchemeLoad load;
   std::vector<ModuleTask> solve_tasks;  // each module's solve task on the chosen path
   double seconds = 0;           // the whole solve, wall (the metrics above not included)
@@ -96,6 +99,16 @@ class Scheme {
   SchemeResult Solve(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous = nullptr,
                      int inject_fault_module = -1);
 
+  /// One control tick on a curve that moved a little since `previous` (a result of Solve or
+  /// Track for the same robot): the main controller segments the curve (Eq. 1) and keeps the
+  /// previous junction choice, each junction at its previous shift from Eq. 1's point with its
+  /// frame turned onto the new tangent by the minimal rotation (the roll kept); the module
+  /// controllers solve their segments in parallel from their previous answers (six end
+  /// constraints, a short null-space refinement, no grid fit). When a full module misses its
+  /// end, or the segmentation changed, the junctions are chosen again by Solve with the base
+  /// held at X_WB (`rechosen` says so). The result is what the next tick warm-starts from.
+  SchemeResult Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous);
+
   /// Moves the tip to `tip_W` (and, if given, its approach axis to `approach_W`) by WLN on the
   /// last module from the configuration `q` (all joints), the rest held.
   TipMoveResult MoveTip(const std::vector<double>& q, const Pose& X_WB, const Eigen::Vector3d& tip_W,
@@ -124,8 +137,16 @@ class Scheme {
   // path (all modules met, least shape cost) into r; returns whether its modules all met their ends
   bool SolvePaths(const Backbone& curve, const std::vector<Path>& paths, const std::vector<double>* previous,
                   SchemeResult* r, MainClockRef main);
-  // shifts, rolls, junction and shape metrics of the result
-  void Report(const Backbone& curve, SchemeResult* r) const;
+  // a module's next try replaces its answer, and adds to its load
+  static void Keep(ModuleSolution* kept, ModuleSolution next);
+  // the robot assembled from one solution per module along `r->junctions`: base, q, modules
+  void Compose(const Backbone& curve, const ModuleSolution* sols, SchemeResult* r) const;
+  // Solve, with or without the base's roll among the candidates
+  SchemeResult SolveFrom(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
+                         int inject_fault_module, bool base_roll);
+  // shifts, rolls, junction and shape metrics of the result (a control tick's without the
+  // Fréchet distance: it grows with the square of the robot's length)
+  void Report(const Backbone& curve, SchemeResult* r, bool frechet = true) const;
   // the module tasks of `layers`, one per module
   std::vector<ModuleTask> Tasks(const Backbone& curve, const Segmentation& seg, const Layers& layers,
                                 int inject_fault_module) const;
@@ -145,6 +166,7 @@ class Scheme {
   SchemeParams params_;
   Pipeline pipeline_;
   bool free_roll_ = false;  // the solve being run lets each module pick its end roll
+  bool base_roll_ = false;  // ... offers the base's roll about the tangent as a candidate
   std::unique_ptr<ThreadPool> pool_;
   std::vector<ModuleController> controllers_;
 };

@@ -2,6 +2,7 @@
 # the comparison of two runs.
 add_library(hyperfit_sim
   simulation.cc
+  control_loop.cc
   run.cc
   compare.cc
 )

@@ -18,6 +18,7 @@
 #include "render/renderer.h"
 #include "render/video.h"
 #endif
+#include "sim/control_loop.h"
 
 namespace hf {
 
@@ -81,6 +82,26 @@ class Staging {
 
 Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
+// summary.json's opening keys: the scenario and how the run ended
+Json SummaryHead(const Scenario& s, const SimLog& log) {
+  Json j;
+  j["scenario"] = s.name;
+  j["description"] = s.description;
+  j["model"] = s.model;
+  j["status"] = log.diverged ? "diverged" : "ok";
+  if (log.diverged) j["divergence"] = log.divergence;
+  return j;
+}
+
+// MuJoCo's warnings over the run
+Json Warnings(const SimLog& log) {
+  Json w;
+  w["reported"] = MujocoWarningCount();
+  for (int k = 0; k < mjNWARNING; ++k) w[WarningName(k)] = log.warnings[k];
+  if (MujocoWarningCount() > 0) w["last"] = LastMujocoWarning();
+  return w;
+}
+
 #ifdef HYPERFIT_SIM_HAVE_RENDER
 
 Eigen::Matrix3d FrameWithZ(const Eigen::Vector3d& z_in, const Eigen::Vector3d& x_hint) {
@@ -125,7 +146,8 @@ std::vector<Marker> StaticMarkers(const Simulation& sim, const std::vector<TipTa
 
 // Markers that follow the robot: yaw joints as orange boxes, pitch joints as purple discs
 // about the joint axis (other axes: grey discs), module ends as magenta spheres, the tip target.
-std::vector<Marker> MovingMarkers(const Simulation& sim, double L) {
+template <class Sim>
+std::vector<Marker> MovingMarkers(const Sim& sim, double L) {
   std::vector<Marker> out;
   const Chain& ch = sim.chain();
   const mjData* d = sim.data();
@@ -159,6 +181,41 @@ std::array<float, 3> Palette(int i) {
                                            {0.85f, 0.5f, 0.0f}, {0.55f, 0.2f, 0.8f}, {0.0f, 0.65f, 0.7f},
                                            {0.6f, 0.4f, 0.2f},  {0.9f, 0.3f, 0.6f}, {0.4f, 0.4f, 0.4f}};
   return k[i % 9];
+}
+
+// errors.png: the named log columns against time, log scale
+void WriteErrorsPlot(const std::string& path, const std::string& title, const SimLog& log,
+                     const std::vector<std::string>& cols) {
+  std::vector<PlotSeries> series;
+  for (size_t k = 0; k < cols.size(); ++k) {
+    const int c = log.Column(cols[k]);
+    if (c < 0) continue;
+    PlotSeries ps;
+    ps.name = cols[k];
+    ps.rgb = Palette(static_cast<int>(k));
+    for (const std::vector<double>& r : log.rows) {
+      ps.x.push_back(r[0]);
+      ps.y.push_back(r[c]);
+    }
+    series.push_back(std::move(ps));
+  }
+  PlotSpec ps;
+  ps.title = title;  // short: a long title runs into the y label
+  ps.xlabel = "time (s)";
+  ps.ylabel = "error (model units)";
+  ps.log_y = true;
+  WritePng(path, RenderPlot(ps, series));
+}
+
+// video.mp4 from the staged frames; a note when there is none
+std::string EncodeVideo(const Staging& staging, double fps) {
+  if (!FfmpegAvailable()) return "ffmpeg is not on PATH: no video";
+  try {
+    EncodeMp4(Join(staging.path("frames"), "frame_%05d.png"), fps, staging.path("video.mp4"));
+  } catch (const std::exception& e) {
+    return std::string("no video: ") + e.what();
+  }
+  return "";
 }
 
 #endif  // HYPERFIT_SIM_HAVE_RENDER
@@ -253,40 +310,11 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
   if (render) {
     const Clock::time_point a = Clock::now();
     WritePng(staging.path("final.png"), render_state(sim, log.sim_time));
-    std::vector<PlotSeries> series;
-    auto add = [&](const std::string& col, int colour) {
-      const int c = log.Column(col);
-      if (c < 0) return;
-      PlotSeries ps;
-      ps.name = col;
-      ps.rgb = Palette(colour);
-      for (const std::vector<double>& r : log.rows) {
-        ps.x.push_back(r[0]);
-        ps.y.push_back(r[c]);
-      }
-      series.push_back(std::move(ps));
-    };
-    add("tip_error", 0);
-    add("tip_goal_error", 1);
-    for (int j = 1; j <= sim.modules(); ++j) add("junction" + std::to_string(j) + "_error", 2 + j);
-    add("shape_rms", 2);
-    PlotSpec ps;
-    ps.title = s.name;  // short: a long title runs into the y label
-    ps.xlabel = "time (s)";
-    ps.ylabel = "error (model units)";
-    ps.log_y = true;
-    WritePng(staging.path("errors.png"), RenderPlot(ps, series));
-    if (s.render.video && out.frames > 0) {
-      if (!FfmpegAvailable()) {
-        video_note = "ffmpeg is not on PATH: no video";
-      } else {
-        try {
-          EncodeMp4(Join(staging.path("frames"), "frame_%05d.png"), s.render.fps, staging.path("video.mp4"));
-        } catch (const std::exception& e) {
-          video_note = std::string("no video: ") + e.what();
-        }
-      }
-    }
+    std::vector<std::string> cols{"tip_error", "tip_goal_error"};
+    for (int j = 1; j <= sim.modules(); ++j) cols.push_back("junction" + std::to_string(j) + "_error");
+    cols.push_back("shape_rms");
+    WriteErrorsPlot(staging.path("errors.png"), s.name, log, cols);
+    if (s.render.video && out.frames > 0) video_note = EncodeVideo(staging, s.render.fps);
     render_seconds += Seconds(a, Clock::now());
     out.rendered = true;
   }
@@ -294,12 +322,7 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
   if (!video_note.empty()) out.note = video_note;
 
   // summary
-  Json j;
-  j["scenario"] = s.name;
-  j["description"] = s.description;
-  j["model"] = s.model;
-  j["status"] = log.diverged ? "diverged" : "ok";
-  if (log.diverged) j["divergence"] = log.divergence;
+  Json j = SummaryHead(s, log);
   j["solver"] = SolveReport(result, chain);
   j["sim"] = {{"duration", s.sim.duration},
               {"move_time", s.sim.move_time},
@@ -359,11 +382,7 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
     }
     j["unconverged_modules"] = unconverged;
   }
-  Json w;
-  w["reported"] = MujocoWarningCount();
-  for (int k = 0; k < mjNWARNING; ++k) w[WarningName(k)] = log.warnings[k];
-  if (MujocoWarningCount() > 0) w["last"] = LastMujocoWarning();
-  j["warnings"] = w;
+  j["warnings"] = Warnings(log);
   const double solve_seconds = opt.solve_seconds >= 0 ? opt.solve_seconds : result.seconds;
   j["timings"] = {{"solve_seconds", solve_seconds},
                   {"simulate_seconds", log.step_seconds},
@@ -380,6 +399,188 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
   WriteFileAtomic(staging.path("log.csv"), log.ToCsv());
   WriteFileAtomic(staging.path("summary.json"), j.dump(2) + "\n");
   staging.Commit({"log.csv", "frames", "final.png", "errors.png", "video.mp4", "summary.json"});
+  return out;
+}
+
+}  // namespace hf
+
+namespace hf {
+
+namespace {
+
+// The median and the worst of one log column over the run (forces: of their magnitudes).
+Json MedianAndWorst(const SimLog& log, int c, bool magnitude) {
+  std::vector<double> v;
+  for (const std::vector<double>& r : log.rows)
+    if (std::isfinite(r[c])) v.push_back(magnitude ? std::abs(r[c]) : r[c]);
+  if (v.empty()) return {{"median", nullptr}, {"worst", nullptr}};
+  std::sort(v.begin(), v.end());
+  const size_t h = v.size() / 2;
+  const double median = v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+  return {{"median", median}, {"worst", v.back()}};
+}
+
+// The tracking lag: the delay (a whole number of ticks, up to kMaxLagSeconds) by which the
+// simulated joints best match the targets, RMS over joints and ticks.
+constexpr double kMaxLagSeconds = 0.5;  // a servo lagging more than this is not tracking
+Json TrackingLag(const SimLog& log, int joints, const std::string& first_joint) {
+  const int target0 = log.Column("target_" + first_joint), qpos0 = log.Column("qpos_" + first_joint);
+  if (target0 < 0 || qpos0 < 0 || log.rows.size() < 2) return nullptr;
+  const double tick = log.rows[1][0] - log.rows[0][0];
+  const int max_lag = std::min(static_cast<int>(log.rows.size()) / 2, static_cast<int>(kMaxLagSeconds / tick));
+  double best = INFINITY;
+  int best_lag = 0;
+  for (int lag = 0; lag <= max_lag; ++lag) {
+    double sum = 0;
+    long count = 0;
+    for (size_t r = lag; r < log.rows.size(); ++r)
+      for (int i = 0; i < joints; ++i) {
+        const double e = log.rows[r][qpos0 + i] - log.rows[r - lag][target0 + i];
+        sum += e * e;
+        ++count;
+      }
+    const double rms = std::sqrt(sum / std::max(1L, count));
+    if (rms < best) {
+      best = rms;
+      best_lag = lag;
+    }
+  }
+  return {{"seconds", best_lag * tick}, {"joint_rms_at_lag", best}};
+}
+
+}  // namespace
+
+RunOutcome RunMovingScenario(const Scenario& s, const mjModel* model, const Chain& chain, const Motion& motion,
+                             const SchemeResult& first, Scheme* scheme, const RunOptions& opt) {
+  if (opt.out_dir.empty()) throw std::invalid_argument("RunMovingScenario: no output folder");
+  InstallMujocoHandlers();
+  ResetMujocoWarnings();
+  RunOutcome out;
+  out.out_dir = opt.out_dir;
+  MakeDirs(opt.out_dir);
+  Staging staging(opt.out_dir);
+
+  ControlLoop loop(model, chain, motion, first, scheme, s.sim, s.control, s.scheme.module_joints);
+  const bool render = opt.render && RenderAvailable();
+  if (opt.render && !render) out.note = "rendering is not part of this build";
+  double render_seconds = 0;
+  ControlLoop::FrameCallback on_frame;
+  Json stills = Json::array();  // a few frames kept beside the video: still_1.png ...
+#ifdef HYPERFIT_SIM_HAVE_RENDER
+  std::unique_ptr<OffscreenRenderer> renderer;
+  const double L = chain.length() / std::max(1, chain.joints());
+  CameraSpec cam;
+  cam.name = s.render.camera;
+  cam.lookat = s.render.lookat;
+  cam.distance = s.render.distance;
+  cam.azimuth = s.render.azimuth;
+  cam.elevation = s.render.elevation;
+  // the current curve in red, the current junctions in green, the robot's markers
+  auto render_state = [&](const ControlLoop& lp, double t) {
+    std::vector<Marker> mk;
+    const Backbone& c = lp.curve();
+    const int stride = std::max(1, c.size() / 300);
+    for (int i = 0; i < c.size(); i += stride) mk.push_back(Sphere(c.point(i), 0.05 * L, {0.85f, 0.1f, 0.1f, 1}));
+    for (const EndFrame& e : lp.result().junctions) mk.push_back(Sphere(e.frame.p, 0.3 * L, {0.1f, 0.75f, 0.2f, 0.45f}));
+    if (const Eigen::Vector3d* tip = lp.tip_target()) mk.push_back(Sphere(*tip, 0.25 * L, {0.1f, 0.8f, 0.9f, 0.8f}));
+    const std::vector<Marker> moving = MovingMarkers(lp, L);
+    mk.insert(mk.end(), moving.begin(), moving.end());
+    char text[128];
+    std::snprintf(text, sizeof text, "%s  t = %.2f s", s.name.c_str(), t);
+    return renderer->Render(lp.data(), cam, mk, text);
+  };
+  // stills at these fractions of the run
+  const double still_at[] = {0.0, 1.0 / 3, 2.0 / 3, 1.0};
+  const size_t kStills = sizeof still_at / sizeof still_at[0];
+  size_t next_still = 0;
+  if (render) {
+    const Clock::time_point a = Clock::now();
+    renderer = std::make_unique<OffscreenRenderer>(loop.model(), s.render.width, s.render.height, 4000);
+    fs::create_directory(staging.path("frames"));
+    render_seconds += Seconds(a, Clock::now());
+    on_frame = [&](const ControlLoop& lp, double t) {
+      const Clock::time_point b = Clock::now();
+      const Image img = render_state(lp, t);
+      char name[64];
+      std::snprintf(name, sizeof name, "frame_%05d.png", out.frames);
+      WritePng(Join(staging.path("frames"), name), img);
+      ++out.frames;
+      while (next_still < kStills && t + 0.5 / s.render.fps >= still_at[next_still] * s.sim.duration) {
+        std::snprintf(name, sizeof name, "still_%zu.png", ++next_still);
+        WritePng(staging.path(name), img);
+        stills.push_back({{"file", name}, {"time", t}});
+      }
+      render_seconds += Seconds(b, Clock::now());
+    };
+  }
+#endif
+
+  out.log = loop.Run(on_frame, render ? 1.0 / s.render.fps : 0.0);
+  const SimLog& log = out.log;
+  out.diverged = log.diverged;
+
+  std::string video_note;
+#ifdef HYPERFIT_SIM_HAVE_RENDER
+  if (render) {
+    const Clock::time_point a = Clock::now();
+    WritePng(staging.path("final.png"), render_state(loop, log.rows.empty() ? 0.0 : log.rows.back()[0]));
+    WriteErrorsPlot(staging.path("errors.png"), s.name, log,
+                    {"kin_shape_rms", "shape_rms", "shape_max", "tip_error", "kin_tip_error"});
+    if (s.render.video && out.frames > 0) video_note = EncodeVideo(staging, s.render.fps);
+    render_seconds += Seconds(a, Clock::now());
+    out.rendered = true;
+  }
+#endif
+  if (!video_note.empty()) out.note = video_note;
+
+  Json j = SummaryHead(s, log);
+  j["motion"] = s.motion.type;
+  j["first_solve"] = SolveReport(first, chain);
+  const double period = 1 / s.control.rate_hz;
+  long met = 0;
+  const int met_col = log.Column("all_met");
+  for (const std::vector<double>& r : log.rows) met += r[met_col] == 1;
+  j["control"] = {{"rate_hz", s.control.rate_hz},
+                  {"ticks", static_cast<long>(log.rows.size())},
+                  {"all_met_ticks", met},
+                  {"overruns", loop.overruns()},
+                  {"rechosen", loop.rechosen()},
+                  {"period_seconds", period}};
+  j["sim"] = {{"duration", s.sim.duration},
+              {"timestep", loop.model()->opt.timestep},
+              {"gravity", s.sim.gravity},
+              {"gravity_compensation", s.sim.gravity_compensation},
+              {"steps", log.steps},
+              {"simulated_time", log.sim_time}};
+  // every column's median and worst over the ticks (forces: magnitudes); the targets and
+  // positions are in the log
+  Json ticks = Json::object();
+  for (size_t c = 1; c < log.columns.size(); ++c) {
+    const std::string& name = log.columns[c];
+    if (name.rfind("target_", 0) == 0 || name.rfind("qpos_", 0) == 0) continue;
+    ticks[name] = MedianAndWorst(log, static_cast<int>(c), name.rfind("force_", 0) == 0);
+  }
+  j["ticks"] = ticks;
+  j["tracking_lag"] = TrackingLag(log, chain.joints(), chain.joint_name(0));
+  j["warnings"] = Warnings(log);
+  j["timings"] = {{"first_solve_seconds", opt.solve_seconds >= 0 ? opt.solve_seconds : first.seconds},
+                  {"simulate_seconds", log.step_seconds},
+                  {"render_seconds", render_seconds}};
+  j["outputs"] = {{"log", "log.csv"},
+                  {"frames", out.frames},
+                  {"stills", stills},
+                  {"final", out.rendered ? Json("final.png") : Json(nullptr)},
+                  {"errors_plot", out.rendered ? Json("errors.png") : Json(nullptr)},
+                  {"video", fs::exists(staging.path("video.mp4")) ? Json("video.mp4") : Json(nullptr)}};
+  if (!out.note.empty()) j["outputs"]["note"] = out.note;
+  out.summary = j;
+
+  WriteFileAtomic(staging.path("log.csv"), log.ToCsv());
+  WriteFileAtomic(staging.path("summary.json"), j.dump(2) + "\n");
+  std::vector<std::string> names{"log.csv", "frames", "final.png", "errors.png", "video.mp4"};
+  for (size_t k = 1; k <= 4; ++k) names.push_back("still_" + std::to_string(k) + ".png");
+  names.push_back("summary.json");
+  staging.Commit(names);
   return out;
 }
 

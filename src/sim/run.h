@@ -9,6 +9,7 @@
 #include "io/report.h"
 #include "io/scenario.h"
 #include "scheme/scheme.h"
+#include "sim/control_loop.h"
 #include "sim/simulation.h"
 
 namespace hf {
@@ -44,5 +45,12 @@ bool RenderAvailable();
 /// output that cannot be written (checked before simulating), and what Simulation throws.
 RunOutcome RunScenario(const Scenario& scenario, const mjModel* model, const Chain& chain, const Backbone& curve,
                        const SchemeResult& result, Scheme* scheme, const RunOptions& opt);
+
+/// The same for a moving scenario (curve.motion): `first` is the cold solve of motion.At(0);
+/// ControlLoop runs the ticks. Writes log.csv (one row per tick), summary.json (every column's
+/// median and worst, overruns, the tracking lag) and, when rendering, frames, still_1..4.png
+/// (at 0, 1/3, 2/3 and the end of the run), final.png, errors.png and video.mp4.
+RunOutcome RunMovingScenario(const Scenario& scenario, const mjModel* model, const Chain& chain, const Motion& motion,
+                             const SchemeResult& first, Scheme* scheme, const RunOptions& opt);
 
 }  // namespace hf

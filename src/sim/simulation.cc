@@ -18,12 +18,15 @@ int BadStateWarnings(const mjData* d) {
   return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQACC].number;
 }
 
-}  // namespace
-
-double MinimumJerk(double tau) {
-  tau = std::clamp(tau, 0.0, 1.0);
-  return tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+// body b's pose in its ancestor a's frame at qpos0 (the joints between them at zero)
+Pose BodyPoseIn(const mjModel* m, int b, int a) {
+  Pose X;
+  for (; b != a && b > 0; b = m->body_parentid[b])
+    X = Pose::FromPosQuat(m->body_pos + 3 * b, m->body_quat + 4 * b) * X;
+  return X;
 }
+
+}  // namespace
 
 const char* WarningName(int w) {
   switch (w) {
@@ -75,6 +78,48 @@ std::vector<std::string> Simulation::Columns(int modules) {
   return c;
 }
 
+void FindServos(const mjModel* m, const Chain& chain, std::vector<int>* joint_id, std::vector<int>* actuator) {
+  const int n = chain.joints();
+  joint_id->resize(n);
+  actuator->assign(n, -1);
+  for (int i = 0; i < n; ++i) {
+    if (chain.dof_adr(i) < 0 || chain.dof_adr(i) >= m->nv)
+      throw std::invalid_argument("Simulation: the chain does not belong to this model");
+    (*joint_id)[i] = m->dof_jntid[chain.dof_adr(i)];
+  }
+  for (int a = 0; a < m->nu; ++a) {
+    if (m->actuator_trntype[a] != mjTRN_JOINT) continue;
+    const int jid = m->actuator_trnid[2 * a];
+    for (int i = 0; i < n; ++i)
+      if ((*joint_id)[i] == jid && (*actuator)[i] < 0) (*actuator)[i] = a;
+  }
+  for (int i = 0; i < n; ++i)
+    if ((*actuator)[i] < 0) throw std::invalid_argument("Simulation: joint " + chain.joint_name(i) + " has no actuator");
+}
+
+void PlaceBase(mjModel* m, const Chain& chain, const Pose& X_WB) {
+  if (chain.root_body() < 1 || chain.root_body() >= m->nbody || chain.tip_site() < 0 || chain.tip_site() >= m->nsite)
+    throw std::invalid_argument("Simulation: the chain does not belong to this model");
+  // body_pos/body_quat are relative to the parent body; the body placed is the chain's root,
+  // or the carriage of its insertion axis (the slide then moves the base along its own x)
+  const int body = chain.insertion_joint() >= 0 ? m->jnt_bodyid[chain.insertion_joint()] : chain.root_body();
+  Pose X_PB = X_WB;
+  if (body != chain.root_body()) X_PB = X_WB * BodyPoseIn(m, chain.root_body(), body).Inverse();
+  const int parent = m->body_parentid[body];
+  if (parent > 0) {
+    MjDataPtr d0(mj_makeData(m));
+    mj_kinematics(m, d0.get());
+    const Pose X_WP = Pose::FromPosQuat(d0->xpos + 3 * parent, d0->xquat + 4 * parent);
+    X_PB = X_WP.Inverse() * X_PB;
+  }
+  const Eigen::Quaterniond qb(X_PB.R);
+  for (int k = 0; k < 3; ++k) m->body_pos[3 * body + k] = X_PB.p[k];
+  m->body_quat[4 * body + 0] = qb.w();
+  m->body_quat[4 * body + 1] = qb.x();
+  m->body_quat[4 * body + 2] = qb.y();
+  m->body_quat[4 * body + 3] = qb.z();
+}
+
 Simulation::Simulation(const mjModel* model, const Chain& chain, const Backbone& curve, const SchemeResult& result,
                        const SimSpec& sim, int module_joints, Scheme* scheme)
     : chain_(chain), curve_(curve), result_(result), sim_(sim), scheme_(scheme), nm_(module_joints) {
@@ -110,42 +155,11 @@ Simulation::Simulation(const mjModel* model, const Chain& chain, const Backbone&
       chain_.tip_site() >= m->nsite)
     throw std::invalid_argument("Simulation: the chain does not belong to this model");
 
-  // joints and their actuators (found through actuator_trnid, in any order)
-  joint_id_.resize(n);
-  actuator_.assign(n, -1);
-  for (int i = 0; i < n; ++i) {
-    if (chain_.dof_adr(i) < 0 || chain_.dof_adr(i) >= m->nv)
-      throw std::invalid_argument("Simulation: the chain does not belong to this model");
-    joint_id_[i] = m->dof_jntid[chain_.dof_adr(i)];
-  }
-  for (int a = 0; a < m->nu; ++a) {
-    if (m->actuator_trntype[a] != mjTRN_JOINT) continue;
-    const int jid = m->actuator_trnid[2 * a];
-    for (int i = 0; i < n; ++i)
-      if (joint_id_[i] == jid && actuator_[i] < 0) actuator_[i] = a;
-  }
-  for (int i = 0; i < n; ++i)
-    if (actuator_[i] < 0)
-      throw std::invalid_argument("Simulation: joint " + chain_.joint_name(i) + " has no actuator");
-
-  // the root body at the solved base (body_pos/body_quat are relative to the parent body)
+  // joints and their actuators, gravity, and the robot's base at the solved pose
+  FindServos(m, chain_, &joint_id_, &actuator_);
   m->opt.gravity[0] = m->opt.gravity[1] = 0;
   m->opt.gravity[2] = sim_.gravity ? -9.81 : 0.0;
-  const int root = chain_.root_body();
-  Pose X_PB = result_.base;
-  const int parent = m->body_parentid[root];
-  if (parent > 0) {
-    MjDataPtr d0(mj_makeData(m));
-    mj_kinematics(m, d0.get());
-    const Pose X_WP = Pose::FromPosQuat(d0->xpos + 3 * parent, d0->xquat + 4 * parent);
-    X_PB = X_WP.Inverse() * result_.base;
-  }
-  const Eigen::Quaterniond qb(X_PB.R);
-  for (int k = 0; k < 3; ++k) m->body_pos[3 * root + k] = X_PB.p[k];
-  m->body_quat[4 * root + 0] = qb.w();
-  m->body_quat[4 * root + 1] = qb.x();
-  m->body_quat[4 * root + 2] = qb.y();
-  m->body_quat[4 * root + 3] = qb.z();
+  PlaceBase(m, chain_, result_.base);
 
   data_.reset(mj_makeData(m));
   if (!data_) throw std::runtime_error("Simulation: cannot allocate mjData");

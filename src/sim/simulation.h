@@ -12,15 +12,13 @@
 #include <mujoco/mujoco.h>
 
 #include "curve/backbone.h"
+#include "curve/motion.h"
 #include "io/scenario.h"
 #include "model/chain.h"
 #include "model/mujoco_util.h"
 #include "scheme/scheme.h"
 
 namespace hf {
-
-/// The minimum-jerk blend s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau clamped to [0, 1].
-double MinimumJerk(double tau);
 
 /// One tip move (sim.tip_targets) as it was carried out.
 struct TipMoveRecord {
@@ -70,6 +68,15 @@ struct SimLog {
 
 /// MuJoCo's warning names (mjtWarning without the mjWARN_ prefix), index = mjtWarning.
 const char* WarningName(int w);
+
+/// The MuJoCo joint of each chain joint and the actuator driving it (found through
+/// actuator_trnid, in any order). Throws std::invalid_argument for a joint without an actuator.
+void FindServos(const mjModel* m, const Chain& chain, std::vector<int>* joint_id, std::vector<int>* actuator);
+
+/// Puts the chain's root body at X_WB (world) in `m`: the root body itself, or the carriage of
+/// its insertion axis so that the root is at X_WB at insertion 0 (the slide then moves the base
+/// along the carriage's x).
+void PlaceBase(mjModel* m, const Chain& chain, const Pose& X_WB);
 
 /// Simulates one solved scheme. Works on its own copy of the model (root body moved to the
 /// solved base, gravity as the scenario says); the caller's model is not changed.

@@ -1,6 +1,7 @@
-// libFuzzer target: the scenario parser (LoadScenario) and the curve it describes
-// (BuildCurve). Every input must give a Scenario or a one-line ScenarioError: any other
-// exception, a crash, a sanitizer report or a multi-line message is a finding.
+// libFuzzer target: the scenario parser (LoadScenario), the curve it describes (BuildCurve)
+// and its motion (BuildMotion, sampled at its start and end). Every input must give a Scenario
+// or a one-line ScenarioError: any other exception, a crash, a sanitizer report or a
+// multi-line message is a finding.
 #include <unistd.h>
 
 #include <cmath>
@@ -56,6 +57,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     const hf::Backbone c = hf::BuildCurve(s);
     HF_FUZZ_CHECK(c.size() >= 2 && std::isfinite(c.length()) && c.length() > 0, "bad curve of %d points", c.size());
+    // the motion (the 24-joint snake's length), at its start and its end
+    const hf::Pose base = hf::BuildBase(s, c, hf::Pose{});
+    const hf::Motion m = hf::BuildMotion(s, c, base, 36);
+    for (const double t : {0.0, m.duration()}) {
+      const hf::Motion::Sample x = m.At(t);
+      HF_FUZZ_CHECK(x.curve.size() >= 2 && (x.curve.point(0) - x.base.p).norm() < 1e-6 && x.base.p.allFinite(),
+                    "bad motion sample at t = %g", t);
+    }
   } catch (const hf::ScenarioError& e) {
     CheckMessage(e.what());
   }
