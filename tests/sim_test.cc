@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -297,7 +296,8 @@ TEST(RunTest, DivergenceIsReported) {
   ASSERT_NE(b, std::string::npos);
   // a step 6x past the servos' stability limit (2 / (2 pi 6 Hz)), their damping removed
   xml.replace(a, b + 2 - a, "<option timestep=\"0.3\" integrator=\"Euler\"/>");
-  xml = std::regex_replace(xml, std::regex(" damping=\"[^\"]*\""), "");
+  for (size_t d = xml.find(" damping=\""); d != std::string::npos; d = xml.find(" damping=\"", d))
+    xml.erase(d, xml.find('"', d + 10) + 1 - d);
   WriteText(tmp / "stiff.xml", xml);
   WriteText(tmp / "d.yaml", ScenarioYaml("d", tmp / "stiff.xml", "  duration: 2.0\n  move_time: 1.0\n  log_every: 1\n", kSmallRender));
   Solved p = LoadAndSolve(tmp / "d.yaml");
