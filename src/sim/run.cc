@@ -125,14 +125,29 @@ Marker Sphere(const Eigen::Vector3d& p, double r, std::array<float, 4> rgba) {
   return mk;
 }
 
-// Markers that do not move: the desired curve (about 300 small spheres) and the desired
-// segment end frames (large translucent green spheres), the tip targets.
-std::vector<Marker> StaticMarkers(const Simulation& sim, const std::vector<TipTarget>& tips, double L) {
+// The desired curve as about 300 small red spheres, its end included.
+std::vector<Marker> CurveMarkers(const Backbone& c, double L) {
   std::vector<Marker> out;
-  const Backbone& c = sim.curve();
   const int stride = std::max(1, c.size() / 300);
   for (int i = 0; i < c.size(); i += stride) out.push_back(Sphere(c.point(i), 0.05 * L, {0.85f, 0.1f, 0.1f, 1}));
   out.push_back(Sphere(c.point(c.size() - 1), 0.05 * L, {0.85f, 0.1f, 0.1f, 1}));
+  return out;
+}
+
+CameraSpec CameraOf(const RenderSpec& r) {
+  CameraSpec cam;
+  cam.name = r.camera;
+  cam.lookat = r.lookat;
+  cam.distance = r.distance;
+  cam.azimuth = r.azimuth;
+  cam.elevation = r.elevation;
+  return cam;
+}
+
+// Markers that do not move: the desired curve (about 300 small spheres) and the desired
+// segment end frames (large translucent green spheres), the tip targets.
+std::vector<Marker> StaticMarkers(const Simulation& sim, const std::vector<TipTarget>& tips, double L) {
+  std::vector<Marker> out = CurveMarkers(sim.curve(), L);
   const Segmentation& seg = sim.result().segmentation;
   for (size_t j = 0; j < seg.frames.size(); ++j) {
     const bool has_end = j == 0 || (j - 1 < seg.end_index.size() && seg.end_index[j - 1] >= 0);
@@ -250,12 +265,7 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
   std::unique_ptr<OffscreenRenderer> renderer;
   std::vector<Marker> static_markers;
   const double L = chain.length() / std::max(1, chain.joints());
-  CameraSpec cam;
-  cam.name = s.render.camera;
-  cam.lookat = s.render.lookat;
-  cam.distance = s.render.distance;
-  cam.azimuth = s.render.azimuth;
-  cam.elevation = s.render.elevation;
+  const CameraSpec cam = CameraOf(s.render);
   auto render_state = [&](const Simulation& sm, double t) {
     std::vector<Marker> mk = static_markers;
     const std::vector<Marker> moving = MovingMarkers(sm, L);
@@ -469,18 +479,10 @@ RunOutcome RunMovingScenario(const Scenario& s, const mjModel* model, const Chai
 #ifdef HYPERFIT_SIM_HAVE_RENDER
   std::unique_ptr<OffscreenRenderer> renderer;
   const double L = chain.length() / std::max(1, chain.joints());
-  CameraSpec cam;
-  cam.name = s.render.camera;
-  cam.lookat = s.render.lookat;
-  cam.distance = s.render.distance;
-  cam.azimuth = s.render.azimuth;
-  cam.elevation = s.render.elevation;
+  const CameraSpec cam = CameraOf(s.render);
   // the current curve in red, the current junctions in green, the robot's markers
   auto render_state = [&](const ControlLoop& lp, double t) {
-    std::vector<Marker> mk;
-    const Backbone& c = lp.curve();
-    const int stride = std::max(1, c.size() / 300);
-    for (int i = 0; i < c.size(); i += stride) mk.push_back(Sphere(c.point(i), 0.05 * L, {0.85f, 0.1f, 0.1f, 1}));
+    std::vector<Marker> mk = CurveMarkers(lp.curve(), L);
     for (const EndFrame& e : lp.result().junctions) mk.push_back(Sphere(e.frame.p, 0.3 * L, {0.1f, 0.75f, 0.2f, 0.45f}));
     if (const Eigen::Vector3d* tip = lp.tip_target()) mk.push_back(Sphere(*tip, 0.25 * L, {0.1f, 0.8f, 0.9f, 0.8f}));
     const std::vector<Marker> moving = MovingMarkers(lp, L);
