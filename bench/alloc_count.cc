@@ -86,16 +86,16 @@ void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
-namespace hf::bench {
+namespace hyperfit::bench {
 AllocCount Allocations() {
   return AllocCount{g_news.load(std::memory_order_relaxed), g_mallocs.load(std::memory_order_relaxed)};
 }
-}  // namespace hf::bench
+}  // namespace hyperfit::bench
 
 #else
 
-namespace hf::bench {
+namespace hyperfit::bench {
 AllocCount Allocations() { return AllocCount{-1, -1}; }
-}  // namespace hf::bench
+}  // namespace hyperfit::bench
 
 #endif

@@ -3,26 +3,26 @@
 #include <benchmark/benchmark.h>
 
 #include "common.h"
-#include "model/mujoco_util.h"
+#include "hyperfit/model/mujoco_util.h"
 
-namespace hf::bench {
+namespace hyperfit::bench {
 void RegisterSchemeBenchmarks();
 void RegisterWlnBenchmarks();
 void RegisterMiscBenchmarks();
 void RegisterTrackBenchmarks();
-}  // namespace hf::bench
+}  // namespace hyperfit::bench
 
 int main(int argc, char** argv) {
-  hf::InstallMujocoHandlers();
-  hf::bench::RegisterSchemeBenchmarks();
-  hf::bench::RegisterWlnBenchmarks();
-  hf::bench::RegisterMiscBenchmarks();
-  hf::bench::RegisterTrackBenchmarks();
+  hyperfit::InstallMujocoHandlers();
+  hyperfit::bench::RegisterSchemeBenchmarks();
+  hyperfit::bench::RegisterWlnBenchmarks();
+  hyperfit::bench::RegisterMiscBenchmarks();
+  hyperfit::bench::RegisterTrackBenchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::AddCustomContext("hardware_threads", std::to_string(hf::bench::Cores()));
+  benchmark::AddCustomContext("hardware_threads", std::to_string(hyperfit::bench::Cores()));
   benchmark::AddCustomContext("mujoco_version", std::to_string(mj_version()));
-  benchmark::AddCustomContext("concat_check", std::to_string(hf::bench::CheckConcat()));
+  benchmark::AddCustomContext("concat_check", std::to_string(hyperfit::bench::CheckConcat()));
 #ifdef HYPERFIT_BENCH_HAVE_RENDER
   benchmark::AddCustomContext("render", "built");
 #else

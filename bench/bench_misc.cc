@@ -8,18 +8,18 @@
 #include <vector>
 
 #include "common.h"
-#include "scheme/module/fit.h"
-#include "scheme/segment.h"
-#include "scheme/module/controller.h"
-#include "scheme/module/wln.h"
+#include "hyperfit/scheme/module/fit.h"
+#include "hyperfit/scheme/segment.h"
+#include "hyperfit/scheme/module/controller.h"
+#include "hyperfit/scheme/module/wln.h"
 #ifdef HYPERFIT_BENCH_HAVE_SIM
-#include "sim/simulation.h"
+#include "hyperfit/sim/simulation.h"
 #endif
 #ifdef HYPERFIT_BENCH_HAVE_RENDER
-#include "render/renderer.h"
+#include "hyperfit/render/renderer.h"
 #endif
 
-namespace hf::bench {
+namespace hyperfit::bench {
 namespace {
 
 using benchmark::Counter;
@@ -43,7 +43,7 @@ SimSpec BenchSim() {
   return sim;
 }
 
-// the runner: hf::Simulation::Run (servo command, divergence checks, logging every 10 steps)
+// the runner: hyperfit::Simulation::Run (servo command, divergence checks, logging every 10 steps)
 void SimRunner(benchmark::State& state) {
   const Problem& p = Paper(2);
   double steps = 0;
@@ -305,4 +305,4 @@ void RegisterMiscBenchmarks() {
         ->Iterations(20);
 }
 
-}  // namespace hf::bench
+}  // namespace hyperfit::bench

@@ -7,10 +7,10 @@
 #include <vector>
 
 #include "common.h"
-#include "scheme/module/fit.h"
-#include "scheme/segment.h"
+#include "hyperfit/scheme/module/fit.h"
+#include "hyperfit/scheme/segment.h"
 
-namespace hf::bench {
+namespace hyperfit::bench {
 namespace {
 
 using benchmark::Counter;
@@ -216,4 +216,4 @@ void RegisterSchemeBenchmarks() {
   }
 }
 
-}  // namespace hf::bench
+}  // namespace hyperfit::bench

@@ -11,7 +11,7 @@
 
 #include "common.h"
 
-namespace hf::bench {
+namespace hyperfit::bench {
 namespace {
 
 // The moving curve: the scaling benchmark's helix (radius 6) whose pitch breathes between 3
@@ -95,4 +95,4 @@ void RegisterTrackBenchmarks() {
     }
 }
 
-}  // namespace hf::bench
+}  // namespace hyperfit::bench

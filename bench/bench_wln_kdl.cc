@@ -16,9 +16,9 @@
 #include <kdl/chainiksolvervel_wdls.hpp>
 
 #include "common.h"
-#include "scheme/module/wln.h"
+#include "hyperfit/scheme/module/wln.h"
 
-namespace hf::bench {
+namespace hyperfit::bench {
 namespace {
 
 constexpr int kProblems = 200;
@@ -279,4 +279,4 @@ void RegisterWlnBenchmarks() {
   }
 }
 
-}  // namespace hf::bench
+}  // namespace hyperfit::bench

@@ -7,9 +7,9 @@
 #include <stdexcept>
 #include <thread>
 
-#include "model/snake_generator.h"
+#include "hyperfit/model/snake_generator.h"
 
-namespace hf::bench {
+namespace hyperfit::bench {
 namespace {
 constexpr int kMaxMjcfJoints = 96;
 }  // namespace
@@ -104,4 +104,4 @@ int Cores() {
   return h ? static_cast<int>(h) : 1;
 }
 
-}  // namespace hf::bench
+}  // namespace hyperfit::bench

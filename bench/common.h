@@ -4,13 +4,13 @@
 #include <string>
 #include <vector>
 
-#include "curve/backbone.h"
-#include "io/scenario.h"
-#include "model/chain.h"
-#include "model/mujoco_util.h"
-#include "scheme/scheme.h"
+#include "hyperfit/curve/backbone.h"
+#include "hyperfit/io/scenario.h"
+#include "hyperfit/model/chain.h"
+#include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/scheme/scheme.h"
 
-namespace hf::bench {
+namespace hyperfit::bench {
 
 /// A robot, a curve and the base pose: everything Scheme::Solve needs.
 struct Problem {
@@ -49,4 +49,4 @@ struct AllocCount {
 };
 AllocCount Allocations();
 
-}  // namespace hf::bench
+}  // namespace hyperfit::bench

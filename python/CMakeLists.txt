@@ -51,6 +51,7 @@ pybind11_add_module(hyperfit_python MODULE ${HYPERFIT_PY_SOURCES})
 set_target_properties(hyperfit_python PROPERTIES OUTPUT_NAME hyperfit
                                                  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(hyperfit_python PRIVATE hyperfit hyperfit_io hyperfit_warnings)
+target_include_directories(hyperfit_python PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(hyperfit_python PRIVATE HYPERFIT_VERSION="${PROJECT_VERSION}")
 # the static libraries' symbols stay inside the module
 target_link_options(hyperfit_python PRIVATE -Wl,--exclude-libs,ALL)

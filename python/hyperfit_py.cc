@@ -29,9 +29,9 @@
 #include <vector>
 
 #include "app/commands.h"
-#include "io/report.h"
-#include "io/scenario.h"
-#include "scheme/scheme.h"
+#include "hyperfit/io/report.h"
+#include "hyperfit/io/scenario.h"
+#include "hyperfit/scheme/scheme.h"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
@@ -49,29 +49,29 @@ std::string OneLine(std::string s) {
   return s;
 }
 
-[[noreturn]] void Bad(const std::string& message) { throw hf::BadInput(message); }
+[[noreturn]] void Bad(const std::string& message) { throw hyperfit::BadInput(message); }
 
 std::string TypeName(py::handle v) { return py::str(py::type::handle_of(v).attr("__name__")); }
 
 // ---- JSON to Python ------------------------------------------------------------------------
 
-py::object ToPy(const hf::Json& j) {
+py::object ToPy(const hyperfit::Json& j) {
   switch (j.type()) {
-    case hf::Json::value_t::object: {
+    case hyperfit::Json::value_t::object: {
       py::dict d;
       for (auto it = j.begin(); it != j.end(); ++it) d[py::str(it.key())] = ToPy(it.value());
       return std::move(d);
     }
-    case hf::Json::value_t::array: {
+    case hyperfit::Json::value_t::array: {
       py::list l;
-      for (const hf::Json& e : j) l.append(ToPy(e));
+      for (const hyperfit::Json& e : j) l.append(ToPy(e));
       return std::move(l);
     }
-    case hf::Json::value_t::string: return py::str(j.get_ref<const std::string&>());
-    case hf::Json::value_t::boolean: return py::bool_(j.get<bool>());
-    case hf::Json::value_t::number_integer: return py::int_(j.get<long long>());
-    case hf::Json::value_t::number_unsigned: return py::int_(j.get<unsigned long long>());
-    case hf::Json::value_t::number_float: return py::float_(j.get<double>());
+    case hyperfit::Json::value_t::string: return py::str(j.get_ref<const std::string&>());
+    case hyperfit::Json::value_t::boolean: return py::bool_(j.get<bool>());
+    case hyperfit::Json::value_t::number_integer: return py::int_(j.get<long long>());
+    case hyperfit::Json::value_t::number_unsigned: return py::int_(j.get<unsigned long long>());
+    case hyperfit::Json::value_t::number_float: return py::float_(j.get<double>());
     default: return py::none();
   }
 }
@@ -154,7 +154,7 @@ std::vector<Eigen::Vector3d> PointsArg(py::handle v) {
 }
 
 // base: None (aligned with the curve's start tangent), {"pos": .., "quat": ..} or (pos, quat)
-std::optional<hf::Pose> BaseArg(py::handle v) {
+std::optional<hyperfit::Pose> BaseArg(py::handle v) {
   if (v.is_none()) return std::nullopt;
   py::object pos, quat;
   if (py::isinstance<py::dict>(v)) {
@@ -178,7 +178,7 @@ std::optional<hf::Pose> BaseArg(py::handle v) {
   const std::vector<double> q = Numbers(quat, "base.quat", 4, 1e6);
   if (std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) < 1e-9)
     Bad("base.quat: zero quaternion");
-  return hf::Pose::FromPosQuat(p.data(), q.data());
+  return hyperfit::Pose::FromPosQuat(p.data(), q.data());
 }
 
 // ---- Scheme settings through the scenario loader --------------------------------------------
@@ -295,7 +295,7 @@ struct Result {
   py::object q;
 };
 
-Result MakeResult(const hf::Json& j) {
+Result MakeResult(const hyperfit::Json& j) {
   using namespace py::literals;
   Result r;
   r.report = py::reinterpret_borrow<py::dict>(ToPy(j));
@@ -304,8 +304,8 @@ Result MakeResult(const hf::Json& j) {
 }
 
 // a solve's overrides, as `hyperfit solve`'s options (bound: solve only)
-hf::Overrides OverridesArg(const py::kwargs& kw, bool solve) {
-  hf::Overrides o;
+hyperfit::Overrides OverridesArg(const py::kwargs& kw, bool solve) {
+  hyperfit::Overrides o;
   for (auto kv : kw) {
     const std::string k = py::str(kv.first);
     const py::handle v = kv.second;
@@ -361,30 +361,30 @@ class PyScheme {
     const std::string text = y.str();
     if (text.size() > (1u << 20)) Bad(std::string(kSchemeWhere) + ": scheme: settings larger than 1 MiB");
     py::gil_scoped_release release;
-    hf::Problem p;
+    hyperfit::Problem p;
     {
       const TempFile file(text);
       try {
-        p.scenario = hf::LoadScenario(file.path);
-      } catch (const hf::ScenarioError& e) {
+        p.scenario = hyperfit::LoadScenario(file.path);
+      } catch (const hyperfit::ScenarioError& e) {
         Bad(Reword(e.what(), file.path, kSchemeWhere));
       }
     }
     p.scenario.path = kSchemeWhere;
     p.scenario.name = fs::path(model_path_).stem().string();
     p.scenario.model = model_path_;
-    hf::LoadProblemModel(&p);
+    hyperfit::LoadProblemModel(&p);
     scenario_ = std::move(p.scenario);
     model_ = std::move(p.model);
     chain_ = std::move(p.chain);
     // a first scheme for the usual case (the base aligned with the curve): construction errors now
-    free_[1].push_back(std::make_unique<hf::Scheme>(chain_, ParamsFor(true)));
+    free_[1].push_back(std::make_unique<hyperfit::Scheme>(chain_, ParamsFor(true)));
   }
 
   Result Solve(py::handle points, py::handle base, py::handle spacing) {
     std::vector<Eigen::Vector3d> pts = PointsArg(points);
-    const std::optional<hf::Pose> X = BaseArg(base);
-    double sp = hf::CurveSpec().spacing;
+    const std::optional<hyperfit::Pose> X = BaseArg(base);
+    double sp = hyperfit::CurveSpec().spacing;
     if (!spacing.is_none()) {
       if (PyBool_Check(spacing.ptr()) || !(PyFloat_Check(spacing.ptr()) || PyIndex_Check(spacing.ptr())))
         Bad("spacing: expected a number, got " + TypeName(spacing));
@@ -395,49 +395,49 @@ class PyScheme {
         Bad(o.str());
       }
     }
-    hf::Json j;
+    hyperfit::Json j;
     {
       py::gil_scoped_release release;
-      hf::Problem p;
+      hyperfit::Problem p;
       p.scenario = scenario_;
-      p.scenario.curve = hf::CurveSpec();
+      p.scenario.curve = hyperfit::CurveSpec();
       p.scenario.curve.type = "polyline";
       p.scenario.curve.points = std::move(pts);
       p.scenario.curve.spacing = sp;
-      p.curve = hf::LoadProblemCurve(p.scenario, chain_);
+      p.curve = hyperfit::LoadProblemCurve(p.scenario, chain_);
       const bool roll = !X.has_value() && scenario_.scheme.base_roll;
-      p.base = X ? *X : hf::BuildBase(p.scenario, p.curve, chain_.model_base());
+      p.base = X ? *X : hyperfit::BuildBase(p.scenario, p.curve, chain_.model_base());
       p.scenario.scheme.base_roll = roll;
       Lease lease(this, roll);
-      const hf::SchemeResult r = hf::SolveProblem(p, lease.scheme.get());
+      const hyperfit::SchemeResult r = hyperfit::SolveProblem(p, lease.scheme.get());
       j["model"] = scenario_.model;
       j["k"] = scenario_.scheme.fit.k;
       j["threads"] = scenario_.scheme.threads;
-      j.update(hf::SolveReport(r, chain_));
+      j.update(hyperfit::SolveReport(r, chain_));
     }
     return MakeResult(j);
   }
 
   const std::string& model_path() const { return model_path_; }
-  const hf::Chain& chain() const { return chain_; }
-  const hf::SchemeParams& params() const { return scenario_.scheme; }
+  const hyperfit::Chain& chain() const { return chain_; }
+  const hyperfit::SchemeParams& params() const { return scenario_.scheme; }
 
  private:
   // a scheme of this object's, owned by one solve at a time (Python threads solve side by side)
   struct Lease {
     PyScheme* owner;
     bool roll;
-    std::unique_ptr<hf::Scheme> scheme;
+    std::unique_ptr<hyperfit::Scheme> scheme;
     Lease(PyScheme* o, bool r) : owner(o), roll(r) {
       {
         std::lock_guard<std::mutex> lock(owner->mutex_);
-        std::vector<std::unique_ptr<hf::Scheme>>& f = owner->free_[roll];
+        std::vector<std::unique_ptr<hyperfit::Scheme>>& f = owner->free_[roll];
         if (!f.empty()) {
           scheme = std::move(f.back());
           f.pop_back();
         }
       }
-      if (!scheme) scheme = std::make_unique<hf::Scheme>(owner->chain_, owner->ParamsFor(roll));
+      if (!scheme) scheme = std::make_unique<hyperfit::Scheme>(owner->chain_, owner->ParamsFor(roll));
     }
     ~Lease() {
       std::lock_guard<std::mutex> lock(owner->mutex_);
@@ -447,26 +447,26 @@ class PyScheme {
     Lease& operator=(const Lease&) = delete;
   };
 
-  hf::SchemeParams ParamsFor(bool roll) const {
-    hf::SchemeParams s = scenario_.scheme;
+  hyperfit::SchemeParams ParamsFor(bool roll) const {
+    hyperfit::SchemeParams s = scenario_.scheme;
     s.base_roll = roll;
     return s;
   }
 
   std::string model_path_;
-  hf::Scenario scenario_;
-  hf::MjModelPtr model_;
-  hf::Chain chain_;
+  hyperfit::Scenario scenario_;
+  hyperfit::MjModelPtr model_;
+  hyperfit::Chain chain_;
   std::mutex mutex_;
-  std::vector<std::unique_ptr<hf::Scheme>> free_[2];
+  std::vector<std::unique_ptr<hyperfit::Scheme>> free_[2];
 };
 
-py::dict SettingsDict(const hf::SchemeParams& p) {
+py::dict SettingsDict(const hyperfit::SchemeParams& p) {
   using namespace py::literals;
-  return py::dict("method"_a = hf::ToString(p.method), "module_joints"_a = p.module_joints, "epsilon"_a = p.epsilon,
+  return py::dict("method"_a = hyperfit::ToString(p.method), "module_joints"_a = p.module_joints, "epsilon"_a = p.epsilon,
                   "k"_a = p.fit.k, "commit"_a = p.fit.commit,
-                  "grid"_a = py::dict("min_deg"_a = p.fit.q_min / hf::kDeg, "max_deg"_a = p.fit.q_max / hf::kDeg,
-                                      "step_deg"_a = p.fit.step / hf::kDeg),
+                  "grid"_a = py::dict("min_deg"_a = p.fit.q_min / hyperfit::kDeg, "max_deg"_a = p.fit.q_max / hyperfit::kDeg,
+                                      "step_deg"_a = p.fit.step / hyperfit::kDeg),
                   "threads"_a = p.threads,
                   "candidates"_a = py::dict("shifts"_a = p.candidates.shifts, "rolls"_a = p.candidates.rolls),
                   "refine"_a = py::dict("iterations"_a = p.refine.iterations, "starts"_a = p.refine.starts),
@@ -475,11 +475,11 @@ py::dict SettingsDict(const hf::SchemeParams& p) {
 
 Result SolveScenario(py::handle path, const py::kwargs& kw) {
   const std::string scenario = PathArg(path, "path");
-  const hf::Overrides o = OverridesArg(kw, true);
-  hf::Json j;
+  const hyperfit::Overrides o = OverridesArg(kw, true);
+  hyperfit::Json j;
   {
     py::gil_scoped_release release;
-    j = hf::SolveJson(scenario, o);
+    j = hyperfit::SolveJson(scenario, o);
   }
   return MakeResult(j);
 }
@@ -487,32 +487,32 @@ Result SolveScenario(py::handle path, const py::kwargs& kw) {
 py::tuple RunScenarioPy(py::handle path, py::handle out, bool render, const py::kwargs& kw) {
   const std::string scenario = PathArg(path, "path");
   const std::string out_arg = out.is_none() ? std::string() : PathArg(out, "out");
-  const hf::Overrides o = OverridesArg(kw, false);
+  const hyperfit::Overrides o = OverridesArg(kw, false);
   std::string out_dir = out_arg;
-  int rc = hf::kExitOk;
+  int rc = hyperfit::kExitOk;
   {
     py::gil_scoped_release release;
     if (out_dir.empty()) {
       // the CLI's default folder, renders/<scenario name>
       try {
-        out_dir = "renders/" + hf::LoadScenario(scenario).name;
-      } catch (const hf::ScenarioError& e) {
+        out_dir = "renders/" + hyperfit::LoadScenario(scenario).name;
+      } catch (const hyperfit::ScenarioError& e) {
         Bad(e.what());
       }
     }
     // `hyperfit run` itself (src/app/run_command.cc): it prints the CLI's status line
-    rc = hf::RunCommand(scenario, o, out_dir, render);
+    rc = hyperfit::RunCommand(scenario, o, out_dir, render);
   }
   const fs::path dir = fs::absolute(out_dir).lexically_normal();
   const std::string summary_path = (dir / "summary.json").string();
-  hf::Json summary;
+  hyperfit::Json summary;
   {
     std::ifstream f(summary_path);
     if (!f) throw std::runtime_error(summary_path + ": the run wrote no summary");
-    summary = hf::Json::parse(f, nullptr, false);
+    summary = hyperfit::Json::parse(f, nullptr, false);
     if (summary.is_discarded()) throw std::runtime_error(summary_path + ": not JSON");
   }
-  if (rc != hf::kExitOk) {
+  if (rc != hyperfit::kExitOk) {
     const std::string why = summary.contains("divergence") && summary["divergence"].is_string()
                                 ? summary["divergence"].get<std::string>()
                                 : std::string("exit code ") + std::to_string(rc);
@@ -537,9 +537,9 @@ PYBIND11_MODULE(hyperfit, m) {
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
-    } catch (const hf::BadInput& e) {
+    } catch (const hyperfit::BadInput& e) {
       PyErr_SetString(PyExc_ValueError, OneLine(e.what()).c_str());
-    } catch (const hf::ScenarioError& e) {
+    } catch (const hyperfit::ScenarioError& e) {
       PyErr_SetString(PyExc_ValueError, OneLine(e.what()).c_str());
     } catch (const std::invalid_argument& e) {
       PyErr_SetString(PyExc_ValueError, OneLine(e.what()).c_str());
@@ -607,7 +607,7 @@ PYBIND11_MODULE(hyperfit, m) {
                              "the effective settings (every scenario `scheme` key)")
       .def("__repr__", [](const PyScheme& s) {
         return "<hyperfit.Scheme model='" + s.model_path() + "' joints=" + std::to_string(s.chain().joints()) +
-               " method=" + hf::ToString(s.params().method) + " k=" + std::to_string(s.params().fit.k) + ">";
+               " method=" + hyperfit::ToString(s.params().method) + " k=" + std::to_string(s.params().fit.k) + ">";
       });
 
   m.def("solve_scenario", &SolveScenario, "path"_a,

@@ -42,12 +42,15 @@ endif()
 # fuzz bodies replayed over their seeds and kept crash inputs (libFuzzer binaries: HYPERFIT_FUZZ)
 add_subdirectory(fuzz)
 
-# the installed package works for a consumer project
-add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND}
-         -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
-         -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
-         -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
-set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+# the installed package works for a consumer project: the README's C++ example
+if(TARGET hyperfit_app)
+  add_test(NAME install_consumer COMMAND ${CMAKE_COMMAND}
+           -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_consumer
+           -DHYPERFIT=$<TARGET_FILE:hyperfit_app> -DPYTHON3=/usr/bin/python3
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+  set_tests_properties(install_consumer PROPERTIES TIMEOUT 600)
+endif()
 
 find_program(PYTHON3 python3)
 # hyperfit study: deterministic whatever the job count, curves as promised

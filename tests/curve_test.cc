@@ -3,9 +3,9 @@
 
 #include <gtest/gtest.h>
 
-#include "curve/backbone.h"
+#include "hyperfit/curve/backbone.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 const std::vector<Eigen::Vector3d> kPaper2d = {{0, 0, 0},   {8, 6, 0},   {12, 0, 0},  {12, -6, 0},
@@ -117,4 +117,4 @@ TEST(Curve, ReadsCsvAndNamesTheLineOfAnError) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

@@ -5,10 +5,10 @@
 
 #include <gtest/gtest.h>
 
-#include "scheme/scheme.h"
+#include "hyperfit/scheme/scheme.h"
 #include "test_util.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 Chain ChainOf(const MjModelPtr& m) { return Chain::FromModel(m.get(), "test"); }
@@ -185,4 +185,4 @@ TEST(Degenerate, AwkwardCurvesNeverGiveNaN) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

@@ -6,7 +6,7 @@
 
 #include "test_util.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 std::string Read(const std::string& path) {
@@ -59,4 +59,4 @@ TEST(Generator, ServosHoldStillAndTrackAStep) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

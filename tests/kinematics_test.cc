@@ -7,7 +7,7 @@
 
 #include "test_util.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 const std::vector<std::string> kPatterns = {"yaw-pitch", "pitch-yaw", "planar", "universal", "yaw-pitch-roll"};
@@ -319,4 +319,4 @@ TEST(Kinematics, MissingAndMalformedFilesNameTheFile) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

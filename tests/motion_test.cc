@@ -7,12 +7,12 @@
 
 #include <gtest/gtest.h>
 
-#include "curve/motion.h"
-#include "io/scenario.h"
-#include "scheme/params.h"
+#include "hyperfit/curve/motion.h"
+#include "hyperfit/io/scenario.h"
+#include "hyperfit/scheme/params.h"
 #include "test_util.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 using V3 = Eigen::Vector3d;
@@ -554,4 +554,4 @@ TEST(MotionScenario, BuildMotionNamesTheFileAndKey) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

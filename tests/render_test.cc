@@ -13,18 +13,18 @@
 
 #include <gtest/gtest.h>
 
-#include "model/mujoco_util.h"
-#include "render/image.h"
-#include "render/plot.h"
-#include "render/renderer.h"
-#include "render/video.h"
+#include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/render/image.h"
+#include "hyperfit/render/plot.h"
+#include "hyperfit/render/renderer.h"
+#include "hyperfit/render/video.h"
 
 // Mesa's OSMesa keeps a small record (~200 bytes) for each context's buffer for the life of
 // the process (libOSMesa.so.8, Mesa 22): not ours to fix. Read by LeakSanitizer in sanitizer
 // builds; unused otherwise.
 extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 constexpr int kW = 320, kH = 240;
@@ -366,4 +366,4 @@ TEST_F(RenderTest, EncodeMp4) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

@@ -3,10 +3,10 @@
 
 #include <gtest/gtest.h>
 
-#include "io/scenario.h"
+#include "hyperfit/io/scenario.h"
 #include "test_util.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 TEST(Scenario, PaperScenariosHoldThePaperSetUp) {
@@ -48,4 +48,4 @@ TEST(Scenario, ErrorsNameFileLineAndKey) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,12 +1,12 @@
 // The modular control scheme: fit recovery, constraint satisfaction, WLN, determinism.
 #include <gtest/gtest.h>
 
-#include "model/snake_generator.h"
-#include "scheme/choose.h"
-#include "scheme/scheme.h"
+#include "hyperfit/model/snake_generator.h"
+#include "hyperfit/scheme/choose.h"
+#include "hyperfit/scheme/scheme.h"
 #include "test_util.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 const std::vector<Eigen::Vector3d> kPaper2d = {{0, 0, 0},   {8, 6, 0},   {12, 0, 0},  {12, -6, 0},
@@ -403,9 +403,9 @@ TEST(Shape, FrechetOfIdenticalPolylinesIsZero) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 TEST(ThreadPool, EveryBatchRunsEachIndexExactlyOnce) {
@@ -433,9 +433,9 @@ TEST(ThreadPool, EveryBatchRunsEachIndexExactlyOnce) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 TEST(ModuleController, WristTestPassesEveryReachedFrameAndRejectsAWristOutOfReach) {
@@ -465,4 +465,4 @@ TEST(ModuleController, WristTestPassesEveryReachedFrameAndRejectsAWristOutOfReac
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

@@ -14,15 +14,15 @@
 
 #include <gtest/gtest.h>
 
-#include "io/report.h"
-#include "io/scenario.h"
-#include "model/mujoco_util.h"
-#include "scheme/scheme.h"
-#include "sim/compare.h"
-#include "sim/run.h"
-#include "sim/simulation.h"
+#include "hyperfit/io/report.h"
+#include "hyperfit/io/scenario.h"
+#include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/scheme/scheme.h"
+#include "hyperfit/sim/compare.h"
+#include "hyperfit/sim/run.h"
+#include "hyperfit/sim/simulation.h"
 #ifdef HYPERFIT_SIM_HAVE_RENDER
-#include "render/image.h"
+#include "hyperfit/render/image.h"
 #endif
 
 #ifndef HYPERFIT_SOURCE_DIR
@@ -32,7 +32,7 @@
 // Mesa's OSMesa keeps a small record per context for the life of the process: not ours.
 extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 namespace fs = std::filesystem;
@@ -527,9 +527,9 @@ TEST(ShippedTipMove, OnlyTheLastModuleMoves) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 class MovingScenario : public ::testing::TestWithParam<std::string> {};
@@ -600,4 +600,4 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, MovingScenario, ::testing::ValuesIn(ShippedS
                          [](const ::testing::TestParamInfo<std::string>& i) { return i.param; });
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

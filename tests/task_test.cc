@@ -3,11 +3,11 @@
 
 #include <gtest/gtest.h>
 
-#include "scheme/choose.h"
-#include "scheme/scheme.h"
+#include "hyperfit/scheme/choose.h"
+#include "hyperfit/scheme/scheme.h"
 #include "test_util.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 const std::vector<Eigen::Vector3d> kPaper3d = {{0, 0, 0},  {12, -6, 0},  {16, -12, 0}, {8, -18, 2},
@@ -229,4 +229,4 @@ TEST(Params, EachStageChecksItsOwnSettings) {
 }
 
 }  // namespace
-}  // namespace hf
+}  // namespace hyperfit

@@ -5,11 +5,11 @@
 #include <string>
 #include <vector>
 
-#include "model/chain.h"
-#include "model/mujoco_util.h"
-#include "model/snake_generator.h"
+#include "hyperfit/model/chain.h"
+#include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/model/snake_generator.h"
 
-namespace hf::test {
+namespace hyperfit::test {
 
 inline std::string Source(const std::string& rel) { return std::string(HYPERFIT_SOURCE_DIR) + "/" + rel; }
 
@@ -33,4 +33,4 @@ inline MjModelPtr Snake(const std::string& pattern, int joints = 24, int module 
   return LoadModelFromString(SnakeXml(s));
 }
 
-}  // namespace hf::test
+}  // namespace hyperfit::test

@@ -6,6 +6,7 @@ endif()
 add_executable(hyperfit_app ${HYPERFIT_APP_SOURCES})
 set_target_properties(hyperfit_app PROPERTIES OUTPUT_NAME hyperfit RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(hyperfit_app PRIVATE hyperfit hyperfit_io CLI11::CLI11 hyperfit_warnings)
+target_include_directories(hyperfit_app PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(hyperfit_app PRIVATE
   HYPERFIT_DEFAULT_STUDY_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/paper_2d.yaml")
 if(TARGET hyperfit_sim)

@@ -10,10 +10,10 @@
 #include <iostream>
 #include <sstream>
 
-#include "io/report.h"
-#include "scheme/bound.h"
+#include "hyperfit/io/report.h"
+#include "hyperfit/scheme/bound.h"
 
-namespace hf {
+namespace hyperfit {
 
 namespace fs = std::filesystem;
 
@@ -230,15 +230,15 @@ Json SolveJson(const std::string& scenario, const Overrides& o) {
   return j;
 }
 
-}  // namespace hf
+}  // namespace hyperfit
 
 #ifndef HYPERFIT_HAVE_SIM
-namespace hf {
+namespace hyperfit {
 int RunCommand(const std::string&, const Overrides&, const std::string&, bool) {
   throw std::runtime_error("this build has no simulator (configure with the render/sim targets)");
 }
 int CompareCommand(const std::string&, const std::string&, double, const std::string&) {
   throw std::runtime_error("this build has no simulator (configure with the render/sim targets)");
 }
-}  // namespace hf
+}  // namespace hyperfit
 #endif

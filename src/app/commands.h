@@ -4,13 +4,13 @@
 #include <string>
 #include <vector>
 
-#include "io/report.h"
-#include "io/scenario.h"
-#include "model/chain.h"
-#include "model/mujoco_util.h"
-#include "scheme/scheme.h"
+#include "hyperfit/io/report.h"
+#include "hyperfit/io/scenario.h"
+#include "hyperfit/model/chain.h"
+#include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/scheme/scheme.h"
 
-namespace hf {
+namespace hyperfit {
 
 /// Exit codes.
 constexpr int kExitOk = 0;
@@ -71,4 +71,4 @@ int SolveCommand(const std::string& scenario, const Overrides& o);
 int RunCommand(const std::string& scenario, const Overrides& o, const std::string& out, bool render);
 int CompareCommand(const std::string& a, const std::string& b, double tol, const std::string& plot);
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -4,7 +4,7 @@
 #include <iostream>
 #include <string>
 
-#include "model/snake_generator.h"
+#include "hyperfit/model/snake_generator.h"
 
 namespace {
 
@@ -30,7 +30,7 @@ bool WriteFile(const std::string& path, const std::string& text) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  hf::SnakeSpec spec;
+  hyperfit::SnakeSpec spec;
   std::string out, scene;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
     }
   }
   try {
-    const std::string robot = hf::SnakeXml(spec);
+    const std::string robot = hyperfit::SnakeXml(spec);
     if (out.empty()) {
       std::cout << robot;
     } else if (!WriteFile(out, robot)) {
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
     }
     if (!scene.empty()) {
       const std::string file = out.empty() ? spec.name + ".xml" : out.substr(out.find_last_of('/') + 1);
-      if (!WriteFile(scene, hf::SceneXml(spec, file))) {
+      if (!WriteFile(scene, hyperfit::SceneXml(spec, file))) {
         std::cerr << "hyperfit_gen: " << scene << ": cannot write\n";
         return 1;
       }

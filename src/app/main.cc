@@ -25,7 +25,7 @@ std::string OneLine(std::string s) {
 int main(int argc, char** argv) {
   CLI::App app{"hyperfit: a testbed for the modular control scheme of hyper-redundant robots"};
   app.require_subcommand(1);
-  hf::Overrides o;
+  hyperfit::Overrides o;
   std::string scenario, out, a, b, plot;
   bool no_render = false;
   double tol = 1e-6;
@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
   run->add_option("--tip", tip, "X,Y,Z: after the shape, move the tip there with the last module");
   add_overrides(run);
 
-  hf::StudyOptions st;
+  hyperfit::StudyOptions st;
   st.scenario = HYPERFIT_DEFAULT_STUDY_SCENARIO;
   CLI::App* study = app.add_subcommand("study", "solve many random reachable Bezier curves; success rate and failure modes");
   study->add_option("--scenario", st.scenario, "robot and scheme settings (the curve is replaced)")->capture_default_str();
@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help
     std::cerr << "hyperfit: " << e.what() << " (see --help)\n";  // one line, exit code 2
-    return hf::kExitBadInput;
+    return hyperfit::kExitBadInput;
   }
   for (const CLI::Option* opt : k_opts) o.has_k = o.has_k || opt->count() > 0;
   for (const CLI::Option* opt : thread_opts) o.has_threads = o.has_threads || opt->count() > 0;
@@ -105,33 +105,33 @@ int main(int argc, char** argv) {
       std::istringstream ss(t);
       double v;
       while (ss >> v) o.tip.push_back(v);
-      if (o.tip.size() != 3 || !ss.eof()) throw hf::BadInput("--tip: expected X,Y,Z, got '" + tip + "'");
+      if (o.tip.size() != 3 || !ss.eof()) throw hyperfit::BadInput("--tip: expected X,Y,Z, got '" + tip + "'");
       for (double x : o.tip)
-        if (!std::isfinite(x) || std::abs(x) > 1e6) throw hf::BadInput("--tip: '" + tip + "': values must be finite and within 1e6");
+        if (!std::isfinite(x) || std::abs(x) > 1e6) throw hyperfit::BadInput("--tip: '" + tip + "': values must be finite and within 1e6");
     }
-    if (*solve) return hf::SolveCommand(scenario, o);
-    if (*run) return hf::RunCommand(scenario, o, out, !no_render);
+    if (*solve) return hyperfit::SolveCommand(scenario, o);
+    if (*run) return hyperfit::RunCommand(scenario, o, out, !no_render);
     if (*study) {
-      if (st.k != 0 && (st.k < 1 || st.k > 6)) throw hf::BadInput("--k: " + std::to_string(st.k) + " out of range [1, 6]");
-      return hf::StudyCommand(st);
+      if (st.k != 0 && (st.k < 1 || st.k > 6)) throw hyperfit::BadInput("--k: " + std::to_string(st.k) + " out of range [1, 6]");
+      return hyperfit::StudyCommand(st);
     }
     if (*compare) {
-      if (!std::isfinite(tol) || tol < 0) throw hf::BadInput("--tol: " + std::to_string(tol) + " must be finite and >= 0");
+      if (!std::isfinite(tol) || tol < 0) throw hyperfit::BadInput("--tol: " + std::to_string(tol) + " must be finite and >= 0");
       if (!plot.empty()) {
         const std::filesystem::path parent = std::filesystem::absolute(plot).parent_path();
-        if (std::filesystem::is_directory(plot)) throw hf::BadInput("--plot: " + plot + ": is a folder");
+        if (std::filesystem::is_directory(plot)) throw hyperfit::BadInput("--plot: " + plot + ": is a folder");
         if (!std::filesystem::is_directory(parent))
-          throw hf::BadInput("--plot: " + plot + ": folder " + parent.string() + " does not exist");
-        hf::CheckOutputFolder("--plot", parent.string());
+          throw hyperfit::BadInput("--plot: " + plot + ": folder " + parent.string() + " does not exist");
+        hyperfit::CheckOutputFolder("--plot", parent.string());
       }
-      return hf::CompareCommand(a, b, tol, plot);
+      return hyperfit::CompareCommand(a, b, tol, plot);
     }
-  } catch (const hf::BadInput& e) {
+  } catch (const hyperfit::BadInput& e) {
     std::cerr << "hyperfit: " << OneLine(e.what()) << "\n";
-    return hf::kExitBadInput;
+    return hyperfit::kExitBadInput;
   } catch (const std::exception& e) {
     std::cerr << "hyperfit: " << OneLine(e.what()) << "\n";
-    return hf::kExitFailed;
+    return hyperfit::kExitFailed;
   }
-  return hf::kExitOk;
+  return hyperfit::kExitOk;
 }

@@ -9,15 +9,15 @@
 #include <memory>
 
 #include "app/commands.h"
-#include "io/report.h"
-#include "sim/compare.h"
-#include "sim/run.h"
+#include "hyperfit/io/report.h"
+#include "hyperfit/sim/compare.h"
+#include "hyperfit/sim/run.h"
 
 // Under LeakSanitizer (HYPERFIT_SANITIZE): Mesa's OSMesa keeps a small record per context for
 // the life of the process, not ours to free.
 extern "C" const char* __lsan_default_suppressions() { return "leak:libOSMesa.so\n"; }
 
-namespace hf {
+namespace hyperfit {
 
 int RunCommand(const std::string& scenario, const Overrides& o, const std::string& out, bool render) {
   Problem p = LoadProblem(scenario, o);
@@ -136,4 +136,4 @@ int CompareCommand(const std::string& a, const std::string& b, double tol, const
   }
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -14,10 +14,10 @@
 #include <Eigen/Geometry>
 
 #include "app/commands.h"
-#include "io/report.h"
-#include "scheme/bound.h"
+#include "hyperfit/io/report.h"
+#include "hyperfit/scheme/bound.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 // Bézier derivative control points
@@ -534,4 +534,4 @@ int StudyCommand(const StudyOptions& o) {
   return nonfinite > 0 || solved < o.curves ? kExitFailed : kExitOk;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

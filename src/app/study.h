@@ -9,7 +9,7 @@
 
 #include <Eigen/Core>
 
-namespace hf {
+namespace hyperfit {
 
 /// How random curves are made (see RandomReachableBezier).
 struct CurveGenerator {
@@ -62,4 +62,4 @@ struct StudyOptions {
 /// Runs the study; prints a summary on stdout. Returns the exit code.
 int StudyCommand(const StudyOptions& o);
 
-}  // namespace hf
+}  // namespace hyperfit

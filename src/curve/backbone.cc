@@ -1,4 +1,4 @@
-#include "curve/backbone.h"
+#include "hyperfit/curve/backbone.h"
 
 #include <algorithm>
 #include <array>
@@ -8,7 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 constexpr double kMaxSamples = 1e8;  // resampled points: beyond this the int count overflows soon
@@ -361,4 +361,4 @@ std::vector<Eigen::Vector3d> ReadPointsCsv(const std::string& path) {
   return pts;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

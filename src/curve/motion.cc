@@ -1,4 +1,4 @@
-#include "curve/motion.h"
+#include "hyperfit/curve/motion.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include <Eigen/Geometry>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 using V3 = Eigen::Vector3d;
@@ -360,4 +360,4 @@ Motion::Sample Motion::Blend(double w) const {
   return out;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,4 +1,4 @@
-#include "io/report.h"
+#include "hyperfit/io/report.h"
 
 #include <cerrno>
 #include <cstdio>
@@ -10,7 +10,7 @@
 
 #include <unistd.h>
 
-namespace hf {
+namespace hyperfit {
 
 Json LoadReport(const Load& l) { return {{"cpu_seconds", l.cpu_seconds}, {"evaluations", l.evaluations}}; }
 
@@ -91,4 +91,4 @@ void WriteFileAtomic(const std::string& path, const std::string& text) {
   }
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,4 +1,4 @@
-#include "io/scenario.h"
+#include "hyperfit/io/scenario.h"
 
 #include <cctype>
 #include <cmath>
@@ -11,7 +11,7 @@
 #include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 namespace fs = std::filesystem;
@@ -588,4 +588,4 @@ Motion BuildMotion(const Scenario& s, const Backbone& curve, const Pose& base, d
   }
 }
 
-}  // namespace hf
+}  // namespace hyperfit

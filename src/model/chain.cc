@@ -1,9 +1,9 @@
-#include "model/chain.h"
+#include "hyperfit/model/chain.h"
 
 #include <cmath>
 #include <stdexcept>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 std::string BodyName(const mjModel* m, int b) {
@@ -275,4 +275,4 @@ void FrameJacobian(const Chain& chain, const ChainData& data, int c, Eigen::Ref<
   }
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,4 +1,4 @@
-#include "model/mujoco_util.h"
+#include "hyperfit/model/mujoco_util.h"
 
 #include <atomic>
 #include <cstdio>
@@ -7,7 +7,7 @@
 
 #include <stdlib.h>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 std::atomic<long> g_warnings{0};
@@ -89,4 +89,4 @@ MjModelPtr LoadModelFromString(const std::string& xml) {
   }
 }
 
-}  // namespace hf
+}  // namespace hyperfit

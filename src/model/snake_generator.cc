@@ -1,4 +1,4 @@
-#include "model/snake_generator.h"
+#include "hyperfit/model/snake_generator.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 // shortest round-trip text for a double, so that output is deterministic and exact
@@ -242,4 +242,4 @@ std::string SceneXml(const SnakeSpec& s, const std::string& robot_file) {
   return o.str();
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -26,9 +26,10 @@ add_library(hyperfit_render
   video.cc
 )
 add_library(hyperfit::render ALIAS hyperfit_render)
+set_target_properties(hyperfit_render PROPERTIES EXPORT_NAME render)
 target_link_libraries(hyperfit_render
   PUBLIC hyperfit
-  PRIVATE hyperfit_warnings PkgConfig::OSMESA hyperfit_lodepng)
+  PRIVATE $<BUILD_INTERFACE:hyperfit_warnings> PkgConfig::OSMESA hyperfit_lodepng)
 # Code compiled with sanitizers needs their runtimes wherever this static library is linked;
 # PRIVATE hyperfit_warnings does not carry its link options to consumers.
 if(HYPERFIT_SANITIZE)

@@ -1,4 +1,4 @@
-#include "render/gl_context.h"
+#include "hyperfit/render/gl_context.h"
 
 #include <cstring>
 #include <stdexcept>
@@ -6,9 +6,9 @@
 
 #include <GL/osmesa.h>
 
-#include "model/mujoco_util.h"
+#include "hyperfit/model/mujoco_util.h"
 
-namespace hf {
+namespace hyperfit {
 namespace internal {
 
 // MuJoCo's GL loader (glad, inside libmujoco) resolves GL entry points at the first
@@ -100,4 +100,4 @@ std::vector<unsigned char> GlContext::ReadTopDown() {
 }
 
 }  // namespace internal
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,4 +1,4 @@
-#include "render/image.h"
+#include "hyperfit/render/image.h"
 
 #include <cerrno>
 #include <cstdio>
@@ -9,7 +9,7 @@
 
 #include <lodepng.h>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 struct FreeDeleter {
@@ -85,4 +85,4 @@ Image ReadPng(const std::string& path) {
   return img;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,4 +1,4 @@
-#include "render/plot.h"
+#include "hyperfit/render/plot.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,10 +9,10 @@
 
 #include <mujoco/mujoco.h>
 
-#include "model/mujoco_util.h"
-#include "render/gl_context.h"
+#include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/render/gl_context.h"
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 template <size_t N>
@@ -144,4 +144,4 @@ Image RenderPlot(const PlotSpec& spec, const std::vector<PlotSeries>& series) {
   return img;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,11 +1,11 @@
-#include "render/renderer.h"
+#include "hyperfit/render/renderer.h"
 
 #include <stdexcept>
 
-#include "model/mujoco_util.h"
-#include "render/gl_context.h"
+#include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/render/gl_context.h"
 
-namespace hf {
+namespace hyperfit {
 
 struct OffscreenRenderer::Impl {
   Impl(const mjModel* model, int width, int height, int max_geoms)
@@ -107,4 +107,4 @@ Image OffscreenRenderer::Render(const mjData* d, const CameraSpec& cam_spec,
   return img;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

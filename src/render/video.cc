@@ -1,4 +1,4 @@
-#include "render/video.h"
+#include "hyperfit/render/video.h"
 
 #include <cerrno>
 #include <cmath>
@@ -12,7 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 // full path of `name` on PATH, or empty
@@ -108,4 +108,4 @@ bool EncodeMp4(const std::string& frame_pattern, double fps, const std::string& 
   return true;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,9 +1,9 @@
-#include "scheme/assemble.h"
+#include "hyperfit/scheme/assemble.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace hf {
+namespace hyperfit {
 
 void Assemble(const std::vector<ModuleReport>& modules, std::vector<double>* q) {
   for (const ModuleReport& m : modules)
@@ -98,4 +98,4 @@ double DiscreteFrechet(const std::vector<Eigen::Vector3d>& a, const std::vector<
   return prev[nb - 1];
 }
 
-}  // namespace hf
+}  // namespace hyperfit

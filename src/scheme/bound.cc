@@ -1,9 +1,9 @@
-#include "scheme/bound.h"
+#include "hyperfit/scheme/bound.h"
 
 #include <cmath>
 #include <random>
 
-namespace hf {
+namespace hyperfit {
 
 ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeResult& r, int starts, unsigned seed) {
   ShapeBound b;
@@ -65,4 +65,4 @@ ShapeBound BoundShape(const Scheme& scheme, const Backbone& curve, const SchemeR
   return b;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

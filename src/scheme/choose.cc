@@ -1,9 +1,9 @@
-#include "scheme/choose.h"
+#include "hyperfit/scheme/choose.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace hf {
+namespace hyperfit {
 
 std::vector<LayerSpec> FirstCandidates(const Segmentation& seg, int rolls, const std::vector<int>& widen, int step,
                                        bool base_roll, bool full_turn) {
@@ -144,4 +144,4 @@ Choice ChooseJunctions(const Layers& layers, const std::vector<Survey>& surveys,
   return ChooseJunctions(layers, surveys, partial, 1)[0];
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,10 +1,10 @@
-#include "scheme/params.h"
+#include "hyperfit/scheme/params.h"
 
 #include <stdexcept>
 
-#include "model/chain.h"  // kMaxModuleJoints
+#include "hyperfit/model/chain.h"  // kMaxModuleJoints
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 void Require(bool ok, const std::string& key, const std::string& what) {
@@ -89,4 +89,4 @@ void UseEquationOneJunctions(SchemeParams* params) {
   params->base_roll = false;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

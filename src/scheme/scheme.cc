@@ -1,4 +1,4 @@
-#include "scheme/scheme.h"
+#include "hyperfit/scheme/scheme.h"
 
 #include <algorithm>
 #include <chrono>
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <thread>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 double Since(std::chrono::steady_clock::time_point t0) {
@@ -706,4 +706,4 @@ TipMoveResult Scheme::MoveTip(const std::vector<double>& q, const Pose& X_WB, co
   return out;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,10 +1,10 @@
-#include "scheme/segment.h"
+#include "hyperfit/scheme/segment.h"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 Pose Rolled(const Pose& F, double roll) {
@@ -159,4 +159,4 @@ ModuleTask Narrow(const ModuleTask& task, int start, int end, const ModuleVector
   return t;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

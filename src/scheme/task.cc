@@ -1,4 +1,4 @@
-#include "scheme/task.h"
+#include "hyperfit/scheme/task.h"
 
 #include <time.h>
 
@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <type_traits>
 
-namespace hf {
+namespace hyperfit {
 
 const char* ToString(SolveStatus s) {
   switch (s) {
@@ -258,4 +258,4 @@ ModuleSolution DecodeSolution(const std::vector<std::uint8_t>& bytes) {
   return s;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,9 +1,9 @@
-#include "scheme/thread_pool.h"
+#include "hyperfit/scheme/thread_pool.h"
 
 #include <algorithm>
 #include <chrono>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 std::uint32_t Batch(std::uint64_t t) { return static_cast<std::uint32_t>(t >> 32); }
@@ -111,4 +111,4 @@ void ThreadPool::Work(int worker) {
   }
 }
 
-}  // namespace hf
+}  // namespace hyperfit

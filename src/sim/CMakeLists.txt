@@ -7,7 +7,8 @@ add_library(hyperfit_sim
   compare.cc
 )
 add_library(hyperfit::sim ALIAS hyperfit_sim)
-target_link_libraries(hyperfit_sim PUBLIC hyperfit hyperfit_io PRIVATE hyperfit_warnings)
+set_target_properties(hyperfit_sim PROPERTIES EXPORT_NAME sim)
+target_link_libraries(hyperfit_sim PUBLIC hyperfit hyperfit_io PRIVATE $<BUILD_INTERFACE:hyperfit_warnings>)
 if(TARGET hyperfit_render)
   target_link_libraries(hyperfit_sim PUBLIC hyperfit_render)
   target_compile_definitions(hyperfit_sim PUBLIC HYPERFIT_SIM_HAVE_RENDER=1)

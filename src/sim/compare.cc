@@ -1,4 +1,4 @@
-#include "sim/compare.h"
+#include "hyperfit/sim/compare.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -13,11 +13,11 @@
 #include <nlohmann/json.hpp>
 
 #ifdef HYPERFIT_SIM_HAVE_RENDER
-#include "render/image.h"
-#include "render/plot.h"
+#include "hyperfit/render/image.h"
+#include "hyperfit/render/plot.h"
 #endif
 
-namespace hf {
+namespace hyperfit {
 
 namespace {
 
@@ -314,4 +314,4 @@ int CompareFiles(const std::string& a, const std::string& b, double tol, const s
   return rc;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,4 +1,4 @@
-#include "sim/control_loop.h"
+#include "hyperfit/sim/control_loop.h"
 
 #include <algorithm>
 #include <chrono>
@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-namespace hf {
+namespace hyperfit {
 
 namespace {
 
@@ -256,4 +256,4 @@ SimLog ControlLoop::Run(const FrameCallback& on_frame, double frame_dt) {
   return log;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

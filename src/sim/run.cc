@@ -1,4 +1,4 @@
-#include "sim/run.h"
+#include "hyperfit/sim/run.h"
 
 #include <unistd.h>
 
@@ -13,14 +13,14 @@
 #include <system_error>
 
 #ifdef HYPERFIT_SIM_HAVE_RENDER
-#include "render/image.h"
-#include "render/plot.h"
-#include "render/renderer.h"
-#include "render/video.h"
+#include "hyperfit/render/image.h"
+#include "hyperfit/render/plot.h"
+#include "hyperfit/render/renderer.h"
+#include "hyperfit/render/video.h"
 #endif
-#include "sim/control_loop.h"
+#include "hyperfit/sim/control_loop.h"
 
-namespace hf {
+namespace hyperfit {
 
 namespace fs = std::filesystem;
 
@@ -412,9 +412,9 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
   return out;
 }
 
-}  // namespace hf
+}  // namespace hyperfit
 
-namespace hf {
+namespace hyperfit {
 
 namespace {
 
@@ -586,4 +586,4 @@ RunOutcome RunMovingScenario(const Scenario& s, const mjModel* model, const Chai
   return out;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

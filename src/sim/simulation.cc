@@ -1,4 +1,4 @@
-#include "sim/simulation.h"
+#include "hyperfit/sim/simulation.h"
 
 #include <algorithm>
 #include <chrono>
@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-namespace hf {
+namespace hyperfit {
 
 namespace {
 
@@ -442,4 +442,4 @@ SimLog Simulation::Run(const FrameCallback& on_frame, double frame_dt, const Row
   return log;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

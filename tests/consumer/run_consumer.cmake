@@ -1,11 +1,27 @@
-# Installs the build into WORK_DIR/prefix, builds the consumer against it and runs it.
+# Installs the build into WORK_DIR/prefix, extracts the README's C++ example (the ```cpp block
+# after <!-- cpp-example -->), builds it against the installed package, runs it on the 2-D paper
+# curve and compares its q with `hyperfit solve`'s, bit for bit.
 file(REMOVE_RECURSE ${WORK_DIR})
+file(READ ${SOURCE_DIR}/README.md readme)
+string(FIND "${readme}" "<!-- cpp-example -->" at)
+if(at LESS 0)
+  message(FATAL_ERROR "README.md: no <!-- cpp-example --> marker")
+endif()
+string(SUBSTRING "${readme}" ${at} -1 rest)
+string(REGEX MATCH "```cpp\n(.*)" block "${rest}")
+string(FIND "${CMAKE_MATCH_1}" "```" end)
+if(end LESS 0)
+  message(FATAL_ERROR "README.md: the C++ example's code block is not closed")
+endif()
+string(SUBSTRING "${CMAKE_MATCH_1}" 0 ${end} code)
+file(WRITE ${WORK_DIR}/example.cc "${code}")
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BINARY_DIR} --prefix ${WORK_DIR}/prefix RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "install failed: ${rc}")
 endif()
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/consumer -B ${WORK_DIR}/build
-                        -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_BUILD_TYPE=Release RESULT_VARIABLE rc)
+                        -DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix -DCMAKE_BUILD_TYPE=Release
+                        -DEXAMPLE_SOURCE=${WORK_DIR}/example.cc RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "consumer configure failed: ${rc}")
 endif()
@@ -13,11 +29,25 @@ execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build RESULT_VARIAB
 if(rc)
   message(FATAL_ERROR "consumer build failed: ${rc}")
 endif()
-execute_process(COMMAND ${WORK_DIR}/build/consumer ${SOURCE_DIR}/models/snake24.xml OUTPUT_VARIABLE out RESULT_VARIABLE rc)
+execute_process(COMMAND ${WORK_DIR}/build/consumer ${SOURCE_DIR}/scenarios/paper_2d.yaml
+                WORKING_DIRECTORY ${SOURCE_DIR} OUTPUT_VARIABLE out RESULT_VARIABLE rc)
 if(rc)
-  message(FATAL_ERROR "consumer run failed: ${rc}")
+  message(FATAL_ERROR "consumer run failed (${rc}): ${out}")
 endif()
-if(NOT out MATCHES "joints 24 tip 36.000000 0.000000 0.000000")
+execute_process(COMMAND ${HYPERFIT} solve ${SOURCE_DIR}/scenarios/paper_2d.yaml
+                WORKING_DIRECTORY ${SOURCE_DIR} OUTPUT_VARIABLE solved RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "hyperfit solve failed (${rc})")
+endif()
+if(NOT out MATCHES "every junction met: yes")
   message(FATAL_ERROR "unexpected consumer output: ${out}")
 endif()
-message(STATUS "consumer: ${out}")
+file(WRITE ${WORK_DIR}/solved.json "${solved}")
+string(REGEX MATCH "q:([^\n]*)" _ "${out}")
+execute_process(COMMAND ${PYTHON3} -c
+  "import json,sys; q=json.load(open(sys.argv[1]))['q']; g=[float(v) for v in sys.argv[2].split()]; sys.exit(0 if g==q else 1)"
+  ${WORK_DIR}/solved.json "${CMAKE_MATCH_1}" RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "the example's q differs from hyperfit solve's: ${out}")
+endif()
+message(STATUS "the README's example solves paper_2d with hyperfit solve's q, bit for bit")

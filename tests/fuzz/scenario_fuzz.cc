@@ -12,7 +12,7 @@
 #include <string>
 
 #include "fuzz_util.h"
-#include "io/scenario.h"
+#include "hyperfit/io/scenario.h"
 
 namespace {
 
@@ -47,25 +47,25 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
     f.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   }
-  hf::Scenario s;
+  hyperfit::Scenario s;
   try {
-    s = hf::LoadScenario(path);
-  } catch (const hf::ScenarioError& e) {
+    s = hyperfit::LoadScenario(path);
+  } catch (const hyperfit::ScenarioError& e) {
     CheckMessage(e.what());
     return 0;
   }
   try {
-    const hf::Backbone c = hf::BuildCurve(s);
+    const hyperfit::Backbone c = hyperfit::BuildCurve(s);
     HF_FUZZ_CHECK(c.size() >= 2 && std::isfinite(c.length()) && c.length() > 0, "bad curve of %d points", c.size());
     // the motion (the 24-joint snake's length), at its start and its end
-    const hf::Pose base = hf::BuildBase(s, c, hf::Pose{});
-    const hf::Motion m = hf::BuildMotion(s, c, base, 36);
+    const hyperfit::Pose base = hyperfit::BuildBase(s, c, hyperfit::Pose{});
+    const hyperfit::Motion m = hyperfit::BuildMotion(s, c, base, 36);
     for (const double t : {0.0, m.duration()}) {
-      const hf::Motion::Sample x = m.At(t);
+      const hyperfit::Motion::Sample x = m.At(t);
       HF_FUZZ_CHECK(x.curve.size() >= 2 && (x.curve.point(0) - x.base.p).norm() < 1e-6 && x.base.p.allFinite(),
                     "bad motion sample at t = %g", t);
     }
-  } catch (const hf::ScenarioError& e) {
+  } catch (const hyperfit::ScenarioError& e) {
     CheckMessage(e.what());
   }
   return 0;

@@ -15,15 +15,15 @@
 #include <vector>
 
 #include "fuzz_util.h"
-#include "model/mujoco_util.h"
-#include "scheme/scheme.h"
+#include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/scheme/scheme.h"
 
 namespace {
 
-const hf::Chain& Snake24() {
-  static const hf::Chain chain = [] {
-    hf::MjModelPtr m = hf::LoadModel(std::string(HYPERFIT_SOURCE_DIR) + "/models/snake24.xml");
-    return hf::Chain::FromModel(m.get(), "snake24.xml");
+const hyperfit::Chain& Snake24() {
+  static const hyperfit::Chain chain = [] {
+    hyperfit::MjModelPtr m = hyperfit::LoadModel(std::string(HYPERFIT_SOURCE_DIR) + "/models/snake24.xml");
+    return hyperfit::Chain::FromModel(m.get(), "snake24.xml");
   }();
   return chain;
 }
@@ -37,12 +37,12 @@ struct Bytes {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  hf::InstallMujocoHandlers();
+  hyperfit::InstallMujocoHandlers();
   Bytes in{data, size};
   const int n = 2 + in.Next() % 7;
   const uint8_t flags = in.Next();
-  const hf::Method methods[] = {hf::Method::kModular, hf::Method::kPaper, hf::Method::kFitOnly, hf::Method::kWlnOnly};
-  hf::SchemeParams params;
+  const hyperfit::Method methods[] = {hyperfit::Method::kModular, hyperfit::Method::kPaper, hyperfit::Method::kFitOnly, hyperfit::Method::kWlnOnly};
+  hyperfit::SchemeParams params;
   params.method = methods[flags & 3];
   params.fit.k = 1 + ((flags >> 2) & 3);
   params.threads = 1;
@@ -60,10 +60,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       }
     }
 
-  const hf::Chain& chain = Snake24();
-  hf::Backbone curve;
+  const hyperfit::Chain& chain = Snake24();
+  hyperfit::Backbone curve;
   try {
-    curve = hf::BezierBackbone(control, 0.04);
+    curve = hyperfit::BezierBackbone(control, 0.04);
   } catch (const std::invalid_argument&) {
     return 0;  // rejected with a message: fine
   }
@@ -73,11 +73,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (curve.length() < chain.Sub(0, params.module_joints).length() - params.epsilon) return 0;  // the app refuses it
   if (curve.length() > 1e4) return 0;  // the app's point-count limit (length / spacing)
 
-  hf::Pose base;
+  hyperfit::Pose base;
   base.p = curve.point(0);
-  base.R = hf::MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
-  hf::Scheme scheme(chain, params);
-  hf::SchemeResult r;
+  base.R = hyperfit::MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
+  hyperfit::Scheme scheme(chain, params);
+  hyperfit::SchemeResult r;
   try {
     r = scheme.Solve(curve, base);
   } catch (const std::invalid_argument&) {
@@ -93,9 +93,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   HF_FUZZ_CHECK(std::isfinite(r.shape.rms) && std::isfinite(r.shape.max) && std::isfinite(r.shape.frechet),
                 "shape rms %g", r.shape.rms);
   for (size_t j = 0; j < r.modules.size(); ++j) {
-    const hf::ModuleReport& m = r.modules[j];
+    const hyperfit::ModuleReport& m = r.modules[j];
     HF_FUZZ_CHECK(std::isfinite(m.junction_pos_error) && std::isfinite(m.junction_rot_error), "module %zu junction", j);
-    HF_FUZZ_CHECK(m.solution.status != hf::SolveStatus::kFailed, "module %zu failed: %s", j, m.solution.message.c_str());
+    HF_FUZZ_CHECK(m.solution.status != hyperfit::SolveStatus::kFailed, "module %zu failed: %s", j, m.solution.message.c_str());
     HF_FUZZ_CHECK(std::isfinite(m.solution.pos_error) && std::isfinite(m.solution.rot_error), "module %zu errors", j);
   }
   return 0;

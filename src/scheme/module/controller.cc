@@ -1,11 +1,11 @@
-#include "scheme/module/controller.h"
+#include "hyperfit/scheme/module/controller.h"
 
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 // The reachability test of a survey: a short bounded WLN solve, given up early when far off.
@@ -279,4 +279,4 @@ void ModuleController::ExtraStarts(const Chain& chain, const Backbone& segment, 
   sol.shape_cost = ShapeCost(chain, segment, sol.q.data(), &data);
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,9 +1,9 @@
-#include "scheme/module/fit.h"
+#include "hyperfit/scheme/module/fit.h"
 
 #include <algorithm>
 #include <limits>
 
-namespace hf {
+namespace hyperfit {
 
 namespace {
 
@@ -217,4 +217,4 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
   return stats;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

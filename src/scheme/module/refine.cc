@@ -1,4 +1,4 @@
-#include "scheme/module/refine.h"
+#include "hyperfit/scheme/module/refine.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 constexpr double kDamping = 1e-4;           // Levenberg damping of the shape Hessian
@@ -161,4 +161,4 @@ int Refiner::Run(const Chain& chain, const Backbone& curve, const Pose& target, 
   return it;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

@@ -1,4 +1,4 @@
-#include "scheme/module/wln.h"
+#include "hyperfit/scheme/module/wln.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 
-namespace hf {
+namespace hyperfit {
 namespace {
 
 constexpr double kLambda0 = 1e-3;         // initial Levenberg-Marquardt damping (bounded step)
@@ -233,4 +233,4 @@ WlnResult WlnSolver::Literal(const Chain& chain, const Pose& target, const WlnPa
   return res;
 }
 
-}  // namespace hf
+}  // namespace hyperfit

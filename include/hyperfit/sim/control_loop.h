@@ -1,0 +1,87 @@
+// A moving scenario in MuJoCo: at each control tick the main controller samples the desired
+// curve, the scheme re-solves from the previous tick (Scheme::Track; a tip path: MoveTip on the
+// last module), and the position servos hold the new targets until the next tick. Every tick
+// logs the solve's wall time against the control period and the robot against the curve.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "hyperfit/curve/motion.h"
+#include "hyperfit/model/chain.h"
+#include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/scheme/scheme.h"
+#include "hyperfit/sim/simulation.h"
+
+namespace hyperfit {
+
+class ControlLoop {
+ public:
+  /// `first` is the cold solve of motion.At(0) with `scheme` (its base is where the robot is
+  /// bolted, at insertion 0); the robot starts at rest on the first tick's solution. `model` must be the
+  /// model `chain` was read from; a follow_the_leader motion needs its insertion axis. Throws
+  /// std::invalid_argument for a mismatched model, result or settings.
+  ControlLoop(const mjModel* model, const Chain& chain, const Motion& motion, const SchemeResult& first,
+              Scheme* scheme, const SimSpec& sim, const ControlSpec& control, int module_joints);
+
+  /// Called with the state at a frame time (positions up to date).
+  using FrameCallback = std::function<void(const ControlLoop& loop, double time)>;
+
+  /// Runs ticks from t = 0 to sim.duration, one log row per tick (the state at the tick, the
+  /// targets it sets), until the state diverges (the log keeps every row before). May be called
+  /// once.
+  SimLog Run(const FrameCallback& on_frame = {}, double frame_dt = 0);
+
+  /// The log columns (see docs/moving.md): per tick, the solve and its kinematic solution
+  /// against the curve, the simulated robot against both, then target_, qpos_ and force_ of
+  /// every joint (MJCF names; the insertion axis too, when there is one).
+  std::vector<std::string> Columns() const;
+
+  const mjModel* model() const { return model_.get(); }
+  const mjData* data() const { return data_.get(); }
+  const Chain& chain() const { return chain_; }
+  int modules() const { return modules_; }
+  /// The desired curve and the solution of the current tick.
+  const Backbone& curve() const { return sample_.curve; }
+  const SchemeResult& result() const { return result_; }
+  const Eigen::Vector3d* tip_target() const { return sample_.has_tip ? &sample_.tip : nullptr; }
+  Eigen::Vector3d JointAnchor(int i) const;
+  Eigen::Vector3d JointAxis(int i) const;
+  Eigen::Vector3d TipPosition() const;
+  Eigen::Vector3d JunctionPosition(int j) const;  // 1-based; j = modules: the tip
+  /// Ticks whose solve took longer than the control period, and ticks that chose the junctions
+  /// again, so far.
+  int overruns() const { return overruns_; }
+  int rechosen() const { return rechosen_; }
+
+ private:
+  void Tick(double t);           // samples the curve, solves, sets the targets
+  std::vector<double> Row() const;
+  Pose BaseAt(const Motion::Sample& s) const;
+
+  MjModelPtr model_;
+  MjDataPtr data_;
+  Chain chain_;
+  const Motion& motion_;
+  Scheme* scheme_;
+  SimSpec sim_;
+  ControlSpec control_;
+  int nm_, modules_;
+  std::vector<int> joint_id_, actuator_;
+  int insertion_actuator_ = -1, insertion_qpos_ = -1, insertion_dof_ = -1;
+  double insertion0_ = 0;          // the insertion of the first solve
+  Pose base0_;                      // the first solve's base (at insertion0_)
+  double covered0_ = 0;             // a tip path: the length of curve the first solve covers
+  Motion::Sample sample_;
+  SchemeResult result_;             // the current tick's (a tip path: the first solve's, q moved)
+  std::vector<double> q_;           // the current targets
+  double solve_seconds_ = 0;
+  bool overrun_ = false;
+  int overruns_ = 0, rechosen_ = 0;
+  bool ran_ = false;
+};
+
+}  // namespace hyperfit
