@@ -40,8 +40,8 @@ message(STATUS "hyperfit Python module: building for ${Python3_EXECUTABLE} ${Pyt
 
 # the solve and the run the CLI runs (LoadProblem, SolveProblem, SolveJson, RunCommand) are in
 # src/app/commands.cc and run_command.cc: the module compiles the same sources as the app
-# (src/app/CMakeLists.txt), so both run one function
-set(HYPERFIT_PY_SOURCES hyperfit_py.cc ${PROJECT_SOURCE_DIR}/src/app/commands.cc)
+# (src/app/CMakeLists.txt), so both run one function; mpi_app.cc without MPI (--mpi is the CLI's)
+set(HYPERFIT_PY_SOURCES hyperfit_py.cc ${PROJECT_SOURCE_DIR}/src/app/commands.cc ${PROJECT_SOURCE_DIR}/src/app/mpi_app.cc)
 if(TARGET hyperfit_sim)
   list(APPEND HYPERFIT_PY_SOURCES ${PROJECT_SOURCE_DIR}/src/app/run_command.cc)
 endif()

@@ -615,7 +615,7 @@ PYBIND11_MODULE(hyperfit, m) {
         "CLI's options. Returns a Result with the keys of its JSON.");
   m.def("run_scenario", &RunScenarioPy, "path"_a, "out"_a = py::none(), "render"_a = false,
         "`hyperfit run PATH [--out OUT] [--no-render]` (overrides as solve_scenario's but bound): simulates the "
-        "scenario and writes log.csv and summary.json (and, rendering, the pictures) to out (default "
-        "renders/<scenario>), printing the CLI's status line. Returns (summary dict, path of log.csv); a "
-        "diverged run warns (RuntimeWarning).");
+        "scenario and writes log.csv, summary.json and timing.json (the wall times, not in the summary) (and, "
+        "rendering, the pictures) to out (default renders/<scenario>), printing the CLI's status line. Returns "
+        "(summary dict, path of log.csv); a diverged run warns (RuntimeWarning).");
 }

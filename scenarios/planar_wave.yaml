@@ -1,5 +1,5 @@
 # Another joint configuration, no code change: a planar snake of 24 pitch joints (generated:
-# hyperfit_gen --name planar24 --joints 24 --module 8 --pattern planar) on a wave in the
+# hyperfit gen --name planar24 --joints 24 --module 8 --pattern planar) on a wave in the
 # vertical x-z plane, the plane its joints bend in. 3 modules of 8, links 1.5.
 name: planar_wave
 description: A 24-joint planar (all pitch) snake from the generator on a vertical S-shaped Bezier wave.

@@ -1,4 +1,4 @@
-# A longer robot: 48 yaw/pitch joints in 6 modules of 8 (generated: hyperfit_gen --name snake48
+# A longer robot: 48 yaw/pitch joints in 6 modules of 8 (generated: hyperfit gen --name snake48
 # --joints 48 --module 8 --out models/snake48.xml --scene models/scene48.xml), links 1.5, on a
 # helix of radius 8 and pitch 10 about the z axis, 1.41 turns (arc length 72.3).
 name: snake48_helix

@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
-"""The moving scenarios' table (README.md and docs/moving.md, between their moving markers),
-from the committed renders/<name>/summary.json of every scenario with a curve.motion."""
+"""The moving scenarios' table (docs/moving.md, between its moving markers),
+from the committed renders/<name>/summary.json of every scenario with a curve.motion and, for
+the overruns and solve times (wall times, not committed), the timing.json beside it that
+scripts/run.sh writes."""
 import json
 import pathlib
 import re
@@ -12,7 +14,12 @@ for summary in sorted(root.glob("renders/*/summary.json")):
     s = json.loads(summary.read_text())
     if "motion" not in s:
         continue
-    c, t = s["control"], s["ticks"]
+    timing = summary.with_name("timing.json")
+    if not timing.is_file():
+        sys.exit(f"{timing}: missing (wall times are not committed): run scripts/run.sh {s['scenario']} first")
+    w = json.loads(timing.read_text())
+    c, t = s["control"], dict(s["ticks"], **w["ticks"])
+    c = dict(c, overruns=w["control"]["overruns"])
     med = lambda k: t[k]["median"]
     worst = lambda k: t[k]["worst"]
     lag = s.get("tracking_lag") or {}
@@ -29,15 +36,15 @@ table = "\n".join([
     "worst kinematic tip error | tracking lag (s) |",
     "|---|---|---|---|---|---|---|---|---|---|---|",
 ] + rows)
-for doc, tag in ((root / "README.md", "moving-table"), (root / "docs/moving.md", "moving")):
+for doc, tag in ((root / "docs/moving.md", "moving"),):
     text = doc.read_text()
     begin, end = f"<!-- {tag}:begin -->", f"<!-- {tag}:end -->"
     if begin not in text:
         sys.exit(f"{doc}: no {begin} marker")
     head = text[: text.index(begin) + len(begin)]
     tail = text[text.index(end):]
-    note = ("\nFrom `renders/*/summary.json` (`scripts/run.sh`, then `scripts/moving_table.py`); solve "
-            "times are wall times on a shared 2-core machine; shapes are link-end distances to the "
-            "current curve.\n\n")
+    note = ("\nFrom `renders/*/summary.json` and `renders/*/timing.json` (`scripts/run.sh`, then "
+            "`scripts/moving_table.py`); overruns and solve times are wall times on a shared 2-core machine "
+            "(`timing.json`, not committed); shapes are link-end distances to the current curve.\n\n")
     doc.write_text(head + note + table + "\n" + tail)
 print(table)

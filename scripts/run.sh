@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Sets up, then runs the main job headless: every shipped scenario (or the ones named, by file
-# or by name), writing renders/<scenario>/.
+# or by name), writing renders/<scenario>/. A rerun rewrites the committed files (summary.json,
+# the PNGs) byte for byte; the wall times go to timing.json, which is not committed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh

@@ -18,10 +18,6 @@ target_include_directories(hyperfit PUBLIC
 target_link_libraries(hyperfit PUBLIC mujoco::mujoco Eigen3::Eigen Threads::Threads
                                 PRIVATE $<BUILD_INTERFACE:hyperfit_warnings>)
 
-# the model generator
-add_executable(hyperfit_gen app/gen_main.cc)
-target_link_libraries(hyperfit_gen PRIVATE hyperfit hyperfit_warnings)
-
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt AND HYPERFIT_BUILD_RENDER)
   add_subdirectory(render)
 endif()
@@ -30,6 +26,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/io/CMakeLists.txt)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim/CMakeLists.txt AND HYPERFIT_BUILD_RENDER AND HYPERFIT_BUILD_SIM)
   add_subdirectory(sim)
+endif()
+option(HYPERFIT_WITH_MPI "Build the MPI executor (hyperfit --mpi) when MPI is found" ON)
+if(HYPERFIT_WITH_MPI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/dist/CMakeLists.txt)
+  add_subdirectory(dist)
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/app/CMakeLists.txt)
   add_subdirectory(app)

@@ -15,6 +15,7 @@ hyperfit_test(generator_test hyperfit)
 hyperfit_test(curve_test hyperfit)
 hyperfit_test(scheme_test hyperfit)
 hyperfit_test(task_test hyperfit)
+hyperfit_test(executor_test hyperfit)
 hyperfit_test(degenerate_test hyperfit)
 hyperfit_test(scenario_test hyperfit hyperfit_io)
 hyperfit_test(motion_test hyperfit hyperfit_io)
@@ -23,6 +24,14 @@ if(TARGET hyperfit_render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_test.cc)
 endif()
 if(TARGET hyperfit_sim AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim_test.cc)
   hyperfit_test(sim_test hyperfit_sim)
+endif()
+
+# the hyperfit binary's gen, solve --keyframe and --version, and the keyframe writer
+if(TARGET hyperfit_app)
+  hyperfit_test(cli_test hyperfit hyperfit_io)
+  add_dependencies(cli_test hyperfit_app)
+  target_compile_definitions(cli_test PRIVATE HYPERFIT_APP="$<TARGET_FILE:hyperfit_app>"
+                                              HYPERFIT_VERSION="${PROJECT_VERSION}")
 endif()
 
 # the bad-input corpus and the command-line contract, run against the real binary
@@ -36,6 +45,13 @@ endif()
 if(TARGET hyperfit_app AND TARGET hyperfit_sim)
   add_test(NAME cli_run_compare_paper_2d
            COMMAND sh -c "rm -rf run_paper_2d && $<TARGET_FILE:hyperfit_app> run ${PROJECT_SOURCE_DIR}/scenarios/paper_2d.yaml --no-render --out run_paper_2d && $<TARGET_FILE:hyperfit_app> compare ${PROJECT_SOURCE_DIR}/renders/paper_2d/summary.json run_paper_2d/summary.json --tol 1e-6"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()
+
+# `hyperfit compare --plot` writes a PNG overlaying two logs (scripts/plot_log.py)
+if(TARGET hyperfit_app AND TARGET hyperfit_sim)
+  add_test(NAME cli_compare_plot
+           COMMAND sh -c "rm -f compare_plot.png && $<TARGET_FILE:hyperfit_app> compare ${PROJECT_SOURCE_DIR}/renders/gravity_compensated/log.csv ${PROJECT_SOURCE_DIR}/renders/gravity_uncompensated/log.csv --plot compare_plot.png > compare_plot.txt; test $? -le 1 && test -s compare_plot.png && head -c 8 compare_plot.png | grep -q PNG"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
 
@@ -53,6 +69,14 @@ if(TARGET hyperfit_app)
 endif()
 
 find_program(PYTHON3 python3)
+
+# scripts/plot_log.py (errors.png, compare --plot) with Debian's Python and matplotlib
+find_program(HYPERFIT_TEST_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(HYPERFIT_TEST_PYTHON)
+  add_test(NAME plot_log_script
+           COMMAND ${HYPERFIT_TEST_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/plot_log_test.py
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()
 # hyperfit study: deterministic whatever the job count, curves as promised
 if(TARGET hyperfit_app AND PYTHON3)
   add_test(NAME study_deterministic
@@ -77,4 +101,45 @@ if(TARGET hyperfit_app AND PYTHON3)
            COMMAND sh -c "$<TARGET_FILE:hyperfit_app> study --curves 100 --seed 1 --shape 50 --json study_shape.json > study_shape.txt && ${PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_study.py ${PROJECT_SOURCE_DIR}/models/snake24.xml study_shape.json --min 99"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(independent_check_random_curves PROPERTIES TIMEOUT 900)
+endif()
+
+# the module controllers in MPI ranks (hyperfit --mpi, tests/mpi/check_mpi.py): the same q and
+# targets as the threads, 384 joints on 9 and 49 ranks, a late and a killed rank; skipped (with
+# the reason) when the build has no MPI
+if(TARGET hyperfit_app AND PYTHON3)
+  if(TARGET hyperfit_dist AND MPIEXEC_EXECUTABLE)
+    set(_mpi_checks solve moving late killed study)
+    if(HYPERFIT_SANITIZE)
+      # Open MPI's own allocations at exit are not ours: LeakSanitizer off for these runs only
+      # (AddressSanitizer and UBSan still check every rank)
+      set(_mpi_env "ASAN_OPTIONS=detect_leaks=0")
+    else()
+      set(_mpi_env "HYPERFIT_MPI_TEST=1")
+    endif()
+    foreach(check IN LISTS _mpi_checks)
+      add_test(NAME mpi_${check}
+               COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mpi/check_mpi.py $<TARGET_FILE:hyperfit_app>
+                       ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mpi ${check})
+      set_tests_properties(mpi_${check} PROPERTIES TIMEOUT 300 ENVIRONMENT "${_mpi_env}" LABELS mpi
+                                                   RESOURCE_LOCK mpi)
+    endforeach()
+    # 384 joints (48 modules: longer than an MJCF can nest) on 9 and on 49 ranks, oversubscribed:
+    # the cold solve and 3 control ticks give the threads' q bit for bit
+    add_executable(mpi_chain_check mpi/mpi_chain_check.cc)
+    target_link_libraries(mpi_chain_check PRIVATE hyperfit_dist hyperfit_warnings)
+    foreach(ranks 9 49)
+      add_test(NAME mpi_384_joints_${ranks}_ranks
+               COMMAND ${MPIEXEC_EXECUTABLE} -n ${ranks} --oversubscribe $<TARGET_FILE:mpi_chain_check> 384 3)
+      set_tests_properties(mpi_384_joints_${ranks}_ranks PROPERTIES TIMEOUT 300 LABELS mpi RESOURCE_LOCK mpi
+                           ENVIRONMENT "${_mpi_env};OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+    endforeach()
+    add_test(NAME mpi_without_mpirun
+             COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mpi/check_mpi.py $<TARGET_FILE:hyperfit_app>
+                     ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mpi nompi)
+    set_tests_properties(mpi_without_mpirun PROPERTIES TIMEOUT 60 ENVIRONMENT "${_mpi_env}" LABELS mpi)
+  else()
+    add_test(NAME mpi_skipped COMMAND ${CMAKE_COMMAND} -E echo
+             "MPI tests skipped: this build has no MPI (apt-get install libopenmpi-dev openmpi-bin, configure again)")
+    set_tests_properties(mpi_skipped PROPERTIES LABELS mpi SKIP_REGULAR_EXPRESSION "MPI tests skipped")
+  endif()
 endif()

@@ -233,7 +233,7 @@ TEST(Kinematics, InsertionModelLoadsWith24HingesAndAnInsertionJoint) {
   EXPECT_EQ(p.insertion_joint(), -1);
   EXPECT_EQ(p.insertion_qpos_adr(), -1);
   EXPECT_NEAR((p.BaseAtInsertion(p.model_base(), 3.0).p - p.model_base().p).norm(), 0, 0);
-  // the committed files are the generator's output (hyperfit_gen --name snake24_insertion --insertion 12)
+  // the committed files are the generator's output (hyperfit gen --name snake24_insertion --insertion 12)
   SnakeSpec spec;
   spec.name = "snake24_insertion";
   spec.insertion = 12;

@@ -1,4 +1,4 @@
-// Tests of hyperfit_render: offscreen rendering, markers, PNG files, plots and MP4s.
+// Tests of hyperfit_render: offscreen rendering, markers, figures, PNG files and MP4s.
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -15,9 +15,9 @@
 
 #include "hyperfit/model/mujoco_util.h"
 #include "hyperfit/render/image.h"
-#include "hyperfit/render/plot.h"
 #include "hyperfit/render/renderer.h"
 #include "hyperfit/render/video.h"
+#include "test_util.h"
 
 // Mesa's OSMesa keeps a small record (~200 bytes) for each context's buffer for the life of
 // the process (libOSMesa.so.8, Mesa 22): not ours to fix. Read by LeakSanitizer in sanitizer
@@ -116,19 +116,7 @@ class RenderTest : public ::testing::Test {
 mjModel* RenderTest::model_ = nullptr;
 mjData* RenderTest::data_ = nullptr;
 
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/hf_render_test_XXXXXX";
-    if (!mkdtemp(tmpl)) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() { std::system(("rm -rf '" + path_ + "'").c_str()); }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
+using test::TempDir;
 
 TEST_F(RenderTest, ImageIsNotBlankAndHasRequestedSize) {
   OffscreenRenderer r(model_, kW, kH);
@@ -224,15 +212,77 @@ TEST_F(RenderTest, SeveralContextsCoexist) {
     const Image small = b.Render(data_, SideCamera(-20), {RedSphere({18, 0, 0}, 3)});
     EXPECT_EQ(small.width, 160);
     EXPECT_TRUE(Red(Pixel(small, 80, 60)));
-    PlotSpec spec;
-    spec.width = 200;
-    spec.height = 150;
-    RenderPlot(spec, {});
   }
   const Image again = a.Render(data_, SideCamera(-20));
   EXPECT_EQ(first.rgb, again.rgb);
   OffscreenRenderer moved = std::move(a);
   EXPECT_EQ(moved.Render(data_, SideCamera(-20)).rgb, first.rgb);
+}
+
+// A figure: two orthographic-looking views of the straight snake at 16 px per unit on white
+// (no floor), a marker hidden inside a link unless layered in front, a height-scaled side
+// view, and rectangles and text drawn over.
+TEST_F(RenderTest, FigureViewsLayersRectsAndText) {
+  OffscreenRenderer r(model_, 640, 480);
+  const double s = 16;  // pixels per unit
+  FigureView top;
+  top.left = 0, top.top = 0, top.width = 640, top.height = 240;
+  top.center = Eigen::Vector3d(18, 0, 0);
+  top.forward = Eigen::Vector3d(0, 0, -1);
+  top.up = Eigen::Vector3d(0, 1, 0);
+  top.half_height = 120 / s;
+  top.depth = 2;
+  FigureView side = top;
+  side.top = 240;
+  side.forward = Eigen::Vector3d(0, 1, 0);
+  side.up = Eigen::Vector3d(0, 0, 1);
+  side.z_scale = 200;
+  Marker high = RedSphere({30, 0, 0.02}, 0.25);  // 0.02 above the snake: 64 px up at x200
+  high.layer = 1;
+  side.markers = {high};
+  Figure fig;
+  fig.views = {top, side};
+  fig.rects.push_back({600, 440, 30, 30, {0, 1, 0, 1}});
+  fig.texts.push_back({10, 250, "HELLO FIGURE", {0, 0, 0}, false});
+  Marker inside = RedSphere({9, 0, 0}, 0.08);  // within a link (radius 0.12)
+  const Image hidden = r.RenderFigure(data_, fig, {inside});
+  inside.layer = 1;
+  const Image shown = r.RenderFigure(data_, fig, {inside});
+  ASSERT_EQ(shown.width, 640);
+  ASSERT_EQ(shown.height, 480);
+
+  auto white = [](const unsigned char* p) { return p[0] > 245 && p[1] > 245 && p[2] > 245; };
+  EXPECT_TRUE(white(Pixel(shown, 30, 30)));    // no floor, no skybox: the background
+  EXPECT_TRUE(white(Pixel(shown, 30, 420)));
+  EXPECT_FALSE(white(Pixel(shown, 320, 120)));  // the snake in the top view
+  EXPECT_FALSE(white(Pixel(shown, 330, 360)));  // and in the side view
+  // the layered marker shows where it is (x = 9: 144 px left of the centre), in both views
+  EXPECT_FALSE(Red(Pixel(hidden, 176, 120)));
+  EXPECT_TRUE(Red(Pixel(shown, 176, 120)));
+  EXPECT_TRUE(Red(Pixel(shown, 176, 360)));
+  // the side view's own marker, its height scaled: 64 px above the snake's row
+  long n = 0;
+  double rows = 0;
+  for (int y = 240; y < 480; ++y)
+    for (int x = 496; x < 528; ++x)
+      if (Red(Pixel(shown, x, y))) {
+        rows += y;
+        ++n;
+      }
+  ASSERT_GT(n, 10);
+  EXPECT_NEAR(rows / n, 360 - 64, 4);
+  for (int y = 0; y < 240; ++y) EXPECT_FALSE(Red(Pixel(shown, 512, y))) << "top view row " << y;
+  // the rectangle and the text
+  const unsigned char* g = Pixel(shown, 615, 455);
+  EXPECT_TRUE(g[1] > 200 && g[0] < 60 && g[2] < 60);
+  long dark = 0;
+  for (int y = 250; y < 250 + r.TextHeight(); ++y)
+    for (int x = 10; x < 10 + r.TextWidth("HELLO FIGURE"); ++x) dark += Pixel(shown, x, y)[0] < 100;
+  EXPECT_GT(dark, 40);
+  EXPECT_GT(r.TextWidth("HELLO FIGURE"), r.TextWidth("HELLO"));
+
+  fig.views[1].top = 300;  // reaches past the bottom
+  EXPECT_THROW(r.RenderFigure(data_, fig), std::runtime_error);
 }
 
 TEST_F(RenderTest, PngRoundTripIsExact) {
@@ -295,52 +345,6 @@ TEST(PngTest, ReadErrorsNameTheFile) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
-}
-
-int CountColour(const Image& img, int r, int g, int b) {
-  int n = 0;
-  for (size_t i = 0; i + 2 < img.rgb.size(); i += 3)
-    n += std::abs(img.rgb[i] - r) < 60 && std::abs(img.rgb[i + 1] - g) < 60 &&
-         std::abs(img.rgb[i + 2] - b) < 60;
-  return n;
-}
-
-TEST(PlotTest, TwoSeriesPlotIsNonBlankWithRequestedSize) {
-  PlotSeries a{"sin", {}, {}, {1, 0, 0}}, b{"decay", {}, {}, {0, 0, 1}};
-  for (int i = 0; i < 5000; ++i) {  // more than mjMAXLINEPNT points: downsampled
-    const double t = i * 0.002;
-    a.x.push_back(t);
-    a.y.push_back(std::sin(t * 3));
-    b.x.push_back(t);
-    b.y.push_back(std::exp(-t));
-  }
-  PlotSpec spec;
-  spec.title = "tracking error";
-  spec.xlabel = "time [s]";
-  spec.ylabel = "error [m]";
-  spec.width = 640;
-  spec.height = 360;
-  const Image img = RenderPlot(spec, {a, b});
-  EXPECT_EQ(img.width, 640);
-  EXPECT_EQ(img.height, 360);
-  EXPECT_EQ(img.rgb.size(), 3u * 640 * 360);
-  EXPECT_GT(img.Variance(), 100.0);
-  EXPECT_GT(CountColour(img, 255, 0, 0), 200);  // the red line
-  EXPECT_GT(CountColour(img, 0, 0, 255), 200);  // the blue line
-
-  spec.log_y = true;
-  const Image log_img = RenderPlot(spec, {a, b});  // sin < 0 is clamped to 1e-12
-  EXPECT_GT(log_img.Variance(), 100.0);
-  EXPECT_NE(log_img.rgb, img.rgb);
-}
-
-TEST(PlotTest, BadInputThrows) {
-  PlotSeries bad{"bad", {1, 2, 3}, {1, 2}, {0, 0, 1}};
-  EXPECT_THROW(RenderPlot(PlotSpec{}, {bad}), std::runtime_error);
-  PlotSpec zero;
-  zero.width = 0;
-  EXPECT_THROW(RenderPlot(zero, {}), std::runtime_error);
-  EXPECT_THROW(RenderPlot(PlotSpec{}, std::vector<PlotSeries>(mjMAXLINE + 1)), std::runtime_error);
 }
 
 TEST_F(RenderTest, EncodeMp4) {

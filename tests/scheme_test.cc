@@ -9,22 +9,10 @@
 namespace hyperfit {
 namespace {
 
-const std::vector<Eigen::Vector3d> kPaper2d = {{0, 0, 0},   {8, 6, 0},   {12, 0, 0},  {12, -6, 0},
-                                               {4, -12, 0}, {4, -18, 0}, {12, -24, 0}};
-const std::vector<Eigen::Vector3d> kPaper3d = {{0, 0, 0},  {12, -6, 0},  {16, -12, 0}, {8, -18, 2},
-                                               {8, -24, 2}, {12, -18, 4}, {22, -12, 6}};
-
-Chain Snake24() {
-  static MjModelPtr m = LoadModel(test::Source("models/snake24.xml"));
-  return Chain::FromModel(m.get(), "snake24.xml");
-}
-
-Pose TangentBase(const Backbone& b) {
-  Pose X;
-  X.p = b.point(0);
-  X.R = MinimalRotation(Eigen::Vector3d::UnitX(), b.tangent(0));
-  return X;
-}
+using test::kPaper2d;
+using test::kPaper3d;
+using test::Snake24;
+using test::TangentBase;
 
 // the robot's own link-end polyline at q, resampled
 Backbone Traced(const Chain& c, const std::vector<double>& q, double spacing = 0.01) {

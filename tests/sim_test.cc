@@ -21,6 +21,7 @@
 #include "hyperfit/sim/compare.h"
 #include "hyperfit/sim/run.h"
 #include "hyperfit/sim/simulation.h"
+#include "test_util.h"
 #ifdef HYPERFIT_SIM_HAVE_RENDER
 #include "hyperfit/render/image.h"
 #endif
@@ -52,25 +53,7 @@ void WriteText(const std::string& path, const std::string& text) {
   ASSERT_TRUE(f.good()) << path;
 }
 
-// A fresh temporary folder, removed at the end of the test.
-class TempDir {
- public:
-  TempDir() {
-    char tmpl[] = "/tmp/hyperfit_sim_test_XXXXXX";
-    const char* d = mkdtemp(tmpl);
-    if (!d) throw std::runtime_error("mkdtemp failed");
-    path_ = d;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
+using test::TempDir;
 
 // The paper's 2-D curve on the generated 24-joint snake; `sim` and `render` YAML blocks vary.
 std::string ScenarioYaml(const std::string& name, const std::string& model, const std::string& sim,
@@ -120,6 +103,31 @@ RunOutcome RunIt(Solved& p, const std::string& out, bool render) {
 
 double Final(const RunOutcome& r, const std::string& col) { return r.summary["final"][col].get<double>(); }
 
+// The paths of the values in a summary that are measured against the clock (they change from
+// run to run, so they belong in timing.json): timings, CPU seconds, solve times, overruns.
+void WallTimeKeys(const Json& j, const std::string& path, std::vector<std::string>* out) {
+  if (j.is_array()) {
+    for (size_t i = 0; i < j.size(); ++i) WallTimeKeys(j[i], path + "[" + std::to_string(i) + "]", out);
+    return;
+  }
+  if (!j.is_object()) return;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string& k = it.key();
+    // (period_seconds and tracking_lag.seconds are simulated time, fault "time"s too)
+    const bool wall = k == "timings" || k == "overruns" || k == "overrun" || (k == "time" && it->is_object()) ||
+                      (k.find("seconds") != std::string::npos && k != "period_seconds" && k != "seconds");
+    if (wall)
+      out->push_back(path + "." + k);
+    else
+      WallTimeKeys(*it, path + "." + k, out);
+  }
+}
+std::vector<std::string> WallTimeKeys(const Json& j) {
+  std::vector<std::string> out;
+  WallTimeKeys(j, "", &out);
+  return out;
+}
+
 // A scenario `name` in `tmp` with the given sim duration, move time and one fault (YAML flow
 // mapping), solved and run without rendering into tmp/out.
 struct FaultRun {
@@ -165,6 +173,30 @@ TEST(SimulationTest, MinimumJerkIsSmoothAndClamped) {
   EXPECT_NEAR((MinimumJerk(1) - MinimumJerk(1 - h)) / h, 0, 1e-6);
 }
 
+// Two runs of one scenario, each solved afresh on all cores, write the same summary.json byte
+// for byte (the wall times differ, in timing.json).
+TEST(RunTest, SummaryIsTheSameRunAfterRun) {
+  TempDir tmp;
+  std::string yaml =
+      ScenarioYaml("twice", kSource + "/models/scene.xml", "  duration: 1.5\n  move_time: 0.5\n", kSmallRender);
+  yaml.replace(yaml.find("threads: 1"), 10, "threads: 0");
+  WriteText(tmp / "twice.yaml", yaml);
+  std::string summary[2], timing[2];
+  for (int k = 0; k < 2; ++k) {
+    Solved p = LoadAndSolve(tmp / "twice.yaml");
+    const std::string out = tmp / ("out" + std::to_string(k));
+    const RunOutcome r = RunIt(p, out, false);
+    ASSERT_FALSE(r.diverged) << r.log.divergence;
+    summary[k] = ReadText(out + "/summary.json");
+    timing[k] = ReadText(out + "/timing.json");
+  }
+  ASSERT_FALSE(summary[0].empty());
+  EXPECT_EQ(summary[0], summary[1]);
+  EXPECT_EQ(WallTimeKeys(Json::parse(summary[0])), std::vector<std::string>{});
+  EXPECT_FALSE(timing[0].empty());
+  EXPECT_TRUE(Json::parse(timing[0])["timings"]["simulate_seconds"].is_number());
+}
+
 // A short paper-2D run end to end: log, summary, renders, and compare.
 TEST(RunTest, Paper2dEndToEnd) {
   TempDir tmp;
@@ -197,17 +229,56 @@ TEST(RunTest, Paper2dEndToEnd) {
   EXPECT_TRUE(r.summary["settling_time"].is_number());
   EXPECT_EQ(r.summary["warnings"]["BADQACC"], 0);
   EXPECT_FALSE(fs::exists(out + "/summary.json.tmp"));
+  // the wall and CPU times are in timing.json, none in the summary
+  EXPECT_EQ(WallTimeKeys(r.summary), std::vector<std::string>{});
+  EXPECT_EQ(Json::parse(ReadText(out + "/summary.json")), r.summary);
+  ASSERT_TRUE(fs::exists(out + "/timing.json"));
+  EXPECT_EQ(Json::parse(ReadText(out + "/timing.json")), r.timing);
+  EXPECT_EQ(r.timing["scenario"], "short");
+  EXPECT_TRUE(r.timing["timings"]["solve_seconds"].is_number());
+  EXPECT_TRUE(r.timing["timings"]["simulate_seconds"].is_number());
+  EXPECT_TRUE(r.timing["timings"]["render_seconds"].is_number());
+  EXPECT_TRUE(r.timing["solver"]["time"]["total"].is_number());
+  EXPECT_TRUE(r.timing["solver"]["load"]["main"]["cpu_seconds"].is_number());
+  EXPECT_EQ(r.timing["solver"]["load"]["modules"].size(), r.summary["solver"]["load"]["modules"].size());
+  EXPECT_TRUE(r.summary["solver"]["load"]["main"]["evaluations"].is_number());
   for (const auto& e : fs::directory_iterator(out))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 
   if (RenderAvailable()) {
 #ifdef HYPERFIT_SIM_HAVE_RENDER
     ASSERT_TRUE(fs::exists(out + "/final.png"));
+    // the still: top and side views at the model's offscreen size (scene.xml: 1280 x 960), the
+    // robot dark on white, the desired curve red, the legend band along the bottom
     const Image img = ReadPng(out + "/final.png");
-    EXPECT_EQ(img.width, 160);
-    EXPECT_EQ(img.height, 120);
+    EXPECT_EQ(img.width, 1280);
+    EXPECT_EQ(img.height, 960);
     EXPECT_GT(img.Variance(), 20.0);
-    EXPECT_TRUE(fs::exists(out + "/errors.png"));
+    long white = 0, navy = 0, red = 0;
+    for (size_t i = 0; i + 2 < img.rgb.size(); i += 3) {
+      const int r = img.rgb[i], g = img.rgb[i + 1], b = img.rgb[i + 2];
+      white += r > 245 && g > 245 && b > 245;
+      navy += r < 40 && g < 70 && b > 90 && b < 170;
+      red += r > 180 && g < 50 && b < 50;
+    }
+    const long pixels = 1280L * 960;
+    EXPECT_GT(white, pixels / 3);  // a light background: no floor, no shadow
+    EXPECT_GT(navy, 500);          // dark links
+    EXPECT_GT(red, 500);           // the curve
+    long band = 0, ink = 0;
+    for (int y = 960 - 30; y < 960; ++y)
+      for (int x = 0; x < 1280; ++x) {
+        const unsigned char* p = &img.rgb[3 * (static_cast<size_t>(y) * 1280 + x)];
+        band += p[0] > 230 && p[0] < 245 && p[0] == p[1] && p[1] == p[2];
+        ink += p[0] < 80 && p[1] < 80 && p[2] < 80;
+      }
+    EXPECT_GT(band, 1280L * 30 / 2);  // the legend's grey band
+    EXPECT_GT(ink, 100);              // with text and the scale bar in it
+    ASSERT_TRUE(fs::exists(out + "/errors.png"));
+    const Image plot = ReadPng(out + "/errors.png");  // scripts/plot_log.py's size
+    EXPECT_EQ(plot.width, 1200);
+    EXPECT_EQ(plot.height, 700);
+    EXPECT_TRUE(r.summary["outputs"]["errors_plot"].is_string());
     EXPECT_EQ(r.frames, 10);  // t = 0, 0.5, ..., 4.5
     EXPECT_TRUE(fs::exists(out + "/frames/frame_00000.png"));
     EXPECT_TRUE(fs::exists(out + "/frames/frame_00009.png"));
@@ -235,10 +306,17 @@ TEST(RunTest, Paper2dEndToEnd) {
   EXPECT_NE(table.str().find("max_actuator_force"), std::string::npos);
   EXPECT_THROW(CompareFiles(out + "/log.csv", out + "/summary.json", 1e-6, "", sink), CompareInputError);
   EXPECT_THROW(CompareFiles(out + "/log.csv", tmp / "missing.csv", 1e-6, "", sink), CompareInputError);
-  if (RenderAvailable()) {
-    EXPECT_EQ(CompareFiles(out + "/log.csv", tmp / "perturbed.csv", 1e-6, tmp / "cmp.png", sink), 1);
-    EXPECT_TRUE(fs::exists(tmp / "cmp.png"));
-  }
+  // --plot: both logs overlaid by scripts/plot_log.py
+  EXPECT_EQ(CompareFiles(out + "/log.csv", tmp / "perturbed.csv", 1e-6, tmp / "cmp.png", sink), 1);
+  ASSERT_TRUE(fs::exists(tmp / "cmp.png"));
+#ifdef HYPERFIT_SIM_HAVE_RENDER
+  const Image cmp = ReadPng(tmp / "cmp.png");
+  EXPECT_EQ(cmp.width, 1200);
+  EXPECT_EQ(cmp.height, 700);
+  EXPECT_GT(cmp.Variance(), 20.0);
+#endif
+  EXPECT_THROW(CompareFiles(out + "/log.csv", tmp / "perturbed.csv", 1e-6, tmp / "no/such/dir/cmp.png", sink),
+               std::runtime_error);
 
   // a second run without rendering replaces the folder's outputs (no stale frames)
   const RunOutcome r2 = RunIt(p, out, false);
@@ -450,9 +528,13 @@ TEST_P(ShippedScenario, RunsTracksAndMatchesItsCommittedSummary) {
     }
   }
 
-  // the committed stills and summary (scripts/run.sh regenerates them)
+  // the committed stills and summary (scripts/run.sh regenerates them); the summary holds no
+  // wall times (timing.json, not committed, does): a rerun leaves the repository unchanged
   const std::string committed = kSource + "/renders/" + name;
   ASSERT_TRUE(fs::exists(committed + "/summary.json")) << "run scripts/run.sh " << name;
+  EXPECT_EQ(WallTimeKeys(r.summary), std::vector<std::string>{});
+  EXPECT_EQ(WallTimeKeys(Json::parse(ReadText(committed + "/summary.json"))), std::vector<std::string>{})
+      << "the committed summary has wall times (scripts/run.sh " << name << ")";
   std::ostringstream table;
   EXPECT_EQ(CompareFiles(committed + "/summary.json", tmp / "out/summary.json", 1e-6, "", table), 0)
       << "the committed summary is out of date (scripts/run.sh " << name << "):\n" << table.str();
@@ -461,9 +543,11 @@ TEST_P(ShippedScenario, RunsTracksAndMatchesItsCommittedSummary) {
     ASSERT_TRUE(fs::exists(committed + "/" + png)) << png;
     EXPECT_GT(ReadPng(committed + "/" + png).Variance(), 20.0) << png;
   }
+  // the figure-grade still (top and side views, legend) at the model's offscreen size, at most
+  // 1280 x 960
   const Image still = ReadPng(committed + "/final.png");
-  EXPECT_EQ(still.width, p.s.render.width);
-  EXPECT_EQ(still.height, p.s.render.height);
+  EXPECT_EQ(still.width, std::min(1280, p.model->vis.global.offwidth));
+  EXPECT_EQ(still.height, std::min(960, p.model->vis.global.offheight));
 #endif
 }
 
@@ -580,14 +664,35 @@ TEST_P(MovingScenario, TicksAtItsRateAndLogsEveryTick) {
   }
   const Json& sm = r.summary;
   EXPECT_EQ(sm["control"]["ticks"].get<int>(), ticks);
-  for (const char* c : {"solve_seconds", "shape_rms", "kin_shape_rms", "tip_error"}) {
+  for (const char* c : {"shape_rms", "kin_shape_rms", "tip_error"}) {
     ASSERT_TRUE(sm["ticks"][c]["median"].is_number()) << c;
     EXPECT_LE(sm["ticks"][c]["median"].get<double>(), sm["ticks"][c]["worst"].get<double>()) << c;
   }
   EXPECT_TRUE(sm["tracking_lag"]["seconds"].is_number());
+  // the wall-clock columns and the overruns are in timing.json, none in the summary
+  EXPECT_EQ(WallTimeKeys(sm), std::vector<std::string>{});
+  const Json timing = Json::parse(ReadText(tmp / "out/timing.json"));
+  EXPECT_EQ(timing, r.timing);
+  for (const char* c : {"solve_seconds", "overrun"}) {
+    ASSERT_TRUE(timing["ticks"][c]["median"].is_number()) << c;
+    EXPECT_LE(timing["ticks"][c]["median"].get<double>(), timing["ticks"][c]["worst"].get<double>()) << c;
+  }
+  EXPECT_TRUE(timing["control"]["overruns"].is_number_integer());
+  EXPECT_TRUE(timing["first_solve"]["time"]["total"].is_number());
+  EXPECT_TRUE(timing["timings"]["first_solve_seconds"].is_number());
+  // run again from scratch (a fresh scheme): the same summary, byte for byte
+  {
+    Scheme scheme2(chain, s.scheme);
+    const SchemeResult first2 = scheme2.Solve(s0.curve, s0.base);
+    o.out_dir = tmp / "out2";
+    RunMovingScenario(s, model.get(), chain, motion, first2, &scheme2, o);
+    EXPECT_EQ(ReadText(tmp / "out2/summary.json"), ReadText(tmp / "out/summary.json"));
+  }
   // the committed renders (scripts/run.sh regenerates them)
   const std::string committed = kSource + "/renders/" + name;
   ASSERT_TRUE(fs::exists(committed + "/summary.json")) << "run scripts/run.sh " << name;
+  EXPECT_EQ(WallTimeKeys(Json::parse(ReadText(committed + "/summary.json"))), std::vector<std::string>{})
+      << "the committed summary has wall times (scripts/run.sh " << name << ")";
 #ifdef HYPERFIT_SIM_HAVE_RENDER
   for (const char* png : {"final.png", "errors.png", "still_1.png", "still_4.png"}) {
     ASSERT_TRUE(fs::exists(committed + "/" + png)) << png;

@@ -10,13 +10,8 @@
 namespace hyperfit {
 namespace {
 
-const std::vector<Eigen::Vector3d> kPaper3d = {{0, 0, 0},  {12, -6, 0},  {16, -12, 0}, {8, -18, 2},
-                                               {8, -24, 2}, {12, -18, 4}, {22, -12, 6}};
-
-Chain Snake24() {
-  static MjModelPtr m = LoadModel(test::Source("models/snake24.xml"));
-  return Chain::FromModel(m.get(), "snake24.xml");
-}
+using test::kPaper3d;
+using test::Snake24;
 
 // the first survey's tasks of the 3-D paper curve, as the scheme builds them
 std::vector<ModuleTask> SurveyTasks(const Chain& chain, const Backbone& curve, const SchemeParams& p) {

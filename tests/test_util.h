@@ -1,17 +1,64 @@
 // Shared helpers for the tests: paths, models and fixed-seed random configurations.
 #pragma once
 
+#include <stdlib.h>
+
+#include <filesystem>
 #include <random>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "hyperfit/curve/backbone.h"
 #include "hyperfit/model/chain.h"
 #include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/model/pose.h"
 #include "hyperfit/model/snake_generator.h"
 
 namespace hyperfit::test {
 
 inline std::string Source(const std::string& rel) { return std::string(HYPERFIT_SOURCE_DIR) + "/" + rel; }
+
+/// A fresh temporary folder, removed with everything in it at the end of its scope.
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/hyperfit_test_XXXXXX";
+    if (!mkdtemp(tmpl)) throw std::runtime_error("mkdtemp failed");
+    path_ = tmpl;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// The paper's curves (sections 3.3 and 3.4): the control points of the degree-6 Béziers.
+inline const std::vector<Eigen::Vector3d> kPaper2d = {{0, 0, 0},   {8, 6, 0},   {12, 0, 0},  {12, -6, 0},
+                                                      {4, -12, 0}, {4, -18, 0}, {12, -24, 0}};
+inline const std::vector<Eigen::Vector3d> kPaper3d = {{0, 0, 0},  {12, -6, 0},  {16, -12, 0}, {8, -18, 2},
+                                                      {8, -24, 2}, {12, -18, 4}, {22, -12, 6}};
+
+/// The shipped 24-joint snake's chain.
+inline Chain Snake24() {
+  static MjModelPtr m = LoadModel(Source("models/snake24.xml"));
+  return Chain::FromModel(m.get(), "snake24.xml");
+}
+
+/// The base at a curve's start, its x axis along the start tangent.
+inline Pose TangentBase(const Backbone& b) {
+  Pose X;
+  X.p = b.point(0);
+  X.R = MinimalRotation(Eigen::Vector3d::UnitX(), b.tangent(0));
+  return X;
+}
 
 /// Uniform random joint angles within the limits, scaled by `scale`, fixed seed.
 inline std::vector<double> RandomQ(const Chain& c, std::mt19937& rng, double scale = 1.0) {

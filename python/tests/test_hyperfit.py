@@ -386,6 +386,12 @@ def test_run_scenario_writes_the_log(tmp_path):
     assert summary["status"] == "ok" and summary["scenario"] == "paper_2d"
     assert summary["outputs"]["log"] == "log.csv" and summary["outputs"]["frames"] == 0
     assert summary == json.load(open(out / "summary.json"))
+    # wall and CPU times are in timing.json beside it, none in the summary
+    assert "timings" not in summary and "time" not in summary["solver"]
+    assert "cpu_seconds" not in summary["solver"]["load"]["main"]
+    timing = json.load(open(out / "timing.json"))
+    assert timing["scenario"] == "paper_2d" and timing["timings"]["simulate_seconds"] >= 0
+    assert set(timing["solver"]["time"]) == set(hyperfit.solve_scenario(scenario("paper_2d")).time)
     assert summary["final"]["tip_error"] < 1e-3
     assert summary["solver"]["q"] == hyperfit.solve_scenario(scenario("paper_2d")).q.tolist()
     assert not os.path.exists(out / "final.png")

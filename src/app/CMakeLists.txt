@@ -1,5 +1,5 @@
 find_package(CLI11 REQUIRED)
-set(HYPERFIT_APP_SOURCES main.cc commands.cc study.cc)
+set(HYPERFIT_APP_SOURCES main.cc commands.cc study.cc mpi_app.cc)
 if(TARGET hyperfit_sim)
   list(APPEND HYPERFIT_APP_SOURCES run_command.cc)
 endif()
@@ -8,8 +8,13 @@ set_target_properties(hyperfit_app PROPERTIES OUTPUT_NAME hyperfit RUNTIME_OUTPU
 target_link_libraries(hyperfit_app PRIVATE hyperfit hyperfit_io CLI11::CLI11 hyperfit_warnings)
 target_include_directories(hyperfit_app PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(hyperfit_app PRIVATE
-  HYPERFIT_DEFAULT_STUDY_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/paper_2d.yaml")
+  HYPERFIT_DEFAULT_STUDY_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/paper_2d.yaml"
+  HYPERFIT_VERSION="${PROJECT_VERSION}")
 if(TARGET hyperfit_sim)
   target_link_libraries(hyperfit_app PRIVATE hyperfit_sim)
   target_compile_definitions(hyperfit_app PRIVATE HYPERFIT_HAVE_SIM=1)
+endif()
+if(TARGET hyperfit_dist)
+  target_link_libraries(hyperfit_app PRIVATE hyperfit_dist)
+  target_compile_definitions(hyperfit_app PRIVATE HYPERFIT_HAVE_MPI=1)
 endif()

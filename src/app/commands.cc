@@ -1,4 +1,5 @@
 #include "app/commands.h"
+#include "app/mpi_app.h"
 
 #include <unistd.h>
 
@@ -10,6 +11,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "hyperfit/io/keyframe.h"
 #include "hyperfit/io/report.h"
 #include "hyperfit/scheme/bound.h"
 
@@ -181,21 +183,86 @@ SchemeResult SolveProblem(Problem& p, Scheme* scheme_out) {
   }
 }
 
-int SolveCommand(const std::string& scenario, const Overrides& o) {
-  std::cout << SolveJson(scenario, o).dump(2) << "\n";
+void CheckOutputFile(const std::string& option, const std::string& path) {
+  if (path.empty()) throw BadInput(option + ": empty path");
+  std::error_code ec;
+  const fs::path p = fs::absolute(path, ec);
+  if (ec) throw BadInput(option + ": " + path + ": " + ec.message());
+  if (fs::is_directory(p, ec)) throw BadInput(option + ": " + path + ": is a folder");
+  const fs::path parent = p.parent_path();
+  if (fs::exists(parent, ec) && !fs::is_directory(parent, ec))
+    throw BadInput(option + ": " + path + ": " + parent.string() + " is not a folder");
+  if (!fs::is_directory(parent, ec))
+    throw BadInput(option + ": " + path + ": folder " + parent.string() + " does not exist");
+  // a probe file in the folder (permission bits do not stop root; some file systems take nothing)
+  const fs::path probe = parent / (".hyperfit-probe-" + std::to_string(::getpid()));
+  FILE* f = std::fopen(probe.c_str(), "wb");
+  if (!f) throw BadInput(option + ": " + path + ": cannot write: " + std::strerror(errno));
+  std::fclose(f);
+  fs::remove(probe, ec);
+}
+
+int SolveCommand(const std::string& scenario, const Overrides& o, const std::string& keyframe) {
+  if (!keyframe.empty()) CheckOutputFile("--keyframe", keyframe);  // before any work
+  std::string key;
+  const Json j = SolveJson(scenario, o, keyframe.empty() ? nullptr : &key);
+  if (!keyframe.empty()) {
+    try {
+      WriteFileAtomic(keyframe, key);
+    } catch (const std::runtime_error& e) {
+      throw BadInput(std::string("--keyframe: ") + e.what());
+    }
+  }
+  std::cout << j.dump(2) << "\n";
   return kExitOk;
 }
 
-Json SolveJson(const std::string& scenario, const Overrides& o) {
+int GenCommand(const SnakeSpec& spec, const std::string& out, const std::string& scene) {
+  // every path first: nothing is written unless everything can be
+  if (!out.empty()) CheckOutputFile("--out", out);
+  if (!scene.empty()) CheckOutputFile("--scene", scene);
+  if (!out.empty() && !scene.empty() && fs::weakly_canonical(out) == fs::weakly_canonical(scene))
+    throw BadInput("--scene: " + scene + ": the same file as --out");
+  std::string robot, scene_xml;
+  try {
+    robot = SnakeXml(spec);
+    // the scene includes the robot by its file name (the same folder)
+    if (!scene.empty())
+      scene_xml = SceneXml(spec, out.empty() ? spec.name + ".xml" : out.substr(out.find_last_of('/') + 1));
+  } catch (const std::invalid_argument& e) {
+    throw BadInput(std::string("gen: ") + e.what());
+  }
+  try {
+    if (out.empty())
+      std::cout << robot << std::flush;
+    else
+      WriteFileAtomic(out, robot);
+    if (!scene.empty()) WriteFileAtomic(scene, scene_xml);
+  } catch (const std::runtime_error& e) {
+    throw BadInput(e.what());
+  }
+  return kExitOk;
+}
+
+Json SolveJson(const std::string& scenario, const Overrides& o, std::string* keyframe) {
   Problem p = LoadProblem(scenario, o);
   Scheme scheme(p.chain, p.scenario.scheme);
+  if (MpiActive()) scheme.UseExecutor(MpiExecutorFor(p.chain.joints() / p.scenario.scheme.module_joints));
   const SchemeResult r = SolveProblem(p, &scheme);
+  if (keyframe) {
+    try {
+      *keyframe = KeyframeXml(p.model.get(), p.chain, r.q, p.scenario.name, r.base);
+    } catch (const std::invalid_argument& e) {
+      throw BadInput(std::string("--keyframe: ") + e.what());
+    }
+  }
   Json j;
   j["scenario"] = p.scenario.name;
   j["model"] = p.scenario.model;
   j["k"] = p.scenario.scheme.fit.k;
   j["threads"] = p.scenario.scheme.threads;
   j.update(SolveReport(r, p.chain));
+  if (MpiActive()) j["mpi"] = MpiReport();  // the solve's: before the bound and the tip move (local)
   if (o.bound > 0) {
     const ShapeBound b = BoundShape(scheme, p.curve, r, o.bound);
     auto finite_or_null = [](const std::vector<double>& v) {

@@ -8,6 +8,7 @@
 #include "hyperfit/io/scenario.h"
 #include "hyperfit/model/chain.h"
 #include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/model/snake_generator.h"
 #include "hyperfit/scheme/scheme.h"
 
 namespace hyperfit {
@@ -64,10 +65,22 @@ Backbone LoadProblemCurve(const Scenario& s, const Chain& chain);
 SchemeResult SolveProblem(Problem& p, Scheme* scheme_out = nullptr);
 
 /// What `hyperfit solve` prints: the scenario's solve report (and its bound and tip move when
-/// asked); throws BadInput.
-Json SolveJson(const std::string& scenario, const Overrides& o);
+/// asked); throws BadInput. With `keyframe`, also the solve's q as an MJCF keyframe file's text
+/// (KeyframeXml: a key named after the scenario).
+Json SolveJson(const std::string& scenario, const Overrides& o, std::string* keyframe = nullptr);
 
-int SolveCommand(const std::string& scenario, const Overrides& o);
+/// `hyperfit solve`: prints SolveJson; with a non-empty `keyframe` path, first writes the
+/// keyframe file there atomically (BadInput "--keyframe: ..." if it cannot be written).
+int SolveCommand(const std::string& scenario, const Overrides& o, const std::string& keyframe = "");
+
+/// `hyperfit gen`: writes SnakeXml(spec) to `out` (stdout if empty) and, with a non-empty
+/// `scene`, SceneXml to `scene` (including the robot file by its file name). Every path is
+/// checked before anything is written, each file is written atomically; throws BadInput.
+int GenCommand(const SnakeSpec& spec, const std::string& out, const std::string& scene);
+
+/// Checks that `path` can be written as a file: not a folder, its folder exists and takes a
+/// file; throws BadInput "<option>: <path>: <what is wrong>".
+void CheckOutputFile(const std::string& option, const std::string& path);
 int RunCommand(const std::string& scenario, const Overrides& o, const std::string& out, bool render);
 int CompareCommand(const std::string& a, const std::string& b, double tol, const std::string& plot);
 

@@ -1,4 +1,5 @@
 // hyperfit: solve, run (simulate + render) and compare scenarios of the modular control scheme.
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -8,6 +9,7 @@
 #include <CLI/CLI.hpp>
 
 #include "app/commands.h"
+#include "app/mpi_app.h"
 #include "app/study.h"
 
 namespace {
@@ -20,10 +22,39 @@ std::string OneLine(std::string s) {
   return s;
 }
 
+// a model name: it goes into XML attributes, comments and file names
+const CLI::Validator PlainName(
+    [](std::string& s) -> std::string {
+      bool ok = !s.empty() && s.front() != '-' && s.back() != '-' && s.find("--") == std::string::npos;
+      for (char c : s) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-');
+      return ok ? "" : "'" + s + "' is not a plain name (letters, digits, _ and single - inside)";
+    },
+    "NAME");
+
+std::string Num(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
+// a finite number in (lo, hi] or, with `closed`, [lo, hi]
+CLI::Validator FiniteIn(double lo, double hi, bool closed) {
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(s, v)) return "'" + s + "' is not a number";
+        if (!std::isfinite(v) || v > hi || (closed ? v < lo : v <= lo))
+          return "value " + s + " out of range " + (closed ? "[" : "(") + Num(lo) + ", " + Num(hi) + "]";
+        return "";
+      },
+      "NUMBER");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"hyperfit: a testbed for the modular control scheme of hyper-redundant robots"};
+  app.set_version_flag("--version", "hyperfit " HYPERFIT_VERSION);
   app.require_subcommand(1);
   hyperfit::Overrides o;
   std::string scenario, out, a, b, plot;
@@ -32,7 +63,14 @@ int main(int argc, char** argv) {
   std::string tip;
 
   std::vector<CLI::Option*> k_opts, thread_opts;
+  bool use_mpi = false;
+  double mpi_deadline = 10, mpi_lost = 30;
   auto add_overrides = [&](CLI::App* c) {
+    c->add_flag("--mpi", use_mpi, "module controllers in the other MPI ranks (under mpirun -n N, N >= 2; docs/distributed.md)");
+    c->add_option("--mpi-deadline", mpi_deadline, "--mpi: seconds a module call may take, else its previous target is kept")
+        ->capture_default_str();
+    c->add_option("--mpi-lost", mpi_lost, "--mpi: seconds without an answer after which a module rank counts as gone")
+        ->capture_default_str();
     c->add_option("--method", o.method, "modular | paper | single | fit-only | wln-only");
     k_opts.push_back(c->add_option("--k", o.k, "joints fitted at the same time (1..6)"));
     thread_opts.push_back(c->add_option("--threads", o.threads, "module-controller threads (0: all cores)"));
@@ -46,6 +84,11 @@ int main(int argc, char** argv) {
   solve->add_option("--tip", tip, "X,Y,Z: then move the tip there with the last module (paper 2.4)");
   solve->add_option("--bound", o.bound, "also measure the shape bound: N random starts per module, same junctions")
       ->check(CLI::Range(0, 100000));
+  std::string keyframe;
+  solve->add_option("--keyframe", keyframe,
+                    "also write the solve's q (not a --tip move's) as an MJCF keyframe file, a key named after the "
+                    "scenario, to include after the model; joint positions only: the base is fixed, so a solve "
+                    "base other than the model's own root pose is not in it (the file says so)");
 
   CLI::App* run = app.add_subcommand("run", "solve, simulate in MuJoCo, log and render a scenario");
   run->add_option("scenario", scenario, "scenario file (YAML)")->required();
@@ -81,6 +124,28 @@ int main(int argc, char** argv) {
   study->add_option("--max-turn", st.generator.max_turn_deg, "largest turn of the control polygon per point (deg)")->capture_default_str();
   study->add_flag("--planar", st.generator.planar, "curves in the x-y plane");
   study->add_flag("--progress", st.progress, "a progress line on stderr");
+  study->add_flag("--mpi", use_mpi, "every curve's module controllers in the other MPI ranks (under mpirun -n N, N >= 2)");
+  study->add_option("--mpi-deadline", mpi_deadline, "--mpi: seconds a module call may take")->capture_default_str();
+
+  hyperfit::SnakeSpec gen_spec;
+  std::string gen_out, gen_scene;
+  CLI::App* gen = app.add_subcommand("gen", "write a snake robot MJCF (and optionally its scene) from a few parameters");
+  gen->add_option("--name", gen_spec.name, "model name")->check(PlainName)->capture_default_str();
+  gen->add_option("--joints", gen_spec.joints, "number of hinge joints")->check(CLI::Range(1, 1000))->capture_default_str();
+  gen->add_option("--module", gen_spec.module_joints, "joints per module (a boundary site after each)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  gen->add_option("--pattern", gen_spec.pattern, "the repeating joint axes")
+      ->check(CLI::IsMember({"yaw-pitch", "pitch-yaw", "planar", "universal", "yaw-pitch-roll"}))
+      ->capture_default_str();
+  gen->add_option("--link", gen_spec.link_length, "link length (model units)")->check(FiniteIn(0, 1e6, false))->capture_default_str();
+  gen->add_option("--insertion", gen_spec.insertion,
+                  "LENGTH > 0: the chain on a carriage, slide joint and position actuator 'insertion' along the "
+                  "base's x axis, range [0, LENGTH] (0: none)")
+      ->check(FiniteIn(0, 1e6, true))
+      ->capture_default_str();
+  gen->add_option("--out", gen_out, "robot MJCF file (default: stdout)");
+  gen->add_option("--scene", gen_scene, "also write a scene that <include>s the robot file by its file name (same folder)");
 
   CLI::App* compare = app.add_subcommand("compare", "compare two log.csv or two summary.json files");
   compare->add_option("a", a, "first file")->required();
@@ -92,12 +157,17 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help
-    std::cerr << "hyperfit: " << e.what() << " (see --help)\n";  // one line, exit code 2
+    if (!hyperfit::MpiOtherRank()) std::cerr << "hyperfit: " << e.what() << " (see --help)\n";  // one line, exit code 2
     return hyperfit::kExitBadInput;
   }
   for (const CLI::Option* opt : k_opts) o.has_k = o.has_k || opt->count() > 0;
   for (const CLI::Option* opt : thread_opts) o.has_threads = o.has_threads || opt->count() > 0;
+  hyperfit::MpiGuard mpi_guard;  // ends MPI after the command, its error printed
   try {
+    if (use_mpi) {
+      const int rank_exit = hyperfit::MpiStart(&argc, &argv, mpi_deadline, mpi_lost);
+      if (rank_exit >= 0) return rank_exit;  // a module rank, done
+    }
     if (!tip.empty()) {
       std::string t = tip;
       for (char& c : t)
@@ -109,7 +179,8 @@ int main(int argc, char** argv) {
       for (double x : o.tip)
         if (!std::isfinite(x) || std::abs(x) > 1e6) throw hyperfit::BadInput("--tip: '" + tip + "': values must be finite and within 1e6");
     }
-    if (*solve) return hyperfit::SolveCommand(scenario, o);
+    if (*solve) return hyperfit::SolveCommand(scenario, o, keyframe);
+    if (*gen) return hyperfit::GenCommand(gen_spec, gen_out, gen_scene);
     if (*run) return hyperfit::RunCommand(scenario, o, out, !no_render);
     if (*study) {
       if (st.k != 0 && (st.k < 1 || st.k > 6)) throw hyperfit::BadInput("--k: " + std::to_string(st.k) + " out of range [1, 6]");
@@ -127,10 +198,10 @@ int main(int argc, char** argv) {
       return hyperfit::CompareCommand(a, b, tol, plot);
     }
   } catch (const hyperfit::BadInput& e) {
-    std::cerr << "hyperfit: " << OneLine(e.what()) << "\n";
+    if (!hyperfit::MpiOtherRank()) std::cerr << "hyperfit: " << OneLine(e.what()) << "\n";  // (rank 0 says it)
     return hyperfit::kExitBadInput;
   } catch (const std::exception& e) {
-    std::cerr << "hyperfit: " << OneLine(e.what()) << "\n";
+    if (!hyperfit::MpiOtherRank()) std::cerr << "hyperfit: " << OneLine(e.what()) << "\n";
     return hyperfit::kExitFailed;
   }
   return hyperfit::kExitOk;

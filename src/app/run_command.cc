@@ -9,6 +9,7 @@
 #include <memory>
 
 #include "app/commands.h"
+#include "app/mpi_app.h"
 #include "hyperfit/io/report.h"
 #include "hyperfit/sim/compare.h"
 #include "hyperfit/sim/run.h"
@@ -57,6 +58,7 @@ int RunCommand(const std::string& scenario, const Overrides& o, const std::strin
     }
   }
   Scheme scheme(p.chain, s.scheme);
+  if (MpiActive()) scheme.UseExecutor(MpiExecutorFor(p.chain.joints() / s.scheme.module_joints));
   const auto t0 = std::chrono::steady_clock::now();
   const SchemeResult r = SolveProblem(p, &scheme);
   const double solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -66,6 +68,36 @@ int RunCommand(const std::string& scenario, const Overrides& o, const std::strin
   ro.render = render;
   ro.progress = ::isatty(STDERR_FILENO) != 0;
   ro.solve_seconds = solve_seconds;
+  if (MpiActive()) {
+    // per tick: the messages, bytes, round trips, late modules and each rank's CPU time (the
+    // first solve's counters are timing.json's mpi_first_solve)
+    MpiTickRow();
+    const Json first_solve_mpi = MpiReport();
+    if (moving) {
+      ro.extra_columns = MpiTickColumns();
+      ro.extra_row = [] { return MpiTickRow(); };
+    }
+    ro.extend = [first_solve_mpi](const SimLog& log, Json* summary, Json* timing) {
+      (*timing)["mpi_first_solve"] = first_solve_mpi;  // the counters after the first solve
+      (*timing)["mpi"] = MpiReport();                  // ... and after the whole run
+      // the transport's columns go with the other times: the summary stays the threaded run's
+      if (summary->contains("ticks"))
+        for (const std::string& c : MpiTickColumns())
+          if ((*summary)["ticks"].contains(c)) {
+            (*timing)["ticks"][c] = (*summary)["ticks"][c];
+            (*summary)["ticks"].erase(c);
+          }
+      // (only when a module was late)
+      Json late = Json::array();
+      for (const std::string& n : MpiLateNotes()) late.push_back(n);
+      if (!late.empty()) (*summary)["mpi_late"] = late;
+      if (!log.stopped.empty()) (*summary)["stopped"] = log.stopped;
+    };
+  } else {
+    ro.extend = [](const SimLog& log, Json* summary, Json*) {
+      if (!log.stopped.empty()) (*summary)["stopped"] = log.stopped;
+    };
+  }
   // folders this run makes are removed again if it fails (nothing half-written)
   std::vector<std::filesystem::path> made;
   for (std::filesystem::path d = std::filesystem::absolute(out_dir); !std::filesystem::exists(d) && d.has_parent_path() &&
@@ -89,20 +121,24 @@ int RunCommand(const std::string& scenario, const Overrides& o, const std::strin
     throw;
   }
   if (moving) {
-    const Json& tk = res.summary["ticks"];
-    auto med = [&](const char* k) { return tk[k]["median"].is_number() ? tk[k]["median"].get<double>() : NAN; };
-    auto worst = [&](const char* k) { return tk[k]["worst"].is_number() ? tk[k]["worst"].get<double>() : NAN; };
+    // the wall-clock columns (solve_seconds, overrun) are in timing.json, the rest in the summary
+    auto stat = [&](const char* k, const char* which) {
+      for (const Json* t : {&res.summary["ticks"], &res.timing["ticks"]})
+        if (t->contains(k) && (*t)[k][which].is_number()) return (*t)[k][which].get<double>();
+      return static_cast<double>(NAN);
+    };
     std::printf("%s: %s, t = %.3f s, %ld ticks (%d overruns, %d rechosen), median shape_rms %.3e (kinematic %.3e), "
                 "worst shape_max %.3e, median solve %.3e s; wrote %s\n",
-                s.name.c_str(), res.diverged ? "DIVERGED" : "ok", res.log.sim_time,
-                res.summary["control"]["ticks"].get<long>(), res.summary["control"]["overruns"].get<int>(),
-                res.summary["control"]["rechosen"].get<int>(), med("shape_rms"), med("kin_shape_rms"),
-                worst("shape_max"), med("solve_seconds"), ro.out_dir.c_str());
+                s.name.c_str(), res.diverged ? "DIVERGED" : !res.log.stopped.empty() ? "STOPPED" : "ok", res.log.sim_time,
+                res.summary["control"]["ticks"].get<long>(), res.timing["control"]["overruns"].get<int>(),
+                res.summary["control"]["rechosen"].get<int>(), stat("shape_rms", "median"),
+                stat("kin_shape_rms", "median"), stat("shape_max", "worst"), stat("solve_seconds", "median"),
+                ro.out_dir.c_str());
   } else {
     const Json& fin = res.summary["final"];
     auto num = [&](const char* k) { return fin.contains(k) && fin[k].is_number() ? fin[k].get<double>() : NAN; };
     std::printf("%s: %s, t = %.3f s, final tip_error %.3e, tip_goal_error %.3e, shape_rms %.3e; wrote %s\n",
-                s.name.c_str(), res.diverged ? "DIVERGED" : "ok", res.log.sim_time, num("tip_error"),
+                s.name.c_str(), res.diverged ? "DIVERGED" : !res.log.stopped.empty() ? "STOPPED" : "ok", res.log.sim_time, num("tip_error"),
                 num("tip_goal_error"), num("shape_rms"), ro.out_dir.c_str());
   }
   if (!res.note.empty()) std::fprintf(stderr, "hyperfit: note: %s\n", res.note.c_str());
@@ -120,6 +156,12 @@ int RunCommand(const std::string& scenario, const Overrides& o, const std::strin
   if (!res.log.failed_modules.empty())
     std::fprintf(stderr, "hyperfit: warning: %s: %zu module(s) hold their previous target (failed controller)\n",
                  s.name.c_str(), res.log.failed_modules.size());
+  for (const std::string& n : MpiLateNotes()) std::fprintf(stderr, "hyperfit: warning: %s: %s\n", s.name.c_str(), n.c_str());
+  if (!res.log.stopped.empty()) {
+    std::fprintf(stderr, "hyperfit: %s: stopped at t = %.3f s: %s (log and summary so far kept in %s)\n", s.name.c_str(),
+                 res.log.sim_time, res.log.stopped.c_str(), ro.out_dir.c_str());
+    return kExitFailed;
+  }
   if (res.diverged) {
     std::fprintf(stderr, "hyperfit: %s: simulation diverged: %s (log so far kept in %s)\n", s.name.c_str(),
                  res.log.divergence.c_str(), ro.out_dir.c_str());

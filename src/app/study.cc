@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 
 #include "app/commands.h"
+#include "app/mpi_app.h"
 #include "hyperfit/io/report.h"
 #include "hyperfit/scheme/bound.h"
 
@@ -186,8 +187,11 @@ int StudyCommand(const StudyOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   std::atomic<int> next{0}, done{0};
   std::mutex progress_mutex;
+  // --mpi: every curve's module calls go to the module ranks (the curves stay on these jobs)
+  const std::shared_ptr<ModuleExecutor> mpi = MpiExecutorFor(p.chain.joints() / params.module_joints);
   auto worker = [&] {
     Scheme scheme(p.chain, params);
+    if (mpi) scheme.UseExecutor(mpi);
     SchemeParams single_params = params;
     single_params.method = Method::kSingle;
     SchemeParams eq1_params = params;

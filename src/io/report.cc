@@ -12,9 +12,35 @@
 
 namespace hyperfit {
 
-Json LoadReport(const Load& l) { return {{"cpu_seconds", l.cpu_seconds}, {"evaluations", l.evaluations}}; }
+namespace {
 
-Json SolveReport(const SchemeResult& r, const Chain& chain) {
+Json LoadReport(const Load& l, bool timings) {
+  Json j;
+  if (timings) j["cpu_seconds"] = l.cpu_seconds;
+  j["evaluations"] = l.evaluations;
+  return j;
+}
+
+Json TimeReport(const SchemeResult& r) {
+  return {{"total", r.seconds},
+          {"segment", r.segment_seconds},
+          {"survey", r.survey_seconds},
+          {"solve", r.solve_seconds},
+          {"repair", r.repair_seconds}};
+}
+
+}  // namespace
+
+Json SolveTimings(const SchemeResult& r) {
+  Json modules = Json::array();
+  for (const Load& l : r.load.modules) modules.push_back({{"cpu_seconds", l.cpu_seconds}});
+  Json j;
+  j["time"] = TimeReport(r);
+  j["load"] = {{"main", {{"cpu_seconds", r.load.main.cpu_seconds}}}, {"modules", modules}};
+  return j;
+}
+
+Json SolveReport(const SchemeResult& r, const Chain& chain, bool timings) {
   Json j;
   j["method"] = ToString(r.method);
   j["q"] = r.q;
@@ -58,13 +84,9 @@ Json SolveReport(const SchemeResult& r, const Chain& chain) {
   j["ignored_length"] = r.segmentation.ignored_length;
   j["controlled_modules"] = r.segmentation.controlled_modules;
   Json modules_load = Json::array();
-  for (const Load& l : r.load.modules) modules_load.push_back(LoadReport(l));
-  j["load"] = {{"main", LoadReport(r.load.main)}, {"modules", modules_load}};
-  j["time"] = {{"total", r.seconds},
-               {"segment", r.segment_seconds},
-               {"survey", r.survey_seconds},
-               {"solve", r.solve_seconds},
-               {"repair", r.repair_seconds}};
+  for (const Load& l : r.load.modules) modules_load.push_back(LoadReport(l, timings));
+  j["load"] = {{"main", LoadReport(r.load.main, timings)}, {"modules", modules_load}};
+  if (timings) j["time"] = TimeReport(r);
   return j;
 }
 

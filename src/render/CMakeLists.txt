@@ -1,4 +1,4 @@
-# hyperfit_render: offscreen (OSMesa) rendering of MuJoCo scenes, PNG files, plots, MP4s.
+# hyperfit_render: offscreen (OSMesa) rendering of MuJoCo scenes and figures, PNG files, MP4s.
 #
 # Only OSMesa is linked for GL: MuJoCo's GL loader takes OSMesaGetProcAddress from the
 # process's global symbols. Linking libEGL, libGLX, libGL or GLFW here would let it pick
@@ -21,7 +21,6 @@ endif()
 add_library(hyperfit_render
   gl_context.cc
   image.cc
-  plot.cc
   renderer.cc
   video.cc
 )

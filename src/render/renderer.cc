@@ -1,11 +1,59 @@
 #include "hyperfit/render/renderer.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
+
 #include "hyperfit/model/mujoco_util.h"
+#include "hyperfit/model/pose.h"
 #include "hyperfit/render/gl_context.h"
 
 namespace hyperfit {
+
+namespace {
+
+// Appends one geom for `mk` (with position, axes and sizes given separately) to the scene;
+// false if the scene is full.
+bool AddGeom(mjvScene* scn, int type, const Eigen::Vector3d& p, const Eigen::Matrix3d& R, const Eigen::Vector3d& size,
+             const std::array<float, 4>& rgba, float emission = -1) {
+  if (scn->ngeom >= scn->maxgeom) return false;
+  mjvGeom* g = &scn->geoms[scn->ngeom];
+  mjtNum sz[3], pos[3], mat[9];
+  for (int i = 0; i < 3; ++i) {
+    sz[i] = size[i];
+    pos[i] = p[i];
+    for (int j = 0; j < 3; ++j) mat[3 * i + j] = R(i, j);  // row-major, as MuJoCo
+  }
+  mjv_initGeom(g, type, sz, pos, mat, rgba.data());
+  g->category = mjCAT_DECOR;
+  g->objtype = mjOBJ_UNKNOWN;
+  g->objid = -1;
+  if (emission >= 0) {
+    g->emission = emission;
+    g->specular = 0;
+  }
+  ++scn->ngeom;
+  return true;
+}
+
+
+// A geom's placement scaled by k in world z about height zc: its centre moves, its local z
+// axis (a capsule's, cylinder's or box's length) stretches with it; thickness is kept.
+void ScaleZ(double zc, double k, Eigen::Vector3d* p, Eigen::Matrix3d* R, Eigen::Vector3d* size, int type) {
+  p->z() = zc + k * (p->z() - zc);
+  if (type == mjGEOM_SPHERE) return;
+  Eigen::Vector3d a = R->col(2);
+  a.z() *= k;
+  const double stretch = a.norm();
+  if (stretch < 1e-12) return;
+  if (type == mjGEOM_CAPSULE || type == mjGEOM_CYLINDER || type == mjGEOM_BOX || type == mjGEOM_ELLIPSOID)
+    (*size)[2] *= stretch;
+  *R = FrameWithZ(a, R->col(0));
+}
+
+}  // namespace
 
 struct OffscreenRenderer::Impl {
   Impl(const mjModel* model, int width, int height, int max_geoms)
@@ -39,6 +87,17 @@ OffscreenRenderer::~OffscreenRenderer() = default;
 OffscreenRenderer::OffscreenRenderer(OffscreenRenderer&&) noexcept = default;
 OffscreenRenderer& OffscreenRenderer::operator=(OffscreenRenderer&&) noexcept = default;
 
+namespace {
+// the frame just drawn, top row first
+Image ReadImage(internal::GlContext* gl, int width, int height) {
+  Image img;
+  img.width = width;
+  img.height = height;
+  img.rgb = gl->ReadTopDown();
+  return img;
+}
+}  // namespace
+
 Image OffscreenRenderer::Render(const mjData* d, const CameraSpec& cam_spec,
                                 const std::vector<Marker>& markers,
                                 const std::string& overlay_text) {
@@ -71,24 +130,8 @@ Image OffscreenRenderer::Render(const mjData* d, const CameraSpec& cam_spec,
   }
 
   dropped_markers_ = 0;
-  for (const Marker& mk : markers) {
-    if (s.scn.ngeom >= s.scn.maxgeom) {
-      ++dropped_markers_;
-      continue;
-    }
-    mjvGeom* g = &s.scn.geoms[s.scn.ngeom];
-    mjtNum size[3], pos[3], mat[9];
-    for (int i = 0; i < 3; ++i) {
-      size[i] = mk.size[i];
-      pos[i] = mk.pos[i];
-      for (int j = 0; j < 3; ++j) mat[3 * i + j] = mk.R(i, j);  // row-major, as MuJoCo
-    }
-    mjv_initGeom(g, mk.type, size, pos, mat, mk.rgba.data());
-    g->category = mjCAT_DECOR;
-    g->objtype = mjOBJ_UNKNOWN;
-    g->objid = -1;
-    ++s.scn.ngeom;
-  }
+  for (const Marker& mk : markers)
+    if (!AddGeom(&s.scn, mk.type, mk.pos, mk.R, mk.size, mk.rgba)) ++dropped_markers_;
 
   const mjrRect viewport = {0, 0, width_, height_};
   try {
@@ -100,11 +143,154 @@ Image OffscreenRenderer::Render(const mjData* d, const CameraSpec& cam_spec,
   } catch (const std::exception& e) {
     throw std::runtime_error(std::string("OffscreenRenderer: ") + e.what());
   }
-  Image img;
-  img.width = width_;
-  img.height = height_;
-  img.rgb = s.gl.ReadTopDown();
-  return img;
+  return ReadImage(&s.gl, width_, height_);
+}
+
+int OffscreenRenderer::TextWidth(const std::string& text, bool big) const {
+  if (!impl_) return 0;
+  const mjrContext* con = impl_->gl.con();
+  int w = 0;
+  for (unsigned char c : text) w += big ? con->charWidthBig[c] : con->charWidth[c];
+  return w;
+}
+
+int OffscreenRenderer::TextHeight(bool big) const {
+  if (!impl_) return 0;
+  return big ? impl_->gl.con()->charHeightBig : impl_->gl.con()->charHeight;
+}
+
+Image OffscreenRenderer::RenderFigure(const mjData* d, const Figure& fig, const std::vector<Marker>& markers) {
+  if (!impl_) throw std::runtime_error("OffscreenRenderer: used after move");
+  if (!d) throw std::runtime_error("OffscreenRenderer: null mjData");
+  Impl& s = *impl_;
+  const mjModel* m = s.m;
+  for (const FigureView& v : fig.views) {
+    if (v.width <= 0 || v.height <= 0 || v.left < 0 || v.top < 0 || v.left + v.width > width_ ||
+        v.top + v.height > height_)
+      throw std::runtime_error("OffscreenRenderer: figure view " + std::to_string(v.width) + "x" +
+                               std::to_string(v.height) + "+" + std::to_string(v.left) + "+" + std::to_string(v.top) +
+                               " is not inside the " + std::to_string(width_) + "x" + std::to_string(height_) + " image");
+    if (!(v.half_height > 0) || !(v.depth > 0) || !(v.z_scale > 0) || v.forward.norm() < 1e-9)
+      throw std::runtime_error("OffscreenRenderer: figure view: half_height, depth, z_scale and forward must be positive");
+  }
+  // rows top-down -> OpenGL's bottom-up rectangles
+  auto gl_rect = [&](int left, int top, int w, int h) { return mjrRect{left, height_ - top - h, w, h}; };
+
+  s.gl.MakeCurrent();
+  dropped_markers_ = 0;
+  try {
+    const std::array<float, 3>& bg = fig.background;
+    mjr_rectangle(mjrRect{0, 0, width_, height_}, bg[0], bg[1], bg[2], 1);
+    for (const FigureView& v : fig.views) {
+      const Eigen::Vector3d f = v.forward.normalized();
+      Eigen::Vector3d up = v.up - v.up.dot(f) * f;
+      if (up.norm() < 1e-9) up = f.unitOrthogonal();
+      up.normalize();
+      const double half_width = v.half_height * v.width / v.height;
+      const double radius = std::sqrt(half_width * half_width + v.half_height * v.half_height + v.depth * v.depth);
+      // far enough that the perspective changes sizes by at most 1 % across the depth
+      const double D = 100 * radius;
+      // layered markers go in front of the content, one slab of depth per layer
+      int layers = 0;
+      for (const Marker& mk : markers) layers = std::max(layers, mk.layer);
+      for (const Marker& mk : v.markers) layers = std::max(layers, mk.layer);
+      const double slab = 0.2 * v.depth + 0.02 * radius;
+      const double near = D - v.depth - (layers + 1) * slab, far = D + 1.2 * v.depth + slab;
+
+      mjvCamera cam;  // the headlight follows this camera
+      mjv_defaultCamera(&cam);
+      cam.type = mjCAMERA_FREE;
+      for (int i = 0; i < 3; ++i) cam.lookat[i] = v.center[i];
+      cam.distance = D;
+      cam.azimuth = std::atan2(f.y(), f.x()) * 180 / mjPI;
+      cam.elevation = std::asin(std::max(-1.0, std::min(1.0, f.z()))) * 180 / mjPI;
+      mjv_updateScene(m, const_cast<mjData*>(d), &s.opt, nullptr, &cam, mjCAT_ALL, &s.scn);
+
+      // no floor: drop planes; colour overrides and the height scale on the model's geoms
+      int n = 0;
+      for (int i = 0; i < s.scn.ngeom; ++i) {
+        mjvGeom g = s.scn.geoms[i];
+        if (g.type == mjGEOM_PLANE) continue;
+        if (g.objtype == mjOBJ_GEOM && g.objid >= 0 && g.objid < m->ngeom) {
+          const int b = m->geom_bodyid[g.objid];
+          if (b >= 0 && b < static_cast<int>(fig.body_rgba.size()) && fig.body_rgba[b][3] >= 0)
+            for (int k = 0; k < 4; ++k) g.rgba[k] = fig.body_rgba[b][k];
+        }
+        if (v.z_scale != 1) {
+          Eigen::Vector3d p(g.pos[0], g.pos[1], g.pos[2]), size(g.size[0], g.size[1], g.size[2]);
+          Eigen::Matrix3d R;
+          for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) R(r, c) = g.mat[3 * r + c];
+          ScaleZ(v.center.z(), v.z_scale, &p, &R, &size, g.type);
+          for (int r = 0; r < 3; ++r) {
+            g.pos[r] = static_cast<float>(p[r]);
+            g.size[r] = static_cast<float>(size[r]);
+            for (int c = 0; c < 3; ++c) g.mat[3 * r + c] = static_cast<float>(R(r, c));
+          }
+        }
+        s.scn.geoms[n++] = g;
+      }
+      s.scn.ngeom = n;
+
+      const Eigen::Vector3d eye = v.center - D * f;
+      auto add = [&](const Marker& mk) {
+        Eigen::Vector3d p = mk.pos, size = mk.size;
+        Eigen::Matrix3d R = mk.R;
+        if (v.z_scale != 1) ScaleZ(v.center.z(), v.z_scale, &p, &R, &size, mk.type);
+        if (mk.layer > 0) {
+          // along the ray from the eye to the near side of the content, in its layer's slab
+          const double dist = (p - eye).dot(f);
+          const double target = D - v.depth - mk.layer * slab;
+          if (dist > 1e-9) p = eye + (p - eye) * (target / dist);
+        }
+        if (!AddGeom(&s.scn, mk.type, p, R, size, mk.rgba)) ++dropped_markers_;
+      };
+      for (const Marker& mk : markers) add(mk);
+      for (const Marker& mk : v.markers) add(mk);
+      // the background: a flat, self-lit sheet behind the content
+      const std::array<float, 4> sheet{bg[0], bg[1], bg[2], 1};
+      AddGeom(&s.scn, mjGEOM_BOX, v.center + (1.1 * v.depth) * f, FrameWithZ(f, up),
+              Eigen::Vector3d(4 * radius, 4 * radius, 0.01 * v.depth), sheet, 1);
+
+      for (int c = 0; c < 2; ++c) {
+        mjvGLCamera& gc = s.scn.camera[c];
+        for (int i = 0; i < 3; ++i) {
+          gc.pos[i] = static_cast<float>(eye[i]);
+          gc.forward[i] = static_cast<float>(f[i]);
+          gc.up[i] = static_cast<float>(up[i]);
+        }
+        gc.frustum_center = 0;
+        gc.frustum_near = static_cast<float>(near);
+        gc.frustum_far = static_cast<float>(far);
+        gc.frustum_top = static_cast<float>(v.half_height * near / D);
+        gc.frustum_bottom = -gc.frustum_top;
+      }
+      const mjtByte shadow = s.scn.flags[mjRND_SHADOW], sky = s.scn.flags[mjRND_SKYBOX],
+                    reflection = s.scn.flags[mjRND_REFLECTION];
+      s.scn.flags[mjRND_SHADOW] = 0;
+      s.scn.flags[mjRND_SKYBOX] = 0;
+      s.scn.flags[mjRND_REFLECTION] = 0;
+      mjr_render(gl_rect(v.left, v.top, v.width, v.height), &s.scn, s.gl.con());
+      s.scn.flags[mjRND_SHADOW] = shadow;
+      s.scn.flags[mjRND_SKYBOX] = sky;
+      s.scn.flags[mjRND_REFLECTION] = reflection;
+    }
+    for (const FigureRect& r : fig.rects) {
+      if (r.width <= 0 || r.height <= 0) continue;
+      mjr_rectangle(gl_rect(r.left, r.top, r.width, r.height), r.rgba[0], r.rgba[1], r.rgba[2], r.rgba[3]);
+    }
+    for (const FigureText& t : fig.texts) {
+      if (t.text.empty()) continue;
+      const int w = std::max(1, TextWidth(t.text, t.big)), h = std::max(1, TextHeight(t.big));
+      // mjr_text places text relative to the current viewport, which mjr_rectangle sets
+      mjr_rectangle(gl_rect(t.x, t.y, w, h), 0, 0, 0, 0);
+      mjr_text(t.big ? mjFONT_BIG : mjFONT_NORMAL, t.text.c_str(), s.gl.con(), 0, 0.25f, t.rgb[0], t.rgb[1],
+               t.rgb[2]);
+    }
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("OffscreenRenderer: ") + e.what());
+  }
+  return ReadImage(&s.gl, width_, height_);
 }
 
 }  // namespace hyperfit

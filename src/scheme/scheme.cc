@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -64,7 +66,11 @@ Scheme::Scheme(Chain chain, SchemeParams params)
   params_.Check();
   const int threads = Threads(params_.threads);
   pool_ = std::make_unique<ThreadPool>(threads);
-  controllers_.resize(threads);
+  executor_ = std::make_shared<LocalExecutor>(pool_.get());
+}
+
+void Scheme::UseExecutor(std::shared_ptr<ModuleExecutor> executor) {
+  executor_ = executor ? std::move(executor) : std::make_shared<LocalExecutor>(pool_.get());
 }
 
 ModuleSettings Scheme::Settings() const {
@@ -275,7 +281,7 @@ bool Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths, c
   std::vector<ModuleSolution> sols;
   if (free_roll_) {
     sols.resize(solve.size());
-    pool_->Run(static_cast<int>(paths.size()), [&](int worker, int k) {
+    auto path_job = [&](int worker, int k) {
       const Pose X_WB = paths[k].layers[0][paths[k].choice.node[0]].frame * chain_.root_offset().Inverse();
       std::vector<double> q(chain_.joints(), 0.0);
       auto take = [&](int j, const ModuleSolution& sol) {
@@ -285,7 +291,7 @@ bool Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths, c
       for (int j = 0; j < m; ++j) {
         const ModuleTask& planned = solve[k * m + j];
         if (j == 0 || j >= controlled || paths[k].fixed) {
-          take(j, SolveOne(controllers_[worker], planned, previous));
+          take(j, SolveOne(worker, planned, previous));
           continue;
         }
         // from the frame reached; the survey's fit and test, from its candidate, seed it only
@@ -296,13 +302,13 @@ bool Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths, c
           t.q_fit.resize(0);
           t.q_seed.resize(0);
         }
-        ModuleSolution sol = SolveOne(controllers_[worker], t, previous);
+        ModuleSolution sol = SolveOne(worker, t, previous);
         if (sol.status != SolveStatus::kConverged && seg.kinds[j] == ModuleKind::kFull) {
           // the other start: the survey's seeds if they were left out, else a fit of its own
           ModuleTask u = t;
           u.q_fit = t.q_fit.size() ? ModuleVector() : planned.q_fit;
           u.q_seed = t.q_seed.size() ? ModuleVector() : planned.q_seed;
-          const ModuleSolution other = SolveOne(controllers_[worker], u, previous);
+          const ModuleSolution other = SolveOne(worker, u, previous);
           if (other.status == SolveStatus::kConverged) sol = other;
         }
         if (sol.status == SolveStatus::kConverged || seg.kinds[j] != ModuleKind::kFull) {
@@ -314,15 +320,26 @@ bool Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths, c
         ModuleTask before = solve[k * m + j - 1];
         if (j - 1 > 0) before.starts[0].frame = ReachedBase(chain_, X_WB, q, (j - 1) * params_.module_joints);
         before.settings.free_end_roll = false;
-        const ModuleSolution fixed = SolveOne(controllers_[worker], before, previous);
+        const ModuleSolution fixed = SolveOne(worker, before, previous);
         if (fixed.status != SolveStatus::kConverged) {
           take(j, sol);
           continue;
         }
         take(j - 1, fixed);
-        take(j, SolveOne(controllers_[worker], planned, previous));
+        take(j, SolveOne(worker, planned, previous));
+      }
+    };
+    std::exception_ptr lost;  // a job must not throw: a lost controller is rethrown after
+    std::mutex lost_mutex;
+    pool_->Run(static_cast<int>(paths.size()), [&](int worker, int k) {
+      try {
+        path_job(worker, k);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(lost_mutex);
+        if (!lost) lost = std::current_exception();
       }
     });
+    if (lost) std::rethrow_exception(lost);
   } else {
     sols = SolveAll(solve, previous);
   }
@@ -467,7 +484,7 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   for (int j = 0; j < m; ++j) {
     if (j > 0 && j <= seg.full) r.junctions[j].frame = ReachedBase(chain_, X_WB, q, j * params_.module_joints);
     tasks[j] = task(j);
-    Keep(&sols[j], SolveOne(controllers_[0], tasks[j], &previous.q));
+    Keep(&sols[j], SolveOne(-1, tasks[j], &previous.q));
     if (j < seg.full && sols[j].status != SolveStatus::kConverged) {
       const EndFrame planned = r.junctions[j + 1];
       // within kTrackShifts steps of Eq. 1's point (the tip: back only), nearer to it first
@@ -482,12 +499,12 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
         r.junctions[j + 1].frame.p = curve.point(at);
         r.junctions[j + 1].frame.R = MinimalRotation(planned.frame.R.col(0), curve.tangent(at)) * planned.frame.R;
         tasks[j] = task(j);
-        Keep(&sols[j], SolveOne(controllers_[0], tasks[j], &previous.q));
+        Keep(&sols[j], SolveOne(-1, tasks[j], &previous.q));
       }
       if (sols[j].status != SolveStatus::kConverged) {
         r.junctions[j + 1] = planned;
         tasks[j] = Cold(task(j));
-        Keep(&sols[j], SolveOne(controllers_[0], tasks[j], &previous.q));
+        Keep(&sols[j], SolveOne(-1, tasks[j], &previous.q));
       }
       if (sols[j].status != SolveStatus::kConverged) return choose_again();
     }
@@ -555,15 +572,21 @@ std::vector<ModuleTask> Scheme::Tasks(const Backbone& curve, const Segmentation&
 std::vector<Survey> Scheme::SurveyAll(const std::vector<ModuleTask>& tasks, SchemeResult* r,
                                       const std::vector<char>& skip) {
   std::vector<Survey> surveys(tasks.size());
-  pool_->Run(static_cast<int>(tasks.size()), [&](int worker, int j) {
-    if (tasks[j].kind == ModuleKind::kUncontrolled || skip[j]) return;
-    try {
-      surveys[j] = controllers_[worker].Answer(tasks[j]);
-    } catch (const std::exception&) {
-      surveys[j] = Survey();  // a failed controller reaches nothing
-      surveys[j].index = j;
+  std::vector<const ModuleTask*> asked;
+  std::vector<size_t> at;
+  for (size_t j = 0; j < tasks.size(); ++j)
+    if (tasks[j].kind != ModuleKind::kUncontrolled && !skip[j]) {
+      asked.push_back(&tasks[j]);
+      at.push_back(j);
     }
-  });
+  std::vector<ModuleReply> replies = executor_->Run(ModuleCall::kSurvey, asked, -1);
+  for (size_t i = 0; i < at.size(); ++i) {
+    if (replies[i].ok) {
+      surveys[at[i]] = std::move(replies[i].survey);
+    } else {
+      surveys[at[i]].index = static_cast<int>(at[i]);  // a failed controller reaches nothing
+    }
+  }
   for (size_t j = 0; j < surveys.size(); ++j) {
     r->load.modules[j] += surveys[j].load;
     r->choice.tests += surveys[j].tests;
@@ -571,28 +594,33 @@ std::vector<Survey> Scheme::SurveyAll(const std::vector<ModuleTask>& tasks, Sche
   return surveys;
 }
 
-ModuleSolution Scheme::SolveOne(ModuleController& controller, const ModuleTask& t, const std::vector<double>* previous) const {
-  try {
-    return controller.Solve(t);
-  } catch (const std::exception& e) {
-    // a failed controller: keep the module's previous target and say so
-    ModuleSolution s;
-    s.index = t.index;
-    s.status = SolveStatus::kFailed;
-    s.message = e.what();
-    const int n = t.chain.joints();
-    const int first = t.index * params_.module_joints;
-    s.q.setZero(n);
-    if (previous && static_cast<int>(previous->size()) == chain_.joints())
-      for (int i = 0; i < n; ++i) s.q(i) = (*previous)[first + i];
-    s.q_fit = s.q;
-    return s;
-  }
+ModuleSolution Scheme::SolveOne(int worker, const ModuleTask& t, const std::vector<double>* previous) const {
+  ModuleReply reply = std::move(executor_->Run(ModuleCall::kSolve, {&t}, worker)[0]);
+  return reply.ok ? std::move(reply.solution) : Failed(t, reply.error, previous);
+}
+
+ModuleSolution Scheme::Failed(const ModuleTask& t, const std::string& why, const std::vector<double>* previous) const {
+  // a failed controller: keep the module's previous target and say so
+  ModuleSolution s;
+  s.index = t.index;
+  s.status = SolveStatus::kFailed;
+  s.message = why;
+  const int n = t.chain.joints();
+  const int first = t.index * params_.module_joints;
+  s.q.setZero(n);
+  if (previous && static_cast<int>(previous->size()) == chain_.joints())
+    for (int i = 0; i < n; ++i) s.q(i) = (*previous)[first + i];
+  s.q_fit = s.q;
+  return s;
 }
 
 std::vector<ModuleSolution> Scheme::SolveAll(const std::vector<ModuleTask>& tasks, const std::vector<double>* previous) {
   std::vector<ModuleSolution> sols(tasks.size());
-  pool_->Run(static_cast<int>(tasks.size()), [&](int worker, int j) { sols[j] = SolveOne(controllers_[worker], tasks[j], previous); });
+  std::vector<const ModuleTask*> asked;
+  for (const ModuleTask& t : tasks) asked.push_back(&t);
+  std::vector<ModuleReply> replies = executor_->Run(ModuleCall::kSolve, asked, -1);
+  for (size_t j = 0; j < tasks.size(); ++j)
+    sols[j] = replies[j].ok ? std::move(replies[j].solution) : Failed(tasks[j], replies[j].error, previous);
   return sols;
 }
 
@@ -610,13 +638,13 @@ void Scheme::Repair(SchemeResult* r) {
       continue;
     ModuleTask t = Narrow(solve[j], 0, solve[j].ends.empty() ? -1 : 0, ModuleVector(), ModuleVector());
     t.starts[0].frame = X;  // the same segment and end frame, seen from where the base is
-    try {
-      mr.solution = controllers_[0].Solve(t);
-    } catch (const std::exception& e) {
+    ModuleReply reply = std::move(executor_->Run(ModuleCall::kSolve, {&t}, -1)[0]);
+    if (!reply.ok) {
       mr.solution.status = SolveStatus::kFailed;
-      mr.solution.message = e.what();
+      mr.solution.message = reply.error;
       continue;
     }
+    mr.solution = std::move(reply.solution);
     mr.solution.repaired = true;
     r->load.modules[j] += mr.solution.load;
     ++r->repaired;

@@ -12,10 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
-#ifdef HYPERFIT_SIM_HAVE_RENDER
-#include "hyperfit/render/image.h"
-#include "hyperfit/render/plot.h"
-#endif
+#include "hyperfit/sim/plot_script.h"
 
 namespace hyperfit {
 
@@ -236,51 +233,12 @@ int CompareSummaries(const std::string& pa, const std::string& pb, const nlohman
   return bad == 0 ? 0 : 1;
 }
 
-void PlotLogs(const std::string& pa, const std::string& pb, const CsvTable& a, const CsvTable& b,
-              const std::string& plot) {
-#ifdef HYPERFIT_SIM_HAVE_RENDER
-  std::vector<std::string> cols{"tip_error"};
-  for (int j = 1; a.Column("junction" + std::to_string(j) + "_error") >= 0; ++j)
-    cols.push_back("junction" + std::to_string(j) + "_error");
-  cols.push_back("shape_rms");
-  static const std::array<float, 3> kColours[] = {{0.85f, 0.1f, 0.1f}, {0.1f, 0.35f, 0.85f}, {0.1f, 0.65f, 0.2f},
-                                                  {0.85f, 0.5f, 0.0f}, {0.55f, 0.2f, 0.8f},  {0.0f, 0.65f, 0.7f},
-                                                  {0.6f, 0.4f, 0.2f},  {0.9f, 0.3f, 0.6f}};
-  std::vector<PlotSeries> series;
-  for (int run = 0; run < 2; ++run) {
-    const CsvTable& t = run == 0 ? a : b;
-    const int tc = t.Column("time");
-    for (size_t k = 0; k < cols.size(); ++k) {
-      const int c = t.Column(cols[k]);
-      if (c < 0) continue;
-      PlotSeries s;
-      s.name = std::string(run == 0 ? "a: " : "b: ") + cols[k];
-      std::array<float, 3> rgb = kColours[k % 8];
-      if (run == 1)
-        for (float& v : rgb) v = 0.45f * v + 0.55f;  // b: the same hue, lighter
-      s.rgb = rgb;
-      for (size_t r = 0; r < t.rows.size(); ++r) {
-        s.x.push_back(tc >= 0 ? t.rows[r][tc] : static_cast<double>(r));
-        s.y.push_back(t.rows[r][c]);
-      }
-      series.push_back(std::move(s));
-    }
+void PlotLogs(const std::string& pa, const std::string& pb, const std::string& plot) {
+  try {
+    PlotCompareErrors(pa, pb, plot);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("--plot: " + plot + ": cannot plot: " + e.what());
   }
-  PlotSpec spec;
-  spec.title = "a: " + pa + "   b: " + pb;
-  spec.xlabel = "time (s)";
-  spec.ylabel = "error";
-  spec.log_y = true;
-  spec.width = 1000;
-  spec.height = 600;
-  WritePng(plot, RenderPlot(spec, series));
-#else
-  (void)pa;
-  (void)pb;
-  (void)a;
-  (void)b;
-  throw std::runtime_error(plot + ": cannot plot: this build has no renderer");
-#endif
 }
 
 }  // namespace
@@ -310,7 +268,7 @@ int CompareFiles(const std::string& a, const std::string& b, double tol, const s
   }
   const CsvTable ca = ParseCsv(a, ta), cb = ParseCsv(b, tb);
   const int rc = CompareLogs(a, b, ca, cb, tol, out);
-  if (!plot.empty()) PlotLogs(a, b, ca, cb, plot);
+  if (!plot.empty()) PlotLogs(a, b, plot);
   return rc;
 }
 

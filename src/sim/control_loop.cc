@@ -128,7 +128,14 @@ std::vector<std::string> ControlLoop::Columns() const {
   if (insertion_qpos_ >= 0) names.push_back(JointName(model_.get(), chain_.insertion_joint()));
   for (const char* what : {"target_", "qpos_", "force_"})
     for (const std::string& name : names) c.push_back(what + name);
+  c.insert(c.end(), extra_columns_.begin(), extra_columns_.end());
   return c;
+}
+
+void ControlLoop::AddColumns(std::vector<std::string> names, std::function<std::vector<double>()> row) {
+  extra_columns_ = std::move(names);
+  extra_row_ = std::move(row);
+  extra_.assign(extra_columns_.size(), 0.0);
 }
 
 void ControlLoop::Tick(double t) {
@@ -144,6 +151,10 @@ void ControlLoop::Tick(double t) {
     q = result_.q;
   }
   solve_seconds_ = Since(t0);
+  if (extra_row_) {
+    extra_ = extra_row_();
+    extra_.resize(extra_columns_.size(), 0.0);
+  }
   overrun_ = solve_seconds_ > 1 / control_.rate_hz;
   overruns_ += overrun_;
   rechosen_ += result_.rechosen && !sample_.has_tip;
@@ -195,6 +206,7 @@ std::vector<double> ControlLoop::Row() const {
   if (insertion_qpos_ >= 0) r.push_back(d->qpos[insertion_qpos_]);
   for (int i = 0; i < n; ++i) r.push_back(d->actuator_force[actuator_[i]] + d->qfrc_applied[chain_.dof_adr(i)]);
   if (insertion_qpos_ >= 0) r.push_back(d->actuator_force[insertion_actuator_] + d->qfrc_applied[insertion_dof_]);
+  r.insert(r.end(), extra_.begin(), extra_.end());
   return r;
 }
 
@@ -213,7 +225,13 @@ SimLog ControlLoop::Run(const FrameCallback& on_frame, double frame_dt) {
   for (long tick = 0;; ++tick) {
     const double t = tick * steps * dt;
     if (t > sim_.duration + 0.5 * dt) break;
-    Tick(t);
+    try {
+      Tick(t);
+    } catch (const ModuleControllerLost& e) {
+      log.stopped = e.what();  // the ticks so far stay in the log
+      log.sim_time = d->time;
+      break;
+    }
     if (tick == 0) {  // at rest on the first tick's solution
       for (int i = 0; i < chain_.joints(); ++i) d->qpos[chain_.qpos_adr(i)] = q_[i];
       if (insertion_qpos_ >= 0) d->qpos[insertion_qpos_] = sample_.insertion;

@@ -12,7 +12,13 @@ namespace hyperfit {
 using Json = nlohmann::ordered_json;
 
 /// The solver report `hyperfit solve` prints: q, base, per-module results, shape, tip, times.
-Json SolveReport(const SchemeResult& r, const Chain& chain);
+/// Without `timings`, none of SolveTimings' values (they change from run to run): the same
+/// solve gives the same report, byte for byte (as a committed summary.json needs).
+Json SolveReport(const SchemeResult& r, const Chain& chain, bool timings = true);
+
+/// The wall- and CPU-time parts of SolveReport, under the same keys: "time" and each load's
+/// "cpu_seconds" ({"time": {...}, "load": {"main": {"cpu_seconds"}, "modules": [...]}}).
+Json SolveTimings(const SchemeResult& r);
 
 /// Writes `text` to `path` atomically (a temporary file in the same folder, then rename).
 /// Throws std::runtime_error "<path>: cannot write: <reason>"; never leaves a partial file.

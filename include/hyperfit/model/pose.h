@@ -57,4 +57,18 @@ inline Eigen::Matrix3d MinimalRotation(const Eigen::Vector3d& a, const Eigen::Ve
   return Eigen::Quaterniond::FromTwoVectors(a, b).toRotationMatrix();
 }
 
+/// A rotation whose z axis is z_in's direction and whose x axis is x_hint's part across it
+/// (any perpendicular when x_hint is, within 1e-6, along z_in): a marker's or a link's frame.
+inline Eigen::Matrix3d FrameWithZ(const Eigen::Vector3d& z_in, const Eigen::Vector3d& x_hint) {
+  const Eigen::Vector3d z = z_in.normalized();
+  Eigen::Vector3d x = x_hint - x_hint.dot(z) * z;
+  if (x.norm() < 1e-6) x = z.unitOrthogonal();
+  x.normalize();
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  return R;
+}
+
 }  // namespace hyperfit

@@ -7,6 +7,7 @@
 
 #include "hyperfit/scheme/assemble.h"
 #include "hyperfit/scheme/choose.h"
+#include "hyperfit/scheme/executor.h"
 #include "hyperfit/scheme/module/controller.h"
 #include "hyperfit/scheme/params.h"
 #include "hyperfit/scheme/segment.h"
@@ -117,6 +118,10 @@ class Scheme {
   /// The module controllers' settings for this scheme's method.
   ModuleSettings Settings() const;
 
+  /// Where the module controllers run from now on (null: on this scheme's threads, the
+  /// default). The executor must outlive the scheme's calls.
+  void UseExecutor(std::shared_ptr<ModuleExecutor> executor);
+
  private:
   using MainClockRef = MainClock*;
   // one path through one set of candidates: the layers, the tasks that carry them, the
@@ -154,7 +159,10 @@ class Scheme {
   // modules `skip` marks
   std::vector<Survey> SurveyAll(const std::vector<ModuleTask>& tasks, SchemeResult* r, const std::vector<char>& skip);
   // one module controller's solve (a failed one keeps `previous`)
-  ModuleSolution SolveOne(ModuleController& controller, const ModuleTask& task, const std::vector<double>* previous) const;
+  // (worker: the pool thread calling, -1: the scheme's own thread)
+  ModuleSolution SolveOne(int worker, const ModuleTask& task, const std::vector<double>* previous) const;
+  // the answer of a controller that gave none: the module's `previous` target, and why
+  ModuleSolution Failed(const ModuleTask& task, const std::string& why, const std::vector<double>* previous) const;
   // the module controllers' solves, in parallel (a failed one keeps `previous`)
   std::vector<ModuleSolution> SolveAll(const std::vector<ModuleTask>& tasks, const std::vector<double>* previous);
   // re-solves each module whose base was not reached from the frame it actually reached
@@ -168,7 +176,7 @@ class Scheme {
   bool free_roll_ = false;  // the solve being run lets each module pick its end roll
   bool base_roll_ = false;  // ... offers the base's roll about the tangent as a candidate
   std::unique_ptr<ThreadPool> pool_;
-  std::vector<ModuleController> controllers_;
+  std::shared_ptr<ModuleExecutor> executor_;
 };
 
 }  // namespace hyperfit

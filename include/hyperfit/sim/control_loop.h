@@ -31,9 +31,14 @@ class ControlLoop {
   using FrameCallback = std::function<void(const ControlLoop& loop, double time)>;
 
   /// Runs ticks from t = 0 to sim.duration, one log row per tick (the state at the tick, the
-  /// targets it sets), until the state diverges (the log keeps every row before). May be called
-  /// once.
+  /// targets it sets), until the state diverges or a module controller is lost
+  /// (ModuleControllerLost: SimLog::stopped says why; the log keeps every row before). May be
+  /// called once.
   SimLog Run(const FrameCallback& on_frame = {}, double frame_dt = 0);
+
+  /// Columns appended to every row: `row` is called once per tick, after its solve, and
+  /// returns one value per name.
+  void AddColumns(std::vector<std::string> names, std::function<std::vector<double>()> row);
 
   /// The log columns (see docs/moving.md): per tick, the solve and its kinematic solution
   /// against the curve, the simulated robot against both, then target_, qpos_ and force_ of
@@ -82,6 +87,9 @@ class ControlLoop {
   bool overrun_ = false;
   int overruns_ = 0, rechosen_ = 0;
   bool ran_ = false;
+  std::vector<std::string> extra_columns_;
+  std::function<std::vector<double>()> extra_row_;
+  std::vector<double> extra_;  // the current tick's
 };
 
 }  // namespace hyperfit

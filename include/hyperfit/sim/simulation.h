@@ -52,6 +52,8 @@ struct SimLog {
   std::vector<std::vector<double>> rows;    // one per logged step, columns.size() values
   bool diverged = false;
   std::string divergence;                   // why it diverged (empty if not)
+  std::string stopped;                      // why the run stopped early: a module controller
+                                            // was lost (empty if not); the rows before are kept
   long steps = 0;                           // mj_step count
   double sim_time = 0;                      // simulated time reached (s)
   double step_seconds = 0;                  // wall time of stepping and logging (no callbacks)

@@ -1,0 +1,111 @@
+// Where the module controllers run: an executor that sends every call through bytes to a fresh
+// controller (what an MPI rank does, without MPI) gives the threads' results bit for bit, for
+// cold solves and control ticks; every module call goes through it; a controller that does not
+// answer keeps its module's previous target; a lost one stops the solve.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <mutex>
+
+#include "hyperfit/scheme/executor.h"
+#include "hyperfit/scheme/scheme.h"
+#include "test_util.h"
+
+namespace hyperfit {
+namespace {
+
+using test::kPaper3d;
+using test::Snake24;
+using test::TangentBase;
+
+Backbone Swaying(int tick) {
+  std::vector<Eigen::Vector3d> c = kPaper3d;
+  for (size_t k = 1; k < c.size(); ++k) c[k] += 0.5 * Eigen::Vector3d(std::sin(0.05 * tick + k), std::cos(0.04 * tick), 0);
+  return BezierBackbone(c, 0.02);
+}
+
+// every call: the task to bytes and back, a controller of its own, the answer to bytes and back
+class BytesExecutor : public ModuleExecutor {
+ public:
+  std::vector<ModuleReply> Run(ModuleCall call, const std::vector<const ModuleTask*>& tasks, int) override {
+    std::vector<ModuleReply> replies;
+    for (const ModuleTask* t : tasks) {
+      calls[call == ModuleCall::kSurvey ? 0 : 1]++;
+      if (lose) throw ModuleControllerLost("module rank gone");
+      if (t->index == silent_module) {
+        ModuleReply r;
+        r.error = "missed its deadline";
+        replies.push_back(r);
+        continue;
+      }
+      ModuleController c;
+      ModuleReply r = RunModuleCall(c, call, DecodeTask(Encode(*t)));
+      if (r.ok && call == ModuleCall::kSurvey) r.survey = DecodeSurvey(Encode(r.survey));
+      if (r.ok && call == ModuleCall::kSolve) r.solution = DecodeSolution(Encode(r.solution));
+      replies.push_back(std::move(r));
+    }
+    return replies;
+  }
+  std::atomic<long> calls[2] = {{0}, {0}};
+  int silent_module = -1;
+  bool lose = false;
+};
+
+TEST(Executor, BytesToFreshControllersGiveTheThreadsResultsBitForBit) {
+  const Chain chain = Snake24();
+  SchemeParams sp;
+  sp.threads = 2;
+  sp.base_roll = false;
+  Scheme threads(chain, sp), remote(chain, sp);
+  auto bytes = std::make_shared<BytesExecutor>();
+  remote.UseExecutor(bytes);
+  const Backbone c0 = Swaying(0);
+  const Pose base = TangentBase(c0);
+  SchemeResult a = threads.Solve(c0, base), b = remote.Solve(c0, base);
+  EXPECT_EQ(a.q, b.q);
+  EXPECT_GT(bytes->calls[0], 0);  // the surveys went through it
+  EXPECT_GT(bytes->calls[1], 0);  // and the solves
+  const long before = bytes->calls[1];
+  for (int t = 1; t <= 5; ++t) {
+    a = threads.Track(Swaying(t), base, a);
+    b = remote.Track(Swaying(t), base, b);
+    ASSERT_EQ(a.q, b.q) << "tick " << t;
+  }
+  EXPECT_GE(bytes->calls[1] - before, 5 * 3);  // every tick's module solves too
+}
+
+TEST(Executor, AModuleWithoutAnAnswerKeepsItsPreviousTarget) {
+  const Chain chain = Snake24();
+  SchemeParams sp;
+  sp.threads = 1;
+  sp.base_roll = false;
+  Scheme scheme(chain, sp);
+  auto bytes = std::make_shared<BytesExecutor>();
+  scheme.UseExecutor(bytes);
+  const Backbone c0 = Swaying(0);
+  const Pose base = TangentBase(c0);
+  const SchemeResult first = scheme.Solve(c0, base);
+  bytes->silent_module = 1;
+  const SchemeResult r = scheme.Track(Swaying(1), base, first);
+  ASSERT_EQ(r.q.size(), first.q.size());
+  for (int i = 8; i < 16; ++i) EXPECT_EQ(r.q[i], first.q[i]) << "joint " << i;
+  EXPECT_EQ(r.modules[1].solution.status, SolveStatus::kFailed);
+  EXPECT_EQ(r.modules[1].solution.message, "missed its deadline");
+}
+
+TEST(Executor, ALostControllerStopsTheSolve) {
+  const Chain chain = Snake24();
+  SchemeParams sp;
+  sp.threads = 2;
+  Scheme scheme(chain, sp);
+  auto bytes = std::make_shared<BytesExecutor>();
+  scheme.UseExecutor(bytes);
+  bytes->lose = true;
+  const Backbone c0 = Swaying(0);
+  EXPECT_THROW(scheme.Solve(c0, TangentBase(c0)), ModuleControllerLost);
+  scheme.UseExecutor(nullptr);  // back on the threads
+  EXPECT_TRUE(scheme.Solve(c0, TangentBase(c0)).all_met);
+}
+
+}  // namespace
+}  // namespace hyperfit

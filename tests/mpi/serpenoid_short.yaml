@@ -1,0 +1,36 @@
+# The serpenoid scenario (scenarios/serpenoid.yaml) for 0.4 s: 101 control ticks, for the MPI
+# tests (the same targets from the ranks as from the threads; a late and a killed module rank).
+name: serpenoid_short
+description: The serpenoid scenario for 0.4 s, for the MPI tests (threads against ranks, faults).
+model: ../../models/scene.xml
+curve:
+  type: bezier
+  control_points: [[0, 0, 0], [40, 0, 0]]
+  spacing: 0.02
+  motion:
+    type: serpenoid
+    amplitude: 0.25               # curvature (1 / model unit): a yaw joint (every 3 units) bends about 43 deg at most
+    wavelength: 18                # model units: two wavelengths along the 36-unit body
+    frequency_hz: 0.125           # one period every 8 s (sim.duration): the 4 Hz servos lag a faster wave
+base:
+  align: tangent
+scheme:
+  method: modular
+  module_joints: 8
+  epsilon: 0.05
+  k: 2
+  grid: {min_deg: -70, max_deg: 70, step_deg: 5}
+  threads: 0
+control:
+  rate_hz: 250
+sim:
+  duration: 0.4
+  move_time: 0.2
+render:
+  width: 640
+  height: 480
+  fps: 10
+  lookat: [18, 0, 0]
+  distance: 45
+  azimuth: 90
+  elevation: -89.9
