@@ -15,5 +15,5 @@ for s in "$@"; do
   echo "== $s"
   if ! "$build/hyperfit" run "$s"; then status=1; fi
 done
-echo "README tables from the new summaries: scripts/scenario_table.py"
+echo "tables from the new summaries: scripts/scenario_table.py (docs/scenarios.md), scripts/moving_table.py (docs/moving.md)"
 exit $status

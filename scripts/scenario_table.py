@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Prints the README's scenario tables (Markdown) from the committed renders/<scenario>/summary.json.
+"""Prints docs/scenarios.md's tables (Markdown) from the committed renders/<scenario>/summary.json.
 
 usage: scripts/scenario_table.py [renders/NAME/summary.json ...]   (default: every renders/*/summary.json)
 """
