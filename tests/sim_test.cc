@@ -146,20 +146,40 @@ FaultRun RunWithFault(const TempDir& tmp, const std::string& name, const std::st
   return f;
 }
 
-TEST(SimulationTest, ColumnsAreAsDocumented) {
-  const std::vector<std::string> want{"time",
-                                      "tip_error",
-                                      "tip_goal_error",
-                                      "junction1_error",
-                                      "junction1_goal_error",
-                                      "junction2_error",
-                                      "junction2_goal_error",
-                                      "shape_rms",
-                                      "shape_max",
-                                      "max_joint_error",
-                                      "max_actuator_force",
-                                      "failed_modules"};
-  EXPECT_EQ(Simulation::Columns(2), want);
+// the documented log columns of a robot with `modules` modules and these joints
+std::vector<std::string> DocumentedColumns(int modules, const Chain& chain) {
+  std::vector<std::string> c{"time", "tip_error", "tip_goal_error"};
+  for (int j = 1; j <= modules; ++j) {
+    c.push_back("junction" + std::to_string(j) + "_error");
+    c.push_back("junction" + std::to_string(j) + "_goal_error");
+  }
+  for (const char* n : {"shape_rms", "shape_max", "max_joint_error", "max_actuator_force", "failed_modules"})
+    c.push_back(n);
+  for (const char* what : {"target_", "qpos_", "force_"})
+    for (int i = 0; i < chain.joints(); ++i) c.push_back(what + chain.joint_name(i));
+  return c;
+}
+
+// The log has the documented columns, and its joint columns are the servos' commands, the
+// joint angles and the actuator forces: at the end of a static run the commands are the solve's
+// q and the joints are there.
+TEST(SimulationTest, ColumnsAreAsDocumentedWithEveryJoint) {
+  TempDir tmp;
+  Solved p = LoadAndSolve(kSource + "/scenarios/paper_2d.yaml");
+  const RunOutcome r = RunIt(p, tmp / "out", false);
+  ASSERT_EQ(r.log.columns, DocumentedColumns(3, p.chain));
+  EXPECT_EQ(r.log.columns[14 + 24], "qpos_j1");
+  const std::vector<double>& last = r.log.rows.back();
+  for (int i = 0; i < 24; ++i) {
+    const std::string j = p.chain.joint_name(i);
+    EXPECT_EQ(last[r.log.Column("target_" + j)], p.result.q[i]) << j;
+    EXPECT_NEAR(last[r.log.Column("qpos_" + j)], p.result.q[i], 1e-6) << j;
+    EXPECT_TRUE(std::isfinite(last[r.log.Column("force_" + j)])) << j;
+  }
+  // mid-move the servos push: some joint's force is well away from zero
+  double f = 0;
+  for (int i = 0; i < 24; ++i) f = std::max(f, std::abs(r.log.rows[r.log.rows.size() / 6][r.log.Column("force_" + p.chain.joint_name(i))]));
+  EXPECT_GT(f, 1.0);
 }
 
 TEST(SimulationTest, MinimumJerkIsSmoothAndClamped) {
@@ -214,10 +234,9 @@ TEST(RunTest, Paper2dEndToEnd) {
   std::ifstream log(out + "/log.csv");
   std::string header;
   std::getline(log, header);
-  EXPECT_EQ(header,
-            "time,tip_error,tip_goal_error,junction1_error,junction1_goal_error,junction2_error,"
-            "junction2_goal_error,junction3_error,junction3_goal_error,shape_rms,shape_max,max_joint_error,"
-            "max_actuator_force,failed_modules");
+  std::string want;
+  for (const std::string& c : DocumentedColumns(3, p.chain)) want += (want.empty() ? "" : ",") + c;
+  EXPECT_EQ(header, want);
   const CsvTable t = ReadCsvTable(out + "/log.csv");
   ASSERT_GT(t.rows.size(), 10u);
   EXPECT_NEAR(t.rows.back()[0], 4.5, 1e-9);
@@ -512,7 +531,7 @@ TEST_P(ShippedScenario, RunsTracksAndMatchesItsCommittedSummary) {
   const RunOutcome r = RunIt(p, tmp / "out", false);
   ASSERT_FALSE(r.diverged) << r.log.divergence;
   const CsvTable t = ReadCsvTable(tmp / "out/log.csv");
-  EXPECT_EQ(t.columns, Simulation::Columns(p.chain.joints() / p.s.scheme.module_joints));
+  EXPECT_EQ(t.columns, DocumentedColumns(p.chain.joints() / p.s.scheme.module_joints, p.chain));
   ASSERT_FALSE(t.rows.empty());
   EXPECT_NEAR(t.rows.back()[0], p.s.sim.duration, 1e-9);
 

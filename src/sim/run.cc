@@ -613,8 +613,10 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
               {"steps", log.steps},
               {"simulated_time", log.sim_time},
               {"log_rows", static_cast<long>(log.rows.size())}};
+  // the errors' final and peak values; the joints' columns are in the log only
   Json fin = Json::object(), peak = Json::object();
-  for (size_t c = 1; c < log.columns.size(); ++c) {
+  const int errors_end = log.Column("failed_modules") + 1;
+  for (int c = 1; c < errors_end; ++c) {
     double mx = -INFINITY;
     for (const std::vector<double>& r : log.rows) mx = std::max(mx, r[c]);
     fin[log.columns[c]] = log.rows.empty() ? Json(nullptr) : Number(log.rows.back()[c]);

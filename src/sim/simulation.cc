@@ -67,14 +67,16 @@ std::string SimLog::ToCsv() const {
   return s;
 }
 
-std::vector<std::string> Simulation::Columns(int modules) {
+std::vector<std::string> Simulation::Columns() const {
   std::vector<std::string> c{"time", "tip_error", "tip_goal_error"};
-  for (int j = 1; j <= modules; ++j) {
+  for (int j = 1; j <= modules_; ++j) {
     c.push_back("junction" + std::to_string(j) + "_error");
     c.push_back("junction" + std::to_string(j) + "_goal_error");
   }
   for (const char* n : {"shape_rms", "shape_max", "max_joint_error", "max_actuator_force", "failed_modules"})
     c.push_back(n);
+  for (const char* what : {"target_", "qpos_", "force_"})
+    for (int i = 0; i < chain_.joints(); ++i) c.push_back(what + chain_.joint_name(i));
   return c;
 }
 
@@ -226,7 +228,7 @@ Eigen::Vector3d Simulation::JunctionPosition(int j) const {
 std::vector<double> Simulation::Row() const {
   const mjData* d = data_.get();
   std::vector<double> r;
-  r.reserve(3 + 2 * modules_ + 5);
+  r.reserve(3 + 2 * modules_ + 5 + 3 * chain_.joints());
   r.push_back(std::round(d->time * 1e9) * 1e-9);  // no accumulated round-off in the log
   const Eigen::Vector3d tip = TipPosition();
   r.push_back((tip - kin_junction_.back()).norm());
@@ -259,6 +261,9 @@ std::vector<double> Simulation::Row() const {
   for (int a = 0; a < model_->nu; ++a) f = std::max(f, std::abs(d->actuator_force[a]));
   r.push_back(f);
   r.push_back(static_cast<double>(std::count(failed_.begin(), failed_.end(), 1)));
+  for (int i = 0; i < n; ++i) r.push_back(d->ctrl[actuator_[i]]);
+  for (int i = 0; i < n; ++i) r.push_back(d->qpos[chain_.qpos_adr(i)]);
+  for (int i = 0; i < n; ++i) r.push_back(d->actuator_force[actuator_[i]]);
   return r;
 }
 
@@ -359,7 +364,7 @@ SimLog Simulation::Run(const FrameCallback& on_frame, double frame_dt, const Row
   const int n = chain_.joints();
   const double dt = m->opt.timestep;
   SimLog log;
-  log.columns = Columns(modules_);
+  log.columns = Columns();
   double callback_seconds = 0;
   const Clock::time_point start = Clock::now();
 

@@ -105,8 +105,10 @@ class Simulation {
 
   /// The log columns: time,tip_error,tip_goal_error, junction{j}_error,junction{j}_goal_error
   /// for j = 1..modules, shape_rms,shape_max,max_joint_error,max_actuator_force,failed_modules
-  /// (the number of modules whose controller failed, so that they hold their previous target).
-  static std::vector<std::string> Columns(int modules);
+  /// (the number of modules whose controller failed, so that they hold their previous target),
+  /// then per joint (MJCF names) target_<joint> (the servo's command), qpos_<joint> and
+  /// force_<joint> (the actuator's force), as a moving run's log has them.
+  std::vector<std::string> Columns() const;
 
   const mjModel* model() const { return model_.get(); }
   const mjData* data() const { return data_.get(); }
