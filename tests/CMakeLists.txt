@@ -51,7 +51,7 @@ endif()
 # `hyperfit compare --plot` writes a PNG overlaying two logs (scripts/plot_log.py)
 if(TARGET hyperfit_app AND TARGET hyperfit_sim)
   add_test(NAME cli_compare_plot
-           COMMAND sh -c "rm -f compare_plot.png && $<TARGET_FILE:hyperfit_app> compare ${PROJECT_SOURCE_DIR}/renders/gravity_compensated/log.csv ${PROJECT_SOURCE_DIR}/renders/gravity_uncompensated/log.csv --plot compare_plot.png > compare_plot.txt; test $? -le 1 && test -s compare_plot.png && head -c 8 compare_plot.png | grep -q PNG"
+           COMMAND sh -c "rm -rf compare_plot.png compare_a compare_b && $<TARGET_FILE:hyperfit_app> run ${PROJECT_SOURCE_DIR}/scenarios/gravity_compensated.yaml --no-render --out compare_a > /dev/null && $<TARGET_FILE:hyperfit_app> run ${PROJECT_SOURCE_DIR}/scenarios/gravity_uncompensated.yaml --no-render --out compare_b > /dev/null && { $<TARGET_FILE:hyperfit_app> compare compare_a/log.csv compare_b/log.csv --plot compare_plot.png > compare_plot.txt; test $? -le 1; } && test -s compare_plot.png && head -c 8 compare_plot.png | grep -q PNG"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
 
