@@ -478,6 +478,18 @@ std::string EncodeVideo(const Staging& staging, double fps) {
 
 #endif  // HYPERFIT_SIM_HAVE_RENDER
 
+// the summary's list of the run's files (null for those not written; a moving run's stills)
+// and the run's note
+Json OutputsOf(const RunOutcome& out, const Staging& staging, const Json& stills = nullptr) {
+  Json o = {{"log", "log.csv"}, {"frames", out.frames}};
+  if (!stills.is_null()) o["stills"] = stills;
+  o.update({{"final", out.rendered ? Json("final.png") : Json(nullptr)},
+            {"errors_plot", out.rendered ? Json("errors.png") : Json(nullptr)},
+            {"video", fs::exists(staging.path("video.mp4")) ? Json("video.mp4") : Json(nullptr)}});
+  if (!out.note.empty()) o["note"] = out.note;
+  return o;
+}
+
 // The run's files in the staging folder: log.csv, timing.json, summary.json (out->summary,
 // out->timing) and, for a rendered run, errors.png drawn from the staged log and summary (when
 // it cannot be drawn, the summary says so).
@@ -672,12 +684,7 @@ RunOutcome RunScenario(const Scenario& s, const mjModel* model, const Chain& cha
                        {"simulate_seconds", log.step_seconds},
                        {"render_seconds", render_seconds},
                        {"steps_per_second", log.step_seconds > 0 ? log.steps / log.step_seconds : 0.0}};
-  j["outputs"] = {{"log", "log.csv"},
-                  {"frames", out.frames},
-                  {"final", out.rendered ? Json("final.png") : Json(nullptr)},
-                  {"errors_plot", out.rendered ? Json("errors.png") : Json(nullptr)},
-                  {"video", fs::exists(staging.path("video.mp4")) ? Json("video.mp4") : Json(nullptr)}};
-  if (!out.note.empty()) j["outputs"]["note"] = out.note;
+  j["outputs"] = OutputsOf(out, staging);
   if (opt.extend) opt.extend(log, &j, &timing);
   out.summary = j;
   out.timing = timing;
@@ -860,13 +867,7 @@ RunOutcome RunMovingScenario(const Scenario& s, const mjModel* model, const Chai
   timing["timings"] = {{"first_solve_seconds", opt.solve_seconds >= 0 ? opt.solve_seconds : first.seconds},
                        {"simulate_seconds", log.step_seconds},
                        {"render_seconds", render_seconds}};
-  j["outputs"] = {{"log", "log.csv"},
-                  {"frames", out.frames},
-                  {"stills", stills},
-                  {"final", out.rendered ? Json("final.png") : Json(nullptr)},
-                  {"errors_plot", out.rendered ? Json("errors.png") : Json(nullptr)},
-                  {"video", fs::exists(staging.path("video.mp4")) ? Json("video.mp4") : Json(nullptr)}};
-  if (!out.note.empty()) j["outputs"]["note"] = out.note;
+  j["outputs"] = OutputsOf(out, staging, stills);
   if (opt.extend) opt.extend(log, &j, &timing);
   out.summary = j;
   out.timing = timing;
