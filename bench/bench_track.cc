@@ -61,7 +61,7 @@ void Ticks(benchmark::State& state, int joints, int threads, bool warm) {
     benchmark::DoNotOptimize(r.q.data());
     rechosen += r.rechosen;
     met += r.all_met;
-    rms += r.shape.rms;
+    rms += ModuleShapeRms(r);
     main_cpu += r.load.main.cpu_seconds;
     double mc = 0;
     for (const Load& l : r.load.modules) mc = std::max(mc, l.cpu_seconds);
@@ -73,7 +73,7 @@ void Ticks(benchmark::State& state, int joints, int threads, bool warm) {
   state.counters["ticks_per_s"] = benchmark::Counter(ticks, benchmark::Counter::kIsRate);
   state.counters["rechosen"] = rechosen / ticks;
   state.counters["all_met"] = met / ticks;
-  state.counters["shape_rms"] = rms / ticks;
+  state.counters["module_rms"] = rms / ticks;  // the modules' own measure: a tick has no curve metrics
   state.counters["main_cpu_s"] = main_cpu / ticks;
   state.counters["max_module_s"] = max_module / ticks;
 }

@@ -1,5 +1,8 @@
 // Backbone point sets and curve generators.
+#include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -46,6 +49,66 @@ TEST(Curve, NearestPointOnPolyline) {
   EXPECT_NEAR(np.arc, 1.5, 1e-12);
   EXPECT_NEAR(b.length(), 3, 1e-12);
   EXPECT_NEAR((b.PointAt(2.5) - Eigen::Vector3d(2, 0.5, 0)).norm(), 0, 1e-12);
+}
+
+// the nearest point by a plain scan of every segment in [first, last]: the reference the
+// search that skips far runs of segments must equal bit for bit
+NearestPoint PlainScan(const Backbone& b, const Eigen::Vector3d& p, int first, int last) {
+  NearestPoint best;
+  best.distance = (p - b.point(first)).norm();
+  best.segment = std::min(first, b.size() - 2);
+  best.arc = b.arc(first);
+  best.point = b.point(first);
+  double best2 = best.distance * best.distance;
+  for (int i = first; i < last; ++i) {
+    const Eigen::Vector3d d = b.point(i + 1) - b.point(i);
+    const double a = std::clamp((p - b.point(i)).dot(d) / d.squaredNorm(), 0.0, 1.0);
+    const Eigen::Vector3d q = b.point(i) + a * d;
+    const double dist2 = (p - q).squaredNorm();
+    if (dist2 < best2) {
+      best2 = dist2;
+      best.segment = i;
+      best.arc = b.arc(i) + a * (b.arc(i + 1) - b.arc(i));
+      best.point = q;
+    }
+  }
+  best.distance = std::sqrt(best2);
+  return best;
+}
+
+TEST(Curve, NearestEqualsAPlainScanBitForBit) {
+  // a curve that folds back on itself (far runs that come near again) and a straight one with
+  // exact ties between segments, queried near and far, over whole and partial ranges
+  const Backbone folded = BezierBackbone(kPaper2d, 0.02);
+  std::vector<Eigen::Vector3d> line;
+  for (int i = 0; i <= 400; ++i) line.push_back({0.25 * i, 0, 0});
+  const Backbone straight = Backbone::FromPoints(line);
+  // slices keep the runs of the curve they came from, off the run boundaries too
+  const Backbone slice = folded.Slice(37, folded.size() - 20), slice2 = slice.Slice(5, slice.size() / 2);
+  Pose X;
+  X.R = AxisRotation(Eigen::Vector3d(1, 2, 3).normalized(), 0.7);
+  X.p = {1, -2, 3};
+  const Backbone moved = slice2.Transformed(X);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (const Backbone* b : {&folded, &straight, &slice, &slice2, &moved}) {
+    for (int k = 0; k < 3000; ++k) {
+      const int i = std::uniform_int_distribution<int>(0, b->size() - 1)(rng);
+      const double scale = k % 3 == 0 ? 0.05 : k % 3 == 1 ? 1.0 : 10.0;
+      const Eigen::Vector3d p = b->point(i) + scale * Eigen::Vector3d(u(rng), u(rng), b == &straight ? 0 : u(rng));
+      int first = 0, last = -1;
+      if (k % 2) {
+        first = std::uniform_int_distribution<int>(0, b->size() - 2)(rng);
+        last = std::uniform_int_distribution<int>(first + 1, b->size() - 1)(rng);
+      }
+      const NearestPoint got = b->Nearest(p, first, last);
+      const NearestPoint want = PlainScan(*b, p, first, last < 0 ? b->size() - 1 : last);
+      ASSERT_EQ(got.segment, want.segment) << k << ": a curve of " << b->size() << " points";
+      ASSERT_EQ(got.distance, want.distance) << k;
+      ASSERT_EQ(got.arc, want.arc) << k;
+      ASSERT_EQ(got.point, want.point) << k;
+    }
+  }
 }
 
 TEST(Curve, TransformAndSlice) {

@@ -211,7 +211,7 @@ TEST(Track, WarmTicksMeetEveryJunctionAndKeepTheChoice) {
   int warm = 0;
   for (int tick = 1; tick <= 40; ++tick) {
     const Backbone c = SwayingCurve(tick);
-    const SchemeResult next = scheme.Track(c, base, r);
+    SchemeResult next = scheme.Track(c, base, r);
     ASSERT_TRUE(next.all_met) << "tick " << tick;
     EXPECT_EQ(next.load.main.evaluations, 0);
     warm += next.warm;
@@ -225,7 +225,10 @@ TEST(Track, WarmTicksMeetEveryJunctionAndKeepTheChoice) {
       double dq = 0;
       for (size_t i = 0; i < r.q.size(); ++i) dq = std::max(dq, std::abs(next.q[i] - r.q[i]));
       EXPECT_LT(dq, 0.2) << "tick " << tick;
+      EXPECT_EQ(next.shape.points, 0) << "a tick measures no curve metrics";
+      scheme.Measure(c, &next, false);
       EXPECT_LT(next.shape.rms, 0.6) << "tick " << tick;
+      EXPECT_LT(ModuleShapeRms(next), 0.6) << "tick " << tick;
     }
     r = next;
   }

@@ -117,6 +117,9 @@ double BoundingBall(const Eigen::Vector3d* points, int count, Eigen::Vector3d* c
 
 void Backbone::Balls() {
   const int segs = size() - 1;
+  max_spacing_ = 0;
+  ball_offset_ = 0;
+  for (int i = 0; i < segs; ++i) max_spacing_ = std::max(max_spacing_, arc_[i + 1] - arc_[i]);
   const int nb = segs > 0 ? (segs + kBall - 1) / kBall : 0;
   balls_.resize(nb);
   for (int c = 0; c < nb; ++c) {
@@ -134,28 +137,27 @@ NearestPoint Backbone::Nearest(const Eigen::Vector3d& p, int first, int last) co
   best.arc = arc_[first];
   best.point = points_[first];
   double best2 = best.distance * best.distance;
-  // segment i, with the first strictly nearer point winning (ties: the lowest index)
+  // segment i; the nearest wins, and of equally near ones the lowest index (as a plain scan's
+  // first strictly nearer one), whatever order the segments are visited in
   auto visit = [&](int i) {
     const Eigen::Vector3d d = points_[i + 1] - points_[i];
     const double len2 = d.squaredNorm();
     const double a = std::clamp((p - points_[i]).dot(d) / len2, 0.0, 1.0);
     const Eigen::Vector3d q = points_[i] + a * d;
     const double dist2 = (p - q).squaredNorm();
-    if (dist2 < best2) {
+    if (dist2 < best2 || (dist2 == best2 && i < best.segment)) {
       best2 = dist2;
       best.segment = i;
       best.arc = arc_[i] + a * (arc_[i + 1] - arc_[i]);
       best.point = q;
     }
-    return dist2;
   };
   if (last - first <= 2 * kBall || balls_.empty()) {
     for (int i = first; i < last; ++i) visit(i);
   } else {
-    // Same answer as the plain scan (the first segment attaining the minimum), visiting only
-    // the runs whose ball comes within the best distance known: first an upper bound from the
-    // run with the nearest ball centre, then every run in index order.
-    const int c0 = first / kBall, c1 = (last - 1) / kBall;
+    // Same answer as the plain scan, visiting only the runs whose ball comes within the best
+    // distance known: first the run with the nearest ball centre, then the others in order.
+    const int c0 = (first + ball_offset_) / kBall, c1 = (last - 1 + ball_offset_) / kBall;
     int cn = c0;
     double dmin = std::numeric_limits<double>::infinity();
     for (int c = c0; c <= c1; ++c) {
@@ -165,19 +167,16 @@ NearestPoint Backbone::Nearest(const Eigen::Vector3d& p, int first, int last) co
         cn = c;
       }
     }
-    double upper = best2;
-    {
-      const NearestPoint keep = best;
-      const double keep2 = best2;
-      for (int i = std::max(first, cn * kBall); i < std::min(last, (cn + 1) * kBall); ++i)
-        upper = std::min(upper, visit(i));
-      best = keep;  // the in-order pass below decides the winner
-      best2 = keep2;
-    }
+    auto run = [&](int c) {
+      const int a = c * kBall - ball_offset_;
+      for (int i = std::max(first, a); i < std::min(last, a + kBall); ++i) visit(i);
+    };
+    run(cn);
     for (int c = c0; c <= c1; ++c) {
-      const double reach = balls_[c].radius + std::sqrt(std::min(best2, upper));
+      if (c == cn) continue;
+      const double reach = balls_[c].radius + std::sqrt(best2);
       if ((p - balls_[c].center).squaredNorm() > reach * reach * (1 + 1e-10)) continue;  // all farther
-      for (int i = std::max(first, c * kBall); i < std::min(last, (c + 1) * kBall); ++i) visit(i);
+      run(c);
     }
   }
   best.distance = std::sqrt(best2);
@@ -252,6 +251,8 @@ Backbone Backbone::Transformed(const Pose& X) const {
   for (const auto& t : tangent_) b.tangent_.push_back(X.R * t);
   b.balls_.reserve(balls_.size());
   for (const Ball& c : balls_) b.balls_.push_back(Ball{X * c.center, c.radius});  // rigid: radii kept
+  b.max_spacing_ = max_spacing_;
+  b.ball_offset_ = ball_offset_;
   return b;
 }
 
@@ -261,7 +262,15 @@ Backbone Backbone::Slice(int first, int last) const {
   b.tangent_.assign(tangent_.begin() + first, tangent_.begin() + last + 1);
   b.arc_.assign(arc_.begin() + first, arc_.begin() + last + 1);
   for (double& s : b.arc_) s -= arc_[first];
-  b.Balls();
+  if (balls_.empty() || b.size() < 2) {
+    b.Balls();
+    return b;
+  }
+  // the runs of this curve that hold the slice's segments: their balls hold its points
+  const int c0 = (first + ball_offset_) / kBall, c1 = (last - 1 + ball_offset_) / kBall;
+  b.ball_offset_ = (first + ball_offset_) % kBall;
+  b.balls_.assign(balls_.begin() + c0, balls_.begin() + c1 + 1);
+  for (int i = 0; i + 1 < b.size(); ++i) b.max_spacing_ = std::max(b.max_spacing_, b.arc_[i + 1] - b.arc_[i]);
   return b;
 }
 

@@ -244,9 +244,13 @@ int Chain::JointsCovering(double arc) const {
 }
 
 void ForwardKinematics(const Chain& chain, const Pose& X_RB, const double* q, ChainData* data) {
+  data->frames[0] = X_RB * chain.root_offset();
+  ForwardKinematicsFrom(chain, q, 0, chain.joints(), data);
+}
+
+void ForwardKinematicsFrom(const Chain& chain, const double* q, int first, int last, ChainData* data) {
   std::vector<Pose>& f = data->frames;
-  f[0] = X_RB * chain.root_offset();
-  for (int i = 0; i < chain.joints(); ++i) {
+  for (int i = first; i < last; ++i) {
     const Pose& L = chain.link(i);
     const Eigen::Matrix3d R = f[i].R * AxisRotation(chain.axis(i), q[i]);
     f[i + 1].R.noalias() = R * L.R;

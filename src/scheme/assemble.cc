@@ -31,7 +31,7 @@ bool MeasureJunctions(const Chain& chain, const Pose& X_WB, const std::vector<do
     mr.junction_pos_error = (E.p - target.frame.p).norm();
     mr.junction_rot_error = free_roll ? std::acos(std::clamp(E.R.col(0).dot(target.frame.R.col(0)), -1.0, 1.0))
                                       : RotationAngle(E.R, target.frame.R);
-    mr.junction_curve_distance = curve.Nearest(E.p, 0, target.index).distance;
+    mr.junction_curve_distance = curve.Nearest(E.p, junctions[j].index, target.index).distance;
     if (mr.junction_pos_error > 1e-6 || mr.junction_rot_error > 1e-6) met = false;
     last_full = static_cast<int>(j);
   }

@@ -147,8 +147,9 @@ SchemeResult Scheme::SolveFrom(const Backbone& curve, const Pose& X_WB, const st
   r.load.main = main_load;
 
   // what the result is worth (not part of the controllers' work)
-  Report(curve, &r);
-  r.reference_rms = r.shape.rms;
+  ReportJunctions(curve, &r);
+  Measure(curve, &r);
+  r.reference_rms = ModuleShapeRms(r);
   return r;
 }
 
@@ -453,12 +454,12 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   settings.free_end_roll = true;
   settings.refine.starts = 0;
   settings.refine.iterations = std::min(settings.refine.iterations, kTrackRefineIterations);
+  // one start and one end per module: the task is already narrowed to its segment
+  Layers layers(r.junctions.size());
   auto task = [&](int j) {
-    Layers layers;
-    for (const EndFrame& e : r.junctions) layers.push_back({e});
+    for (int l = j; l <= j + 1 && l < static_cast<int>(layers.size()); ++l) layers[l] = {r.junctions[l]};
     ModuleTask t = MakeTask(chain_, curve, seg, layers, j, params_.module_joints, settings);
-    const ModuleVector q = previous.modules[j].solution.q;
-    if (j < seg.controlled()) t = Narrow(t, 0, j < seg.full ? 0 : -1, q, q);
+    if (j < seg.controlled()) t.q_fit = t.q_seed = previous.modules[j].solution.q;
     return t;
   };
   std::vector<ModuleTask> tasks(m);
@@ -480,9 +481,12 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
     t.settings.refine = params_.refine;
     return t;
   };
+  const int nm = params_.module_joints;
   std::vector<double> q(chain_.joints(), 0.0);
+  ChainData reached(chain_);  // the frames the modules solved so far reached
+  reached.frames[0] = X_WB * chain_.root_offset();
   for (int j = 0; j < m; ++j) {
-    if (j > 0 && j <= seg.full) r.junctions[j].frame = ReachedBase(chain_, X_WB, q, j * params_.module_joints);
+    if (j > 0 && j <= seg.full) r.junctions[j].frame = reached.frames[j * nm];
     tasks[j] = task(j);
     Keep(&sols[j], SolveOne(-1, tasks[j], &previous.q));
     if (j < seg.full && sols[j].status != SolveStatus::kConverged) {
@@ -508,7 +512,8 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
       }
       if (sols[j].status != SolveStatus::kConverged) return choose_again();
     }
-    for (int i = 0; i < sols[j].q.size(); ++i) q[j * params_.module_joints + i] = sols[j].q(i);
+    for (int i = 0; i < sols[j].q.size(); ++i) q[j * nm + i] = sols[j].q(i);
+    ForwardKinematicsFrom(chain_, q.data(), j * nm, (j + 1) * nm, &reached);
   }
   r.solve_seconds = Since(ts);
 
@@ -523,16 +528,17 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
     const Eigen::Matrix3d& R = data.frames[seg.full * params_.module_joints].R;
     F.R = MinimalRotation(R.col(0), F.R.col(0)) * R;
   }
-  r.solve_tasks = tasks;
+  r.solve_tasks = std::move(tasks);
   r.free_roll = true;
   main.Stop();
   r.seconds = Since(t0);
   r.load.main = main_load;
-  Report(curve, &r, false);
-  r.reference_rms = previous.reference_rms > 0 ? previous.reference_rms : r.shape.rms;
-  if (r.shape.rms > kRechooseAbove * r.reference_rms) {
+  ReportJunctions(curve, &r);
+  const double rms = ModuleShapeRms(r);
+  r.reference_rms = previous.reference_rms > 0 ? previous.reference_rms : rms;
+  if (rms > kRechooseAbove * r.reference_rms) {
     SchemeResult again = choose_again();
-    if (again.all_met && again.shape.rms < r.shape.rms) return again;
+    if (again.all_met && ModuleShapeRms(again) < rms) return again;
     r.load.main += again.load.main;  // tried: its work counts
     for (size_t j = 0; j < r.load.modules.size() && j < again.load.modules.size(); ++j)
       r.load.modules[j] += again.load.modules[j];
@@ -540,7 +546,18 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   return r;
 }
 
-void Scheme::Report(const Backbone& curve, SchemeResult* r, bool frechet) const {
+double ModuleShapeRms(const SchemeResult& r) {
+  double cost = 0;
+  int points = 0;
+  for (const ModuleReport& m : r.modules) {
+    if (m.kind == ModuleKind::kUncontrolled) continue;
+    cost += m.solution.shape_cost;
+    points += static_cast<int>(m.solution.q.size()) - (m.kind == ModuleKind::kFull ? 1 : 0);  // a met end is exact
+  }
+  return points > 0 ? std::sqrt(cost / points) : 0.0;
+}
+
+void Scheme::ReportJunctions(const Backbone& curve, SchemeResult* r) const {
   const Segmentation& seg = r->segmentation;
   // the junctions' shifts and rolls from Eq. 1's
   for (int j = 1; j < seg.full; ++j)
@@ -553,6 +570,10 @@ void Scheme::Report(const Backbone& curve, SchemeResult* r, bool frechet) const 
   }
   r->all_met = MeasureJunctions(chain_, r->base, r->q, curve, r->junctions, r->free_roll, &r->modules, &r->tip_error,
                                 &r->tip_angle_error);
+}
+
+void Scheme::Measure(const Backbone& curve, SchemeResult* r, bool frechet) const {
+  const Segmentation& seg = r->segmentation;
   const int controlled = seg.controlled();
   const int links = std::min(chain_.joints(), controlled * params_.module_joints);
   r->shape = MeasureShape(chain_, r->base, r->q.data(), curve, seg.covered_length, links, frechet);

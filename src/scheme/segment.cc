@@ -25,8 +25,7 @@ Segmentation Segment(const Chain& chain, const Backbone& curve, const Pose& X_WB
     throw std::invalid_argument("modules of " + std::to_string(nm) + " joints exceed the maximum of " +
                                 std::to_string(kMaxModuleJoints));
   const int m = n / nm;
-  double max_spacing = 0;
-  for (int i = 0; i + 1 < curve.size(); ++i) max_spacing = std::max(max_spacing, curve.arc(i + 1) - curve.arc(i));
+  const double max_spacing = curve.max_spacing();
   if (max_spacing > params.epsilon)
     throw std::invalid_argument("curve point spacing " + std::to_string(max_spacing) + " exceeds epsilon " +
                                 std::to_string(params.epsilon) + ": no segment end within epsilon can be found");

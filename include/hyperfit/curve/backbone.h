@@ -47,6 +47,8 @@ class Backbone {
   const Eigen::Vector3d& tangent(int i) const { return tangent_[i]; }
   const std::vector<Eigen::Vector3d>& tangents() const { return tangent_; }
   const std::vector<double>& arcs() const { return arc_; }
+  /// The largest arc length between consecutive points.
+  double max_spacing() const { return max_spacing_; }
 
   /// Nearest point on the polyline restricted to points [first, last] (last inclusive;
   /// -1 = the end).
@@ -69,8 +71,10 @@ class Backbone {
 
  private:
   void Finish();  // computes arc length and tangents
-  void Balls();   // bounding balls of runs of kBall segments (Nearest skips far runs)
-  /// A ball holding points [c * kBall, (c + 1) * kBall] (so segments of run c).
+  void Balls();   // bounding balls of runs of kBall segments (Nearest skips far runs), and
+                  // the largest spacing
+  /// A ball holding points [c * kBall - ball_offset_, (c + 1) * kBall - ball_offset_] (so
+  /// segments of run c), and maybe more: a slice keeps the runs of the curve it came from.
   struct Ball {
     Eigen::Vector3d center;
     double radius;
@@ -79,6 +83,8 @@ class Backbone {
   std::vector<Eigen::Vector3d> points_, tangent_;
   std::vector<double> arc_;
   std::vector<Ball> balls_;
+  double max_spacing_ = 0;
+  int ball_offset_ = 0;  // in [0, kBall): the first run starts this many segments before point 0
 };
 
 /// A ball holding points[0 .. count) (centre of their bounding box): returns the radius,

@@ -123,6 +123,9 @@ struct ChainData {
 /// Forward kinematics: every end frame, given the pose X_RB of the chain's root body in the
 /// reference frame R (world for a full chain; identity for a module in its own base frame).
 void ForwardKinematics(const Chain& chain, const Pose& X_RB, const double* q, ChainData* data);
+/// Frames first + 1 .. last from frame `first` (already in `data`), as ForwardKinematics computes
+/// them, bit for bit: a chain solved joint range after joint range extends its frames.
+void ForwardKinematicsFrom(const Chain& chain, const double* q, int first, int last, ChainData* data);
 
 /// Geometric Jacobian (6 x joints, [linear; angular], reference frame of the last
 /// ForwardKinematics) of end frame E_c, c in [0, joints); columns of joints beyond c are 0.

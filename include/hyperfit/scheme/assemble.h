@@ -26,7 +26,7 @@ struct ModuleReport {
   double segment_length = 0;           // arc length of its segment (the chosen junctions)
   double junction_pos_error = 0;       // assembled module end vs its chosen end frame (world)
   double junction_rot_error = 0;       // rad
-  double junction_curve_distance = 0;  // assembled module end to the curve
+  double junction_curve_distance = 0;  // assembled module end to its segment of the curve
 };
 
 /// Writes each module's q into the whole robot's (module j's joints start at first_joint).

@@ -54,7 +54,7 @@ struct SchemeResult {
   int repaired = 0;             // modules re-solved from the frame reached upstream
   bool warm = false;            // a Track tick solved from the previous answers
   bool rechosen = false;        // a Track tick chose the junctions again (Solve)
-  double reference_rms = 0;     // the shape RMS of the last solve that chose the junctions
+  double reference_rms = 0;     // ModuleShapeRms of the last solve that chose the junctions
   SchemeLoad load;
   std::vector<ModuleTask> solve_tasks;  // each module's solve task on the chosen path
   double seconds = 0;           // the whole solve, wall (the metrics above not included)
@@ -63,6 +63,10 @@ struct SchemeResult {
   double solve_seconds = 0;     // wall: the module controllers' solves
   double repair_seconds = 0;    // wall: the repairs
 };
+
+/// The shape RMS the module controllers report of their own answers: their link ends to their
+/// own segments (a control tick judges itself by it; the curve metrics are Scheme::Measure's).
+double ModuleShapeRms(const SchemeResult& r);
 
 /// Result of repositioning the tip with the last module only (paper section 2.4).
 struct TipMoveResult {
@@ -108,7 +112,12 @@ class Scheme {
   /// constraints, a short null-space refinement, no grid fit). When a full module misses its
   /// end, or the segmentation changed, the junctions are chosen again by Solve with the base
   /// held at X_WB (`rechosen` says so). The result is what the next tick warm-starts from.
+  /// A tick's result has no curve metrics (`shape`): Measure adds them, off the tick.
   SchemeResult Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous);
+
+  /// The shape metrics of `r` against `curve` (Solve's results have them; the discrete Fréchet
+  /// distance grows with the square of the robot's length).
+  void Measure(const Backbone& curve, SchemeResult* r, bool frechet = true) const;
 
   /// Moves the tip to `tip_W` (and, if given, its approach axis to `approach_W`) by WLN on the
   /// last module from the configuration `q` (all joints), the rest held.
@@ -149,9 +158,8 @@ class Scheme {
   // Solve, with or without the base's roll among the candidates
   SchemeResult SolveFrom(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
                          int inject_fault_module, bool base_roll);
-  // shifts, rolls, junction and shape metrics of the result (a control tick's without the
-  // Fréchet distance: it grows with the square of the robot's length)
-  void Report(const Backbone& curve, SchemeResult* r, bool frechet = true) const;
+  // the junctions' shifts and rolls from Eq. 1's, and how well the modules met them
+  void ReportJunctions(const Backbone& curve, SchemeResult* r) const;
   // the module tasks of `layers`, one per module
   std::vector<ModuleTask> Tasks(const Backbone& curve, const Segmentation& seg, const Layers& layers,
                                 int inject_fault_module) const;

@@ -144,7 +144,9 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   if (last <= start.index) throw std::invalid_argument("module task: its end is not after its start");
   // the segment and the end frame in the module's base frame (frame j-1)
   const Pose X_base = start.frame.Inverse();
-  const Backbone segment = task.stretch.Slice(start.index, last).Transformed(X_base);
+  const bool whole = start.index == 0 && last == task.stretch.size() - 1;  // a narrowed task
+  const Backbone segment =
+      whole ? task.stretch.Transformed(X_base) : task.stretch.Slice(start.index, last).Transformed(X_base);
   const Pose target = partial ? Pose() : X_base * task.ends[0].frame;
   ChainData data(chain);
   WlnSolver wln(chain);
