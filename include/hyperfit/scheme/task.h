@@ -110,7 +110,8 @@ struct ModuleSolution {
   int wln_iterations = 0;
   int refine_iterations = 0;
   int starts = 0;                            // extra starts run
-  double shape_cost_fit = 0, shape_cost = 0;  // squared link-end distances to the segment
+  double shape_cost_fit = 0, shape_cost = 0;  // squared link-end distances to the segment (the
+                                              // fit's: 0 for a seeded task without extra starts)
   double pos_error = 0;                      // |end - target| (model units)
   double rot_error = 0;                      // angle between end and target frames (rad; the
                                              // x axes' angle when the end roll is free)

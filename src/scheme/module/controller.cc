@@ -162,8 +162,13 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     sol.load.evaluations += fs.evaluations;
   }
   sol.q = task.q_seed.size() == n ? task.q_seed : sol.q_fit;
-  sol.shape_cost_fit = ShapeCost(chain, segment, sol.q_fit.data(), &data, partial);
-  if (task.q_fit.size() == n) sol.fit_cost = sol.shape_cost_fit;
+  // the fit's shape: what extra starts are judged against (a control tick, seeded by its
+  // previous answer and without extra starts, needs none)
+  const bool seeded = task.q_fit.size() == n && task.q_seed.size() == n;
+  if (partial || !set.wln_stage || !seeded || (set.refine_stage && set.refine.starts > 0)) {
+    sol.shape_cost_fit = ShapeCost(chain, segment, sol.q_fit.data(), &data, partial);
+    if (task.q_fit.size() == n) sol.fit_cost = sol.shape_cost_fit;
+  }
 
   if (partial || !set.wln_stage) {
     sol.shape_cost = sol.shape_cost_fit;

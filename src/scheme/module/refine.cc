@@ -147,7 +147,6 @@ int Refiner::Run(const Chain& chain, const Backbone& curve, const Pose& target, 
       if (c_new < cost - 1e-12 * std::max(1.0, cost)) {
         std::copy(qn.data(), qn.data() + n, q);
         gain = (cost - c_new) / std::max(cost, 1e-300);
-        cost = evaluate(q, true);
         accepted = true;
         break;
       }
@@ -157,6 +156,7 @@ int Refiner::Run(const Chain& chain, const Backbone& curve, const Pose& target, 
       ++it;
       break;
     }
+    if (it + 1 < iterations) cost = evaluate(q, true);  // residuals and Jacobians for the next step
   }
   return it;
 }
