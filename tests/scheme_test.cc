@@ -129,6 +129,30 @@ TEST(Scheme, MeetsEveryJunctionOnReachableCurves) {
   EXPECT_GE(met, trials - 1) << "reachable curves whose junctions were not all met";
 }
 
+TEST(Scheme, NearlyStraightSegmentsGetRoomToBend) {
+  // A gently bent curve (curvature below 0.05) whose Eq. 1 segments have chords of 11.996,
+  // 11.93 and 12.000 for modules 12 long: stretched that far, a module cannot also turn its end
+  // onto the tangent. Junction shifts of whole steps reach no path (a junction moved back a
+  // step makes the next segment too long); half steps do.
+  const std::vector<Eigen::Vector3d> control = {{0, 0, 0},
+                                                {6.689859506331793, 0, 0},
+                                                {15.134250152501055, 0.5569343880851817, -2.442392100373891},
+                                                {22.369690346071838, 0.3303811015457953, -1.1048364825264096},
+                                                {24.700373741597993, 0.050593954225600785, 2.877714443059656},
+                                                {34.52413855156025, -1.3818506722755193, 5.948860165427308},
+                                                {43.405863968669706, -1.039607140608481, 8.212156742495932}};
+  const Backbone curve = BezierBackbone(control, 0.02);
+  SchemeParams p;
+  p.threads = 1;
+  Scheme scheme(Snake24(), p);
+  const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
+  EXPECT_TRUE(r.choice.escalated);
+  EXPECT_TRUE(r.choice.complete);
+  EXPECT_TRUE(r.all_met);
+  for (const ModuleReport& m : r.modules) EXPECT_EQ(m.solution.status, SolveStatus::kConverged);
+  EXPECT_LT(r.shape.rms, 0.1);
+}
+
 struct PaperCase {
   const std::vector<Eigen::Vector3d>* control;
   double rms_limit;

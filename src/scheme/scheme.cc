@@ -189,6 +189,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
   // on either side of it widen along the curve, then every layer takes twice the rolls
   std::vector<int> widen(seg.full + 1, 0);
   int rolls = cp.rolls;
+  bool halved = false;  // the last resort: every junction over the widest span, in half steps
   Path p = survey(FirstCandidates(seg, rolls, widen, step, base_roll_, free_roll_), nullptr);
   while (!p.choice.complete) {
     const int d = p.choice.deepest;  // module d joins layer d to layer d + 1
@@ -199,12 +200,25 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
         wider = true;
       }
     if (!wider) {
-      if (rolls > cp.rolls) break;
-      rolls *= 2;
+      if (halved) break;
+      if (rolls > cp.rolls) {
+        halved = true;
+        rolls = cp.rolls;
+      } else {
+        rolls *= 2;
+      }
     }
     r->choice.escalated = true;
     const Path before = std::move(p);
-    p = survey(FirstCandidates(seg, rolls, widen, step, base_roll_, free_roll_), wider ? &before : nullptr);
+    if (halved) {
+      // a nearly straight segment leaves its module no room to bend: its junctions must move
+      // back by less than a step, and the ones after it with them
+      std::vector<int> twice(seg.full + 1, 2 * kMaxWiden);
+      twice[0] = widen[0];
+      p = survey(FirstCandidates(seg, rolls, twice, std::max(1, step / 2), base_roll_, free_roll_), nullptr);
+    } else {
+      p = survey(FirstCandidates(seg, rolls, widen, step, base_roll_, free_roll_), wider ? &before : nullptr);
+    }
   }
   if (!p.choice.complete) return paths;
   paths.push_back(p);
