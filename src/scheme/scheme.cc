@@ -47,6 +47,10 @@ constexpr int kTrackRefineIterations = 1;
 // this many survey steps of Eq. 1's point (as far as the survey widens, and one more), before
 // it chooses every junction again.
 constexpr int kTrackShifts = 3;
+// ... in quarter steps, nearest first: a junction the previous answer no longer reaches (a
+// module at its joint limits) moves as little as it must, and the shape with it (whole steps
+// took follow_the_leader's worst link-end distance from 0.05 to 0.68 in single ticks)
+constexpr int kTrackShiftDivisions = 4;
 // ... and a tick whose shape RMS grows past this factor of the last chosen junctions' chooses
 // them again too: each module picks its end roll for its own shape, and as the curve moves the
 // rolls drift from what the next module needs.
@@ -509,9 +513,10 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
       const int eq1 = seg.end_index[j];
       const int lo = std::max(r.junctions[j].index + 2, eq1 - kTrackShifts * step);
       const int hi = j + 1 < seg.full ? std::min(r.junctions[j + 2].index - 2, eq1 + kTrackShifts * step) : eq1;
-      const int toward = planned.index > eq1 ? -step : step;
-      for (int k = 1; k <= 2 * kTrackShifts && sols[j].status != SolveStatus::kConverged; ++k) {
-        const int at = planned.index + (k + 1) / 2 * (k % 2 ? toward : -toward);  // +-1, +-2, ... steps
+      const int fine = std::max(1, step / kTrackShiftDivisions);
+      const int toward = planned.index > eq1 ? -fine : fine;
+      for (int k = 1; k <= 2 * kTrackShiftDivisions * kTrackShifts && sols[j].status != SolveStatus::kConverged; ++k) {
+        const int at = planned.index + (k + 1) / 2 * (k % 2 ? toward : -toward);  // +-1, +-2, ... fine steps
         if (at < lo || at > hi) continue;
         r.junctions[j + 1] = {at, planned.frame};
         r.junctions[j + 1].frame.p = curve.point(at);
