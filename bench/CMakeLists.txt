@@ -1,4 +1,4 @@
-# hyperfit_bench: Google Benchmark suite of the paper's computational-load claims (issue 5),
+# hyperfit_bench: Google Benchmark suite of the paper's computational-load claims,
 # run by scripts/bench.sh, which writes docs/performance.md from its JSON output.
 find_package(benchmark REQUIRED)
 find_package(orocos_kdl REQUIRED)  # Debian liborocos-kdl-dev: the weighted least-norm peer

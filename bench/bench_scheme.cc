@@ -166,7 +166,7 @@ void RegisterSchemeBenchmarks() {
     }
   }
 
-  // issue 7's "within 2x of the plain modular scheme": the default (planned junctions, extra
+  // the target "within 2x of the plain modular scheme": the default (planned junctions, extra
   // starts) side by side with the plain scheme (Eq. 1's junctions, one start per module) and
   // with each addition alone, serial, k = 2
   struct Plain {

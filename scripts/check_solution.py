@@ -8,12 +8,12 @@ the module length, within epsilon), the last link along the curve tangent within
 every junction within 0.05 of the curve, no joint beyond its limit, shape RMS over the link
 ends below the limit. Prints the figures and exits 1 if any check fails.
 
-With --junctions TOL (the feasibility-aware segmentation of issue 7), every module end (after
+With --junctions TOL, every module end (after
 joints 8, 16, ...) must lie on the curve within TOL with its last link along the curve tangent
 within TOL rad (the frame's roll about the tangent is the main controller's choice).
 
 With --single SINGLE.json (a `hyperfit solve --method single` answer; SOLVE.json from a solve
-with --bound N, which records the bound's configuration), issue 7's shape test from the three
+with --bound N, which records the bound's configuration), the shape test from the three
 configurations: RMS <= 1.1 x single's, or the bound > 1.1 x single's and RMS <= 1.1 x the bound's.
 
 usage: check_solution.py MODEL.xml SOLVE.json paper_2d|paper_3d [--rms LIMIT] [--junctions TOL] [--single SINGLE.json]
@@ -158,7 +158,7 @@ def main():
     print(f"shape rms over {len(ds)} link ends {rms:.4f}, max {max(ds):.4f}")
     if rms_limit is not None and rms > rms_limit: failures.append(f"shape rms {rms} > {rms_limit}")
     if "--single" in sys.argv:
-        # issue 7's shape test: RMS <= 1.1 x the single method's, or, where the bound (the
+        # the shape test: RMS <= 1.1 x the single method's, or, where the bound (the
         # solve's `bound.q`, same base) shows that impossible, RMS <= 1.1 x the bound
         single = json.load(open(sys.argv[sys.argv.index("--single") + 1]))
 

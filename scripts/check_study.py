@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Independent check of a `hyperfit study --shape N --json FILE` report (issue 7's random curves).
+"""Independent check of a `hyperfit study --shape N --json FILE` report (its random curves).
 
 For every curve it reads only the control points, the joint angles and base poses in the report
 and the MJCF robot file (scripts/check_solution.py's own XML parse and forward kinematics, no

@@ -80,7 +80,7 @@ TEST(Degenerate, HairpinTighterThanTheLimitsGetsAStatusAndTheBestInLimitConfigur
     EXPECT_TRUE(m1.status == SolveStatus::kUnreachable || m1.status == SolveStatus::kMaxIterations)
         << ToString(m1.status);
     // (the assembled junction error: in modular mode the module's own rot_error reads 0 when
-    // its position-only pass stalls, see the report of issue 6)
+    // its position-only pass stalls)
     EXPECT_GT(r.modules[0].junction_rot_error, 0.5) << "solution pos " << m1.pos_error << " rot " << m1.rot_error << " msg " << m1.message;  // >= 60 deg short
     // the reported error is the configuration's own: measured again here
     ChainData d(chain);

@@ -100,7 +100,7 @@ struct Outcome {
 };
 
 constexpr double kPosTol = 1e-6, kRotTol = 1e-6;
-constexpr double kShapeRatio = 1.1;  // issue 7: shape RMS within 1.1 x single (or x the bound)
+constexpr double kShapeRatio = 1.1;  // the shape check: RMS within 1.1 x single (or x the bound)
 
 }  // namespace
 
