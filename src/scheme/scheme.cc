@@ -35,7 +35,8 @@ constexpr int kMaxWiden = 2;
 // 4 rolls) and of positions (0.075, then 0.0375 on the paper's robot), in turn.
 constexpr int kFineRounds = 4;
 // The cheapest paths of the last round the module controllers solve side by side (with the
-// first complete round's and Eq. 1's): a path's tested cost only estimates its solved shape.
+// first complete round's and Eq. 1's): a path's tested cost only estimates its solved shape
+// (one path: the median shape RMS of the 1000 random curves grows from 0.055 to 0.061).
 constexpr int kPathsSolved = 3;
 // A module solved from the frame its predecessor reached starts from its survey's fit and test
 // when that frame is within this of its candidate (rad), else from a fit of its own.
