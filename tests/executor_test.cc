@@ -14,15 +14,10 @@
 namespace hyperfit {
 namespace {
 
-using test::kPaper3d;
+using test::BoltedParams;
+using test::SwayingCurve;
 using test::Snake24;
 using test::TangentBase;
-
-Backbone Swaying(int tick) {
-  std::vector<Eigen::Vector3d> c = kPaper3d;
-  for (size_t k = 1; k < c.size(); ++k) c[k] += 0.5 * Eigen::Vector3d(std::sin(0.05 * tick + k), std::cos(0.04 * tick), 0);
-  return BezierBackbone(c, 0.02);
-}
 
 // every call: the task to bytes and back, a controller of its own, the answer to bytes and back
 class BytesExecutor : public ModuleExecutor {
@@ -53,13 +48,10 @@ class BytesExecutor : public ModuleExecutor {
 
 TEST(Executor, BytesToFreshControllersGiveTheThreadsResultsBitForBit) {
   const Chain chain = Snake24();
-  SchemeParams sp;
-  sp.threads = 2;
-  sp.base_roll = false;
-  Scheme threads(chain, sp), remote(chain, sp);
+  Scheme threads(chain, BoltedParams(2)), remote(chain, BoltedParams(2));
   auto bytes = std::make_shared<BytesExecutor>();
   remote.UseExecutor(bytes);
-  const Backbone c0 = Swaying(0);
+  const Backbone c0 = SwayingCurve(0);
   const Pose base = TangentBase(c0);
   SchemeResult a = threads.Solve(c0, base), b = remote.Solve(c0, base);
   EXPECT_EQ(a.q, b.q);
@@ -67,8 +59,8 @@ TEST(Executor, BytesToFreshControllersGiveTheThreadsResultsBitForBit) {
   EXPECT_GT(bytes->calls[1], 0);  // and the solves
   const long before = bytes->calls[1];
   for (int t = 1; t <= 5; ++t) {
-    a = threads.Track(Swaying(t), base, a);
-    b = remote.Track(Swaying(t), base, b);
+    a = threads.Track(SwayingCurve(t), base, a);
+    b = remote.Track(SwayingCurve(t), base, b);
     ASSERT_EQ(a.q, b.q) << "tick " << t;
   }
   EXPECT_GE(bytes->calls[1] - before, 5 * 3);  // every tick's module solves too
@@ -76,17 +68,14 @@ TEST(Executor, BytesToFreshControllersGiveTheThreadsResultsBitForBit) {
 
 TEST(Executor, AModuleWithoutAnAnswerKeepsItsPreviousTarget) {
   const Chain chain = Snake24();
-  SchemeParams sp;
-  sp.threads = 1;
-  sp.base_roll = false;
-  Scheme scheme(chain, sp);
+  Scheme scheme(chain, BoltedParams(1));
   auto bytes = std::make_shared<BytesExecutor>();
   scheme.UseExecutor(bytes);
-  const Backbone c0 = Swaying(0);
+  const Backbone c0 = SwayingCurve(0);
   const Pose base = TangentBase(c0);
   const SchemeResult first = scheme.Solve(c0, base);
   bytes->silent_module = 1;
-  const SchemeResult r = scheme.Track(Swaying(1), base, first);
+  const SchemeResult r = scheme.Track(SwayingCurve(1), base, first);
   ASSERT_EQ(r.q.size(), first.q.size());
   for (int i = 8; i < 16; ++i) EXPECT_EQ(r.q[i], first.q[i]) << "joint " << i;
   EXPECT_EQ(r.modules[1].solution.status, SolveStatus::kFailed);
@@ -101,7 +90,7 @@ TEST(Executor, ALostControllerStopsTheSolve) {
   auto bytes = std::make_shared<BytesExecutor>();
   scheme.UseExecutor(bytes);
   bytes->lose = true;
-  const Backbone c0 = Swaying(0);
+  const Backbone c0 = SwayingCurve(0);
   EXPECT_THROW(scheme.Solve(c0, TangentBase(c0)), ModuleControllerLost);
   scheme.UseExecutor(nullptr);  // back on the threads
   EXPECT_TRUE(scheme.Solve(c0, TangentBase(c0)).all_met);

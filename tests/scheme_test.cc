@@ -13,6 +13,8 @@ using test::kPaper2d;
 using test::kPaper3d;
 using test::Snake24;
 using test::TangentBase;
+using test::BoltedParams;
+using test::SwayingCurve;
 
 // the robot's own link-end polyline at q, resampled
 Backbone Traced(const Chain& c, const std::vector<double>& q, double spacing = 0.01) {
@@ -213,21 +215,9 @@ TEST(Scheme, ParallelEqualsSerialBitForBit) {
   EXPECT_EQ(b.q, c.q);
 }
 
-// the paper's 3-D curve with its control points swaying: tick i of a 200 Hz control loop
-Backbone SwayingCurve(int tick) {
-  std::vector<Eigen::Vector3d> c = kPaper3d;
-  const double t = tick / 200.0;
-  for (size_t k = 1; k < c.size(); ++k)
-    c[k] += 0.8 * Eigen::Vector3d(std::sin(2 * M_PI * 0.5 * t + k), std::cos(2 * M_PI * 0.4 * t + 2 * k), 0.5 * std::sin(2 * M_PI * 0.3 * t));
-  return BezierBackbone(c, 0.02);
-}
-
 TEST(Track, WarmTicksMeetEveryJunctionAndKeepTheChoice) {
   const Chain chain = Snake24();
-  SchemeParams sp;
-  sp.threads = 1;
-  sp.base_roll = false;
-  Scheme scheme(chain, sp);
+  Scheme scheme(chain, BoltedParams(1));
   const Backbone c0 = SwayingCurve(0);
   const Pose base = TangentBase(c0);
   SchemeResult r = scheme.Solve(c0, base);
@@ -261,11 +251,7 @@ TEST(Track, WarmTicksMeetEveryJunctionAndKeepTheChoice) {
 
 TEST(Track, ParallelTicksEqualSerialOnesBitForBit) {
   const Chain chain = Snake24();
-  SchemeParams serial, parallel;
-  serial.threads = 1;
-  parallel.threads = 3;
-  serial.base_roll = parallel.base_roll = false;
-  Scheme s1(chain, serial), s3(chain, parallel);
+  Scheme s1(chain, BoltedParams(1)), s3(chain, BoltedParams(3));
   const Backbone c0 = SwayingCurve(0);
   const Pose base = TangentBase(c0);
   SchemeResult a = s1.Solve(c0, base), b = s3.Solve(c0, base);
@@ -279,10 +265,7 @@ TEST(Track, ParallelTicksEqualSerialOnesBitForBit) {
 TEST(Track, ChoosesAgainWhenThePreviousAnswerDoesNotFit) {
   // a previous result for another robot length (no modules) cannot seed a tick: Solve runs
   const Chain chain = Snake24();
-  SchemeParams sp;
-  sp.threads = 1;
-  sp.base_roll = false;
-  Scheme scheme(chain, sp);
+  Scheme scheme(chain, BoltedParams(1));
   const Backbone c = SwayingCurve(0);
   const SchemeResult r = scheme.Track(c, TangentBase(c), SchemeResult());
   EXPECT_TRUE(r.rechosen);

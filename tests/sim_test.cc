@@ -146,17 +146,18 @@ FaultRun RunWithFault(const TempDir& tmp, const std::string& name, const std::st
   return f;
 }
 
-// the documented log columns of a robot with `modules` modules and these joints
-std::vector<std::string> DocumentedColumns(int modules, const Chain& chain) {
+// the log columns docs/usage.md lists, for a robot of `modules` modules: spelled out here, and
+// the joints named by MuJoCo's own model (its hinges in model order), not by the chain
+std::vector<std::string> DocumentedColumns(int modules, const mjModel* m) {
   std::vector<std::string> c{"time", "tip_error", "tip_goal_error"};
-  for (int j = 1; j <= modules; ++j) {
-    c.push_back("junction" + std::to_string(j) + "_error");
-    c.push_back("junction" + std::to_string(j) + "_goal_error");
-  }
-  for (const char* n : {"shape_rms", "shape_max", "max_joint_error", "max_actuator_force", "failed_modules"})
-    c.push_back(n);
-  for (const char* what : {"target_", "qpos_", "force_"})
-    for (int i = 0; i < chain.joints(); ++i) c.push_back(what + chain.joint_name(i));
+  for (int j = 1; j <= modules; ++j)
+    for (const char* end : {"_error", "_goal_error"}) c.push_back("junction" + std::to_string(j) + end);
+  c.insert(c.end(), {"shape_rms", "shape_max", "max_joint_error", "max_actuator_force", "failed_modules"});
+  std::vector<std::string> hinges;
+  for (int i = 0; i < m->njnt; ++i)
+    if (m->jnt_type[i] == mjJNT_HINGE) hinges.push_back(mj_id2name(m, mjOBJ_JOINT, i));
+  for (const std::string what : {"target_", "qpos_", "force_"})
+    for (const std::string& h : hinges) c.push_back(what + h);
   return c;
 }
 
@@ -167,7 +168,7 @@ TEST(SimulationTest, ColumnsAreAsDocumentedWithEveryJoint) {
   TempDir tmp;
   Solved p = LoadAndSolve(kSource + "/scenarios/paper_2d.yaml");
   const RunOutcome r = RunIt(p, tmp / "out", false);
-  ASSERT_EQ(r.log.columns, DocumentedColumns(3, p.chain));
+  ASSERT_EQ(r.log.columns, DocumentedColumns(3, p.model.get()));
   EXPECT_EQ(r.log.columns[14 + 24], "qpos_j1");
   const std::vector<double>& last = r.log.rows.back();
   for (int i = 0; i < 24; ++i) {
@@ -235,7 +236,7 @@ TEST(RunTest, Paper2dEndToEnd) {
   std::string header;
   std::getline(log, header);
   std::string want;
-  for (const std::string& c : DocumentedColumns(3, p.chain)) want += (want.empty() ? "" : ",") + c;
+  for (const std::string& c : DocumentedColumns(3, p.model.get())) want += (want.empty() ? "" : ",") + c;
   EXPECT_EQ(header, want);
   const CsvTable t = ReadCsvTable(out + "/log.csv");
   ASSERT_GT(t.rows.size(), 10u);
@@ -531,7 +532,7 @@ TEST_P(ShippedScenario, RunsTracksAndMatchesItsCommittedSummary) {
   const RunOutcome r = RunIt(p, tmp / "out", false);
   ASSERT_FALSE(r.diverged) << r.log.divergence;
   const CsvTable t = ReadCsvTable(tmp / "out/log.csv");
-  EXPECT_EQ(t.columns, DocumentedColumns(p.chain.joints() / p.s.scheme.module_joints, p.chain));
+  EXPECT_EQ(t.columns, DocumentedColumns(p.chain.joints() / p.s.scheme.module_joints, p.model.get()));
   ASSERT_FALSE(t.rows.empty());
   EXPECT_NEAR(t.rows.back()[0], p.s.sim.duration, 1e-9);
 

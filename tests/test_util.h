@@ -3,6 +3,7 @@
 
 #include <stdlib.h>
 
+#include <cmath>
 #include <filesystem>
 #include <random>
 #include <stdexcept>
@@ -14,6 +15,7 @@
 #include "hyperfit/model/mujoco_util.h"
 #include "hyperfit/model/pose.h"
 #include "hyperfit/model/snake_generator.h"
+#include "hyperfit/scheme/params.h"
 
 namespace hyperfit::test {
 
@@ -45,6 +47,25 @@ inline const std::vector<Eigen::Vector3d> kPaper2d = {{0, 0, 0},   {8, 6, 0},   
                                                       {4, -12, 0}, {4, -18, 0}, {12, -24, 0}};
 inline const std::vector<Eigen::Vector3d> kPaper3d = {{0, 0, 0},  {12, -6, 0},  {16, -12, 0}, {8, -18, 2},
                                                       {8, -24, 2}, {12, -18, 4}, {22, -12, 6}};
+
+/// The paper's 3-D curve with its control points swaying: tick i of a 200 Hz control loop.
+inline Backbone SwayingCurve(int tick) {
+  std::vector<Eigen::Vector3d> c = kPaper3d;
+  const double t = tick / 200.0;
+  for (size_t k = 1; k < c.size(); ++k)
+    c[k] += 0.8 * Eigen::Vector3d(std::sin(2 * M_PI * 0.5 * t + k), std::cos(2 * M_PI * 0.4 * t + 2 * k),
+                                  0.5 * std::sin(2 * M_PI * 0.3 * t));
+  return BezierBackbone(c, 0.02);
+}
+
+/// The scheme's settings for a bolted base (its roll not the main controller's to choose), on
+/// `threads` threads: the control loop's.
+inline SchemeParams BoltedParams(int threads) {
+  SchemeParams sp;
+  sp.threads = threads;
+  sp.base_roll = false;
+  return sp;
+}
 
 /// The shipped 24-joint snake's chain.
 inline Chain Snake24() {
