@@ -263,7 +263,7 @@ void AllocStage(benchmark::State& state, int stage) {
       CountAllocs(state, [&] { benchmark::DoNotOptimize(segment.Nearest(data.frames[3].p).distance); });
       break;
     default:
-      CountAllocs(state, [&] { benchmark::DoNotOptimize(ShapeCost(c, segment, q_fit.data(), &data)); });
+      CountAllocs(state, [&] { benchmark::DoNotOptimize(ShapeCost(c, Pose(), segment, 0, -1, q_fit.data(), &data)); });
       break;
   }
 }

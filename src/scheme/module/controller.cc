@@ -142,12 +142,9 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   const EndFrame& start = task.starts[0];
   const int last = partial ? task.stretch.size() - 1 : task.ends[0].index;
   if (last <= start.index) throw std::invalid_argument("module task: its end is not after its start");
-  // the segment and the end frame in the module's base frame (frame j-1)
-  const Pose X_base = start.frame.Inverse();
-  const bool whole = start.index == 0 && last == task.stretch.size() - 1;  // a narrowed task
-  const Backbone segment =
-      whole ? task.stretch.Transformed(X_base) : task.stretch.Slice(start.index, last).Transformed(X_base);
-  const Pose target = partial ? Pose() : X_base * task.ends[0].frame;
+  // the segment where it lies, and the end frame in the module's base frame (frame j-1)
+  const SegmentView segment{task.stretch, start.frame, start.index, last};
+  const Pose target = partial ? Pose() : start.frame.Inverse() * task.ends[0].frame;
   ChainData data(chain);
   WlnSolver wln(chain);
 
@@ -156,8 +153,8 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     sol.q_fit = task.q_fit;
   } else if (set.fit_stage) {
     // a partial segment: fit the links it covers, the rest stay straight
-    const int fitted = partial ? chain.JointsCovering(segment.length()) : n;
-    const FitStats fs = fitter_.Fit(chain, segment, set.fit, sol.q_fit.data(), fitted);
+    const int fitted = partial ? chain.JointsCovering(task.stretch.arc(last) - task.stretch.arc(start.index)) : n;
+    const FitStats fs = fitter_.Fit(chain, task.stretch, start.index, last, start.frame, set.fit, sol.q_fit.data(), fitted);
     sol.fit_cost = fs.cost;
     sol.load.evaluations += fs.evaluations;
   }
@@ -166,7 +163,7 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   // previous answer and without extra starts, needs none)
   const bool seeded = task.q_fit.size() == n && task.q_seed.size() == n;
   if (partial || !set.wln_stage || !seeded || (set.refine_stage && set.refine.starts > 0)) {
-    sol.shape_cost_fit = ShapeCost(chain, segment, sol.q_fit.data(), &data, partial);
+    sol.shape_cost_fit = segment.Cost(chain, sol.q_fit.data(), &data, partial);
     if (task.q_fit.size() == n) sol.fit_cost = sol.shape_cost_fit;
   }
 
@@ -217,7 +214,7 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     }
   }
   sol.status = r.status;
-  sol.shape_cost = ShapeCost(chain, segment, sol.q.data(), &data);
+  sol.shape_cost = segment.Cost(chain, sol.q.data(), &data);
   if (set.refine_stage) ExtraStarts(chain, segment, target, task, &sol);
 
   // the end errors and why, when not converged
@@ -231,7 +228,7 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   return sol;
 }
 
-void ModuleController::ExtraStarts(const Chain& chain, const Backbone& segment, const Pose& target,
+void ModuleController::ExtraStarts(const Chain& chain, const SegmentView& segment, const Pose& target,
                                    const ModuleTask& task, ModuleSolution* out) {
   const ModuleSettings& set = task.settings;
   const int n = chain.joints();
@@ -265,7 +262,7 @@ void ModuleController::ExtraStarts(const Chain& chain, const Backbone& segment, 
     sol.load.evaluations += s.evaluations;
     sol.wln_iterations += s.iterations;
     if (s.status != SolveStatus::kConverged) continue;
-    const double c = ShapeCost(chain, segment, q.data(), &data);
+    const double c = segment.Cost(chain, q.data(), &data);
     if (c < best) {
       best = c;
       from_start = true;
@@ -280,10 +277,10 @@ void ModuleController::ExtraStarts(const Chain& chain, const Backbone& segment, 
         refiner.Run(chain, segment, target, set.wln, mode, q.data(), set.refine.iterations - kStartIterations, kFinishMinGain);
     const WlnResult s = wln.Solve(chain, target, set.wln, q.data(), q.data(), mode);
     sol.load.evaluations += s.evaluations;
-    if (s.status == SolveStatus::kConverged && ShapeCost(chain, segment, q.data(), &data) <= best) sol.q = q;
+    if (s.status == SolveStatus::kConverged && segment.Cost(chain, q.data(), &data) <= best) sol.q = q;
   }
   sol.load.evaluations += refiner.evaluations();
-  sol.shape_cost = ShapeCost(chain, segment, sol.q.data(), &data);
+  sol.shape_cost = segment.Cost(chain, sol.q.data(), &data);
 }
 
 }  // namespace hyperfit

@@ -17,11 +17,6 @@ constexpr int kProjectIterations = 30;      // WLN iterations putting a trial ba
 
 }  // namespace
 
-double ShapeCost(const Chain& chain, const Backbone& curve, const double* q, ChainData* data, bool include_end,
-                 int last) {
-  return ShapeCost(chain, Pose(), curve, 0, last, q, data, include_end);
-}
-
 double ShapeCost(const Chain& chain, const Pose& base, const Backbone& curve, int first, int last, const double* q,
                  ChainData* data, bool include_end) {
   ForwardKinematics(chain, base, q, data);
@@ -34,7 +29,7 @@ double ShapeCost(const Chain& chain, const Pose& base, const Backbone& curve, in
   return cost;
 }
 
-int Refiner::Run(const Chain& chain, const Backbone& curve, const Pose& target, const WlnParams& wln_params,
+int Refiner::Run(const Chain& chain, const SegmentView& segment, const Pose& target, const WlnParams& wln_params,
                  TaskMode mode, double* q, int iterations, double min_gain) {
   const int n = chain.joints();
   if (iterations <= 0 || n <= 6) return 0;
@@ -59,18 +54,24 @@ int Refiner::Run(const Chain& chain, const Backbone& curve, const Pose& target, 
   int hint[kMaxModuleJoints];
   std::fill(hint, hint + n, 0);
 
-  // cost with nearest points searched near the previous ones
+  // cost with nearest points searched near the previous ones; the residuals in the base frame
+  const Backbone& curve = segment.curve;
+  const Pose& X = segment.base;
+  auto near = [&](const Eigen::Vector3d& p, int c) {
+    return curve.Nearest(X * p, std::max(segment.first, hint[c] - kSearchWindow),
+                         std::min(segment.last, hint[c] + kSearchWindow));
+  };
   auto evaluate = [&](const double* qq, bool fill) {
     ForwardKinematics(chain, Pose(), qq, &data_);
     evaluations_ += n;
     double cost = 0;
     for (int c = 0; c < links; ++c) {
       const Eigen::Vector3d& p = data_.frames[c + 1].p;
-      const NearestPoint np = curve.Nearest(p, hint[c] - kSearchWindow, hint[c] + kSearchWindow);
+      const NearestPoint np = near(p, c);
       cost += np.distance * np.distance;
       if (fill) {
         hint[c] = np.segment;
-        r.segment<3>(3 * c) = p - np.point;
+        r.segment<3>(3 * c) = X.R.transpose() * (X * p - np.point);
         PointJacobian(chain, data_, c, Jp);
         A.middleRows<3>(3 * c) = Jp;
       }
@@ -89,7 +90,8 @@ int Refiner::Run(const Chain& chain, const Backbone& curve, const Pose& target, 
   // seed the search hints with a full search
   ForwardKinematics(chain, Pose(), q, &data_);
   evaluations_ += n;
-  for (int c = 0; c < links; ++c) hint[c] = curve.Nearest(data_.frames[c + 1].p).segment;
+  for (int c = 0; c < links; ++c)
+    hint[c] = curve.Nearest(X * data_.frames[c + 1].p, segment.first, segment.last).segment;
 
   // the end errors a refined configuration must not exceed
   const WlnResult base = wln_.Solve(chain, target, wp, q, q, mode);

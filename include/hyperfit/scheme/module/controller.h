@@ -33,7 +33,7 @@ class ModuleController {
 
  private:
   // random in-limit starts, each put on the end constraints and refined, the best shape kept
-  void ExtraStarts(const Chain& chain, const Backbone& segment, const Pose& target, const ModuleTask& task,
+  void ExtraStarts(const Chain& chain, const SegmentView& segment, const Pose& target, const ModuleTask& task,
                    ModuleSolution* sol);
   GridFitter fitter_;
 };
