@@ -56,6 +56,10 @@ constexpr int kTrackShiftDivisions = 4;
 // them again too: each module picks its end roll for its own shape, and as the curve moves the
 // rolls drift from what the next module needs.
 constexpr double kRechooseAbove = 1.5;
+// A control tick solves its modules in runs of this many, side by side (a robot of up to 48
+// joints in one run): each run's first junction keeps its frame from the previous tick, so the
+// run before must meet its roll too, and more runs mean more such junctions.
+constexpr int kTrackRunModules = 6;
 
 bool SameFrames(const std::vector<EndFrame>& a, const std::vector<EndFrame>& b) {
   if (a.size() != b.size()) return false;
@@ -424,6 +428,16 @@ void Scheme::Compose(const Backbone& curve, const ModuleSolution* sols, SchemeRe
   Assemble(r->modules, &r->q);
 }
 
+struct Scheme::Tick {
+  const Backbone& curve;
+  const SchemeResult& previous;
+  const ModuleSettings& settings;
+  SchemeResult& r;  // its junctions: each run writes those after its first
+  std::vector<ModuleTask>& tasks;
+  std::vector<ModuleSolution>& sols;
+  std::vector<double>& q;  // all joints: each run writes its modules'
+};
+
 SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous) {
   const auto t0 = std::chrono::steady_clock::now();
   SchemeResult r;
@@ -468,73 +482,44 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
     F.R = MinimalRotation(was.frame.R.col(0), curve.tangent(at)) * was.frame.R;
     r.junctions.push_back({at, F});
   }
-  // 3. each module controller's task, seeded by its previous answer
+  // 3. each module controller's settings: from its previous answer, no extra starts
   ModuleSettings settings = Settings();
   settings.free_end_roll = true;
   settings.refine.starts = 0;
   settings.refine.iterations = std::min(settings.refine.iterations, kTrackRefineIterations);
-  // one start and one end per module: the task is already narrowed to its segment
-  Layers layers(r.junctions.size());
-  auto task = [&](int j) {
-    for (int l = j; l <= j + 1 && l < static_cast<int>(layers.size()); ++l) layers[l] = {r.junctions[l]};
-    ModuleTask t = MakeTask(chain_, curve, seg, layers, j, params_.module_joints, settings);
-    if (j < seg.controlled()) t.q_fit = t.q_seed = previous.modules[j].solution.q;
-    return t;
-  };
   std::vector<ModuleTask> tasks(m);
   std::vector<ModuleSolution> sols(m);
+  std::vector<double> q(chain_.joints(), 0.0);
   r.load.modules.assign(m, Load());
+  r.tick = previous.tick + 1;
+  // the runs: kTrackRunModules modules each, their first junctions shifted by one every other
+  // tick, within the full modules' junctions
+  const int count = (m + kTrackRunModules - 1) / kTrackRunModules;
+  std::vector<int> firsts{0};
+  for (int i = 1; i < count; ++i) {
+    const int b = i * m / count + r.tick % 2;
+    if (b > firsts.back() && b <= seg.full) firsts.push_back(b);
+  }
+  firsts.push_back(m);
+  const int runs = static_cast<int>(firsts.size()) - 1;
   main.Stop();
   const auto ts = std::chrono::steady_clock::now();
 
-  // 4. base to tip, each module from the frame its predecessor reached to its junction's point
-  // and tangent (its own end roll), from its previous answer: at its junction's point, else at
-  // points shifted along the curve as the survey shifts them, else from a grid fit of its own.
-  // When one misses even so, the junctions are chosen again
-  const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 1.0;
-  const int step = std::max(1, static_cast<int>(std::lround(kShiftLinks * chain_.length() / chain_.joints() / spacing)));
-  // a task solved cold: from a grid fit of its own, with the scheme's extra starts
-  auto Cold = [&](ModuleTask t) {
-    t.q_fit.resize(0);
-    t.q_seed.resize(0);
-    t.settings.refine = params_.refine;
-    return t;
-  };
-  const int nm = params_.module_joints;
-  std::vector<double> q(chain_.joints(), 0.0);
-  ChainData reached(chain_);  // the frames the modules solved so far reached
-  reached.frames[0] = X_WB * chain_.root_offset();
-  for (int j = 0; j < m; ++j) {
-    if (j > 0 && j <= seg.full) r.junctions[j].frame = reached.frames[j * nm];
-    tasks[j] = task(j);
-    Keep(&sols[j], SolveOne(-1, tasks[j], &previous.q));
-    if (j < seg.full && sols[j].status != SolveStatus::kConverged) {
-      const EndFrame planned = r.junctions[j + 1];
-      // within kTrackShifts steps of Eq. 1's point (the tip: back only), nearer to it first
-      const int eq1 = seg.end_index[j];
-      const int lo = std::max(r.junctions[j].index + 2, eq1 - kTrackShifts * step);
-      const int hi = j + 1 < seg.full ? std::min(r.junctions[j + 2].index - 2, eq1 + kTrackShifts * step) : eq1;
-      const int fine = std::max(1, step / kTrackShiftDivisions);
-      const int toward = planned.index > eq1 ? -fine : fine;
-      for (int k = 1; k <= 2 * kTrackShiftDivisions * kTrackShifts && sols[j].status != SolveStatus::kConverged; ++k) {
-        const int at = planned.index + (k + 1) / 2 * (k % 2 ? toward : -toward);  // +-1, +-2, ... fine steps
-        if (at < lo || at > hi) continue;
-        r.junctions[j + 1] = {at, planned.frame};
-        r.junctions[j + 1].frame.p = curve.point(at);
-        r.junctions[j + 1].frame.R = MinimalRotation(planned.frame.R.col(0), curve.tangent(at)) * planned.frame.R;
-        tasks[j] = task(j);
-        Keep(&sols[j], SolveOne(-1, tasks[j], &previous.q));
-      }
-      if (sols[j].status != SolveStatus::kConverged) {
-        r.junctions[j + 1] = planned;
-        tasks[j] = Cold(task(j));
-        Keep(&sols[j], SolveOne(-1, tasks[j], &previous.q));
-      }
-      if (sols[j].status != SolveStatus::kConverged) return choose_again();
-    }
-    for (int i = 0; i < sols[j].q.size(); ++i) q[j * nm + i] = sols[j].q(i);
-    ForwardKinematicsFrom(chain_, q.data(), j * nm, (j + 1) * nm, &reached);
+  // 4. the runs side by side; when one misses, the tick again as one run, and when that misses
+  // too, the junctions are chosen again
+  Tick tick{curve, previous, settings, r, tasks, sols, q};
+  std::vector<Load> run_main(runs);
+  std::vector<char> done(runs, 0);
+  if (runs == 1) {
+    done[0] = TrackRun(tick, 0, m, false, -1, &run_main[0]);
+  } else {
+    pool_->Run(runs, [&](int worker, int i) {
+      done[i] = TrackRun(tick, firsts[i], firsts[i + 1], i + 1 < runs, worker, &run_main[i]);
+    });
   }
+  for (const Load& l : run_main) main_load += l;
+  if (std::count(done.begin(), done.end(), 0) > 0 && (runs == 1 || !TrackRun(tick, 0, m, false, -1, &main_load)))
+    return choose_again();
   r.solve_seconds = Since(ts);
 
   // 4. the robot assembled from the answers
@@ -564,6 +549,75 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
       r.load.modules[j] += again.load.modules[j];
   }
   return r;
+}
+
+bool Scheme::TrackRun(Tick& t, int first, int last, bool fixed_end, int worker, Load* main_load) const {
+  const Backbone& curve = t.curve;
+  const Segmentation& seg = t.r.segmentation;
+  std::vector<EndFrame>& junctions = t.r.junctions;
+  const int nm = params_.module_joints;
+  MainClock main(main_load);
+  // the main controller's task for module j: one start and one end (already narrowed to its
+  // segment), seeded by its previous answer
+  Layers layers(junctions.size());
+  auto task = [&](int j) {
+    main.Start();
+    for (int l = j; l <= j + 1 && l < static_cast<int>(layers.size()); ++l) layers[l] = {junctions[l]};
+    ModuleTask task = MakeTask(chain_, curve, seg, layers, j, nm, t.settings);
+    if (j < seg.controlled()) task.q_fit = task.q_seed = t.previous.modules[j].solution.q;
+    if (fixed_end && j + 1 == last) task.settings.free_end_roll = false;
+    main.Stop();
+    return task;
+  };
+  // a task solved cold: from a grid fit of its own, with the scheme's extra starts
+  auto cold = [&](ModuleTask task) {
+    task.q_fit.resize(0);
+    task.q_seed.resize(0);
+    task.settings.refine = params_.refine;
+    return task;
+  };
+  // the survey's shift step, in curve points
+  const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 1.0;
+  const int step = std::max(1, static_cast<int>(std::lround(kShiftLinks * chain_.length() / chain_.joints() / spacing)));
+
+  // base to tip, each module from the frame its predecessor reached to its junction's point and
+  // tangent (its own end roll), from its previous answer: at its junction's point, else at
+  // points shifted along the curve as the survey shifts them, else from a grid fit of its own
+  ChainData reached(chain_);  // the frames the modules solved so far reached
+  reached.frames[first * nm] = junctions[first].frame;
+  for (int j = first; j < last; ++j) {
+    if (j > first && j <= seg.full) junctions[j].frame = reached.frames[j * nm];
+    t.tasks[j] = task(j);
+    Keep(&t.sols[j], SolveOne(worker, t.tasks[j], &t.previous.q));
+    if (j < seg.full && t.sols[j].status != SolveStatus::kConverged) {
+      if (fixed_end && j + 1 == last) return false;  // the next run starts from this junction
+      const EndFrame planned = junctions[j + 1];
+      // within kTrackShifts steps of Eq. 1's point (the tip: back only), nearer to it first
+      const int eq1 = seg.end_index[j];
+      const int lo = std::max(junctions[j].index + 2, eq1 - kTrackShifts * step);
+      const int hi = j + 1 < seg.full ? std::min(junctions[j + 2].index - 2, eq1 + kTrackShifts * step) : eq1;
+      const int fine = std::max(1, step / kTrackShiftDivisions);
+      const int toward = planned.index > eq1 ? -fine : fine;
+      for (int k = 1; k <= 2 * kTrackShiftDivisions * kTrackShifts && t.sols[j].status != SolveStatus::kConverged; ++k) {
+        const int at = planned.index + (k + 1) / 2 * (k % 2 ? toward : -toward);  // +-1, +-2, ... fine steps
+        if (at < lo || at > hi) continue;
+        junctions[j + 1] = {at, planned.frame};
+        junctions[j + 1].frame.p = curve.point(at);
+        junctions[j + 1].frame.R = MinimalRotation(planned.frame.R.col(0), curve.tangent(at)) * planned.frame.R;
+        t.tasks[j] = task(j);
+        Keep(&t.sols[j], SolveOne(worker, t.tasks[j], &t.previous.q));
+      }
+      if (t.sols[j].status != SolveStatus::kConverged) {
+        junctions[j + 1] = planned;
+        t.tasks[j] = cold(task(j));
+        Keep(&t.sols[j], SolveOne(worker, t.tasks[j], &t.previous.q));
+      }
+      if (t.sols[j].status != SolveStatus::kConverged) return false;
+    }
+    for (int i = 0; i < t.sols[j].q.size(); ++i) t.q[j * nm + i] = t.sols[j].q(i);
+    ForwardKinematicsFrom(chain_, t.q.data(), j * nm, (j + 1) * nm, &reached);
+  }
+  return true;
 }
 
 double ModuleShapeRms(const SchemeResult& r) {

@@ -54,6 +54,7 @@ struct SchemeResult {
   int repaired = 0;             // modules re-solved from the frame reached upstream
   bool warm = false;            // a Track tick solved from the previous answers
   bool rechosen = false;        // a Track tick chose the junctions again (Solve)
+  int tick = 0;                 // Track ticks since the junctions were chosen (0: a Solve)
   double reference_rms = 0;     // ModuleShapeRms of the last solve that chose the junctions
   SchemeLoad load;
   std::vector<ModuleTask> solve_tasks;  // each module's solve task on the chosen path
@@ -107,12 +108,16 @@ class Scheme {
   /// One control tick on a curve that moved a little since `previous` (a result of Solve or
   /// Track for the same robot): the main controller segments the curve (Eq. 1) and keeps the
   /// previous junction choice, each junction at its previous shift from Eq. 1's point with its
-  /// frame turned onto the new tangent by the minimal rotation (the roll kept); the module
-  /// controllers solve their segments in parallel from their previous answers (six end
-  /// constraints, a short null-space refinement, no grid fit). When a full module misses its
-  /// end, or the segmentation changed, the junctions are chosen again by Solve with the base
-  /// held at X_WB (`rechosen` says so). The result is what the next tick warm-starts from.
-  /// A tick's result has no curve metrics (`shape`): Measure adds them, off the tick.
+  /// frame turned onto the new tangent by the minimal rotation (the roll kept). The module
+  /// controllers solve from their previous answers (WLN to the junction's point and tangent, a
+  /// short null-space refinement, no grid fit), base to tip in runs of consecutive modules, the
+  /// runs side by side: within a run each module starts from the frame its predecessor reached
+  /// and picks its own end roll; a run starts from the kept frame of its first junction, which
+  /// the run before meets whole (six constraints). The runs' junctions alternate between ticks,
+  /// so no junction keeps a fixed roll two ticks running. When a full module misses its end, or
+  /// the segmentation changed, the junctions are chosen again by Solve with the base held at
+  /// X_WB (`rechosen` says so). The result is what the next tick warm-starts from. A tick's
+  /// result has no curve metrics (`shape`): Measure adds them, off the tick.
   SchemeResult Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous);
 
   /// The shape metrics of `r` against `curve` (Solve's results have them; the discrete Fréchet
@@ -151,6 +156,12 @@ class Scheme {
   // path (all modules met, least shape cost) into r; returns whether its modules all met their ends
   bool SolvePaths(const Backbone& curve, const std::vector<Path>& paths, const std::vector<double>* previous,
                   SchemeResult* r, MainClockRef main);
+  // one warm tick's shared state (Track)
+  struct Tick;
+  // a warm tick's modules [first, last), base to tip from junction `first`'s frame, each from
+  // the frame its predecessor reached; the last ends on junction `last`'s whole frame when
+  // `fixed_end`. False when a module misses its end.
+  bool TrackRun(Tick& tick, int first, int last, bool fixed_end, int worker, Load* main_load) const;
   // a module's next try replaces its answer, and adds to its load
   static void Keep(ModuleSolution* kept, ModuleSolution next);
   // the robot assembled from one solution per module along `r->junctions`: base, q, modules
