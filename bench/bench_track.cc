@@ -54,7 +54,7 @@ void Ticks(benchmark::State& state, int joints, int threads, bool warm) {
   const Pose base = BaseOf(curves[0]);
   SchemeResult r = scheme.Solve(curves[0], base);
   size_t i = 0;
-  double rechosen = 0, met = 0, rms = 0, ticks = 0, main_cpu = 0, max_module = 0;
+  double rechosen = 0, met = 0, rms = 0, ticks = 0, main_cpu = 0, max_module = 0, modules_wall = 0;
   for (auto _ : state) {
     const Backbone& c = curves[++i % curves.size()];
     r = warm ? scheme.Track(c, base, r) : scheme.Solve(c, base);
@@ -63,6 +63,7 @@ void Ticks(benchmark::State& state, int joints, int threads, bool warm) {
     met += r.all_met;
     rms += ModuleShapeRms(r);
     main_cpu += r.load.main.cpu_seconds;
+    modules_wall += r.solve_seconds;
     double mc = 0;
     for (const Load& l : r.load.modules) mc = std::max(mc, l.cpu_seconds);
     max_module += mc;
@@ -76,6 +77,7 @@ void Ticks(benchmark::State& state, int joints, int threads, bool warm) {
   state.counters["module_rms"] = rms / ticks;  // the modules' own measure: a tick has no curve metrics
   state.counters["main_cpu_s"] = main_cpu / ticks;
   state.counters["max_module_s"] = max_module / ticks;
+  state.counters["modules_wall_s"] = modules_wall / ticks;  // the module controllers' part of a tick, wall
 }
 
 }  // namespace

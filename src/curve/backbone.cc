@@ -72,17 +72,17 @@ Backbone Backbone::FromPoints(std::vector<Eigen::Vector3d> points, double max_tu
                                   " (turns by " + std::to_string(turn * 180 / M_PI) + " deg)");
   }
   Backbone b;
-  b.points_ = std::move(points);
-  b.Finish();
+  b.Finish(std::move(points));
   if (!std::isfinite(b.length())) throw std::invalid_argument("curve length is not finite (points too far apart)");
   return b;
 }
 
-void Backbone::Finish() {
+void Backbone::Finish(std::vector<Eigen::Vector3d> points) {
+  points_ = SharedPoints(std::move(points));
   const int n = size();
   arc_.assign(n, 0.0);
   for (int i = 1; i < n; ++i) arc_[i] = arc_[i - 1] + (points_[i] - points_[i - 1]).norm();
-  tangent_.assign(n, Eigen::Vector3d::UnitX());
+  std::vector<Eigen::Vector3d> tangent(n, Eigen::Vector3d::UnitX());
   for (int i = 0; i < n; ++i) {
     Eigen::Vector3d t;
     if (n == 2) {
@@ -98,8 +98,9 @@ void Backbone::Finish() {
       t = (hm / (hp * (hm + hp))) * points_[i + 1] + ((hp - hm) / (hm * hp)) * points_[i] - (hp / (hm * (hm + hp))) * points_[i - 1];
     }
     const double norm = t.norm();
-    tangent_[i] = norm > 0 ? Eigen::Vector3d(t / norm) : (points_[std::min(i + 1, n - 1)] - points_[std::max(i - 1, 0)]).normalized();
+    tangent[i] = norm > 0 ? Eigen::Vector3d(t / norm) : (points_[std::min(i + 1, n - 1)] - points_[std::max(i - 1, 0)]).normalized();
   }
+  tangent_ = SharedPoints(std::move(tangent));
   Balls();
 }
 
@@ -124,7 +125,7 @@ void Backbone::Balls() {
   balls_.resize(nb);
   for (int c = 0; c < nb; ++c) {
     const int a = c * kBall, b = std::min(segs, a + kBall);  // points a..b
-    balls_[c].radius = BoundingBall(&points_[a], b - a + 1, &balls_[c].center);
+    balls_[c].radius = BoundingBall(points_.begin() + a, b - a + 1, &balls_[c].center);
   }
 }
 
@@ -212,8 +213,8 @@ Backbone Backbone::FromParts(std::vector<Eigen::Vector3d> points, std::vector<Ei
     if (!points[i].allFinite() || !tangents[i].allFinite() || !std::isfinite(arc[i]))
       throw std::invalid_argument("curve parts: point " + std::to_string(i) + " is not finite");
   Backbone b;
-  b.points_ = std::move(points);
-  b.tangent_ = std::move(tangents);
+  b.points_ = SharedPoints(std::move(points));
+  b.tangent_ = SharedPoints(std::move(tangents));
   b.arc_ = std::move(arc);
   b.Balls();
   return b;
@@ -228,7 +229,7 @@ void Backbone::SetTangents(std::vector<Eigen::Vector3d> tangents) {
       throw std::invalid_argument("curve: tangent " + std::to_string(i) + " is zero or not finite (a cusp of the parametrization)");
     tangents[i] /= l;
   }
-  tangent_ = std::move(tangents);
+  tangent_ = SharedPoints(std::move(tangents));
 }
 
 Backbone Backbone::Resampled(double spacing) const {
@@ -244,11 +245,14 @@ Backbone Backbone::Resampled(double spacing) const {
 
 Backbone Backbone::Transformed(const Pose& X) const {
   Backbone b;
-  b.points_.reserve(points_.size());
-  for (const auto& p : points_) b.points_.push_back(X * p);
+  std::vector<Eigen::Vector3d> points, tangents;
+  points.reserve(size());
+  for (const auto& p : points_) points.push_back(X * p);
+  b.points_ = SharedPoints(std::move(points));
   b.arc_ = arc_;
-  b.tangent_.reserve(tangent_.size());
-  for (const auto& t : tangent_) b.tangent_.push_back(X.R * t);
+  tangents.reserve(size());
+  for (const auto& t : tangent_) tangents.push_back(X.R * t);
+  b.tangent_ = SharedPoints(std::move(tangents));
   b.balls_.reserve(balls_.size());
   for (const Ball& c : balls_) b.balls_.push_back(Ball{X * c.center, c.radius});  // rigid: radii kept
   b.max_spacing_ = max_spacing_;
@@ -258,8 +262,8 @@ Backbone Backbone::Transformed(const Pose& X) const {
 
 Backbone Backbone::Slice(int first, int last) const {
   Backbone b;
-  b.points_.assign(points_.begin() + first, points_.begin() + last + 1);
-  b.tangent_.assign(tangent_.begin() + first, tangent_.begin() + last + 1);
+  b.points_ = points_.Sub(first, last - first + 1);
+  b.tangent_ = tangent_.Sub(first, last - first + 1);
   b.arc_.assign(arc_.begin() + first, arc_.begin() + last + 1);
   for (double& s : b.arc_) s -= arc_[first];
   if (balls_.empty() || b.size() < 2) {
@@ -278,12 +282,15 @@ Backbone Backbone::Thinned(int m) const {
   if (m <= 1) return *this;
   Backbone b;
   const int n = size();
+  std::vector<Eigen::Vector3d> points, tangents;
   for (int i = 0;; i = std::min(i + m, n - 1)) {
-    b.points_.push_back(points_[i]);
-    b.tangent_.push_back(tangent_[i]);
+    points.push_back(points_[i]);
+    tangents.push_back(tangent_[i]);
     b.arc_.push_back(arc_[i]);  // the curve's own arc length, not the chords'
     if (i == n - 1) break;
   }
+  b.points_ = SharedPoints(std::move(points));
+  b.tangent_ = SharedPoints(std::move(tangents));
   b.Balls();
   return b;
 }

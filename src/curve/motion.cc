@@ -57,8 +57,8 @@ Backbone FromSamples(std::vector<V3> pts, std::vector<V3> tangents) {
 
 // a polyline's point and interpolated direction at increasing arc lengths
 struct Walker {
-  const std::vector<V3>& p;
-  const std::vector<V3>& d;
+  const V3* p;  // arc.size() points and directions
+  const V3* d;
   const std::vector<double>& arc;
   size_t j = 0;
   void At(double s, V3* point, V3* dir) {
@@ -272,7 +272,7 @@ Motion::Sample Motion::FollowTheLeader(double t) const {
   out.base.R = base_.R;
   out.base.p = base_.p + e * lead_dir_;
   std::vector<V3> pts(n + 1), tangents(n + 1);
-  Walker walk{curve_.points(), curve_.tangents(), curve_.arcs()};
+  Walker walk{curve_.points().begin(), curve_.tangents().begin(), curve_.arcs()};
   for (int i = 0; i <= n; ++i) {
     const double s = e + rest * i / n;
     if (i == 0) {
@@ -348,7 +348,7 @@ Motion::Sample Motion::Blend(double w) const {
   const double length = arc.back();
   const int n = Intervals(length, spacing_, "curve.motion.to");
   std::vector<V3> pts(n + 1), tangents(n + 1);
-  Walker walk{blend, du, arc};
+  Walker walk{blend.data(), du.data(), arc};
   for (int i = 0; i <= n; ++i) walk.At(length * i / n, &pts[i], &tangents[i]);
   pts[0] = blend.front();
   pts[n] = blend.back();

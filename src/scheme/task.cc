@@ -115,6 +115,10 @@ class Writer {
     (*this)(c.joints());
     for (int i = 0; i < c.joints(); ++i) (*this)(c.axis(i)), (*this)(c.link(i)), (*this)(c.lower(i)), (*this)(c.upper(i));
   }
+  void operator()(const SharedPoints& v) {
+    (*this)(v.size());
+    for (const Eigen::Vector3d& x : v) (*this)(x);
+  }
   void operator()(const Backbone& b) { (*this)(b.points()), (*this)(b.tangents()), (*this)(b.arcs()); }
   std::vector<std::uint8_t> bytes;
 

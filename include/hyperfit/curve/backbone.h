@@ -1,6 +1,8 @@
 // The desired backbone curve as a dense point set (the paper's p_d), and curve generators.
 #pragma once
 
+#include <algorithm>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,6 +18,38 @@ struct NearestPoint {
   int segment = 0;        // index i of the segment [point(i), point(i+1)]
   double arc = 0.0;       // arc length of the nearest point from the polyline start
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
+};
+
+/// Read-only 3-vectors that a curve shares with its slices: a slice views its parent's store
+/// (copying a module's stretch into every task would cost a control tick a sixth of its time).
+class SharedPoints {
+ public:
+  SharedPoints() = default;
+  explicit SharedPoints(std::vector<Eigen::Vector3d> v)
+      : store_(std::make_shared<const std::vector<Eigen::Vector3d>>(std::move(v))),
+        data_(store_->data()),
+        size_(static_cast<int>(store_->size())) {}
+  /// Elements [first, first + count), sharing this store.
+  SharedPoints Sub(int first, int count) const {
+    SharedPoints s = *this;
+    s.data_ += first;
+    s.size_ = count;
+    return s;
+  }
+  int size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  const Eigen::Vector3d& operator[](int i) const { return data_[i]; }
+  const Eigen::Vector3d& back() const { return data_[size_ - 1]; }
+  const Eigen::Vector3d* begin() const { return data_; }
+  const Eigen::Vector3d* end() const { return data_ + size_; }
+  operator std::vector<Eigen::Vector3d>() const { return {begin(), end()}; }
+  bool operator==(const SharedPoints& o) const { return size_ == o.size_ && std::equal(begin(), end(), o.begin()); }
+  bool operator!=(const SharedPoints& o) const { return !(*this == o); }
+
+ private:
+  std::shared_ptr<const std::vector<Eigen::Vector3d>> store_;
+  const Eigen::Vector3d* data_ = nullptr;
+  int size_ = 0;
 };
 
 /// A point set with cumulative arc length and unit tangents (central differences).
@@ -39,13 +73,13 @@ class Backbone {
 
   int size() const { return static_cast<int>(points_.size()); }
   const Eigen::Vector3d& point(int i) const { return points_[i]; }
-  const std::vector<Eigen::Vector3d>& points() const { return points_; }
+  const SharedPoints& points() const { return points_; }
   /// Cumulative arc length of point i (arc(0) = 0).
   double arc(int i) const { return arc_[i]; }
   double length() const { return arc_.back(); }
   /// Unit tangent at point i.
   const Eigen::Vector3d& tangent(int i) const { return tangent_[i]; }
-  const std::vector<Eigen::Vector3d>& tangents() const { return tangent_; }
+  const SharedPoints& tangents() const { return tangent_; }
   const std::vector<double>& arcs() const { return arc_; }
   /// The largest arc length between consecutive points.
   double max_spacing() const { return max_spacing_; }
@@ -63,14 +97,15 @@ class Backbone {
   Backbone Resampled(double spacing) const;
   /// Every point mapped through X (e.g. world to a module's base frame).
   Backbone Transformed(const Pose& X) const;
-  /// Points [first, last] as a Backbone of their own.
+  /// Points [first, last] as a Backbone of their own (the points and tangents shared, not
+  /// copied; the arc lengths from the first point).
   Backbone Slice(int first, int last) const;
   /// Every m-th point (0, m, 2m, ..., and the last), with their tangents and arc lengths;
   /// point i of the result is point min(i m, size - 1) of this curve. m = 1: a copy.
   Backbone Thinned(int m) const;
 
  private:
-  void Finish();  // computes arc length and tangents
+  void Finish(std::vector<Eigen::Vector3d> points);  // takes the points, computes arc length and tangents
   void Balls();   // bounding balls of runs of kBall segments (Nearest skips far runs), and
                   // the largest spacing
   /// A ball holding points [c * kBall - ball_offset_, (c + 1) * kBall - ball_offset_] (so
@@ -80,7 +115,7 @@ class Backbone {
     double radius;
   };
   static constexpr int kBall = 16;
-  std::vector<Eigen::Vector3d> points_, tangent_;
+  SharedPoints points_, tangent_;
   std::vector<double> arc_;
   std::vector<Ball> balls_;
   double max_spacing_ = 0;
