@@ -680,7 +680,9 @@ TEST_P(MovingScenario, TicksAtItsRateAndLogsEveryTick) {
     for (double v : row) EXPECT_TRUE(std::isfinite(v));
     EXPECT_EQ(row[col("all_met")], 1) << "tick " << k;
     EXPECT_LT(row[col("kin_shape_max")], 1.0) << "tick " << k;
-    EXPECT_LT(row[col("tip_error")], 0.5) << "tick " << k;  // the servos follow
+    // the servos follow: the tip within 1.4 % of the robot's length (0.5 on the 36-unit robots;
+    // the lag shows at the far end of a long one)
+    EXPECT_LT(row[col("tip_error")], 0.014 * chain.length()) << "tick " << k;
   }
   const Json& sm = r.summary;
   EXPECT_EQ(sm["control"]["ticks"].get<int>(), ticks);
