@@ -228,8 +228,12 @@ int CompareSummaries(const std::string& pa, const std::string& pb, const nlohman
     out << Pad(p, w) << Pad(std::isnan(va) ? "null" : Fmt(va), 15) << Pad(std::isnan(vb) ? "null" : Fmt(vb), 15)
         << Fmt(d) << (over ? "  > tol" : "") << "\n";
   }
-  out << paths.size() << " values compared, " << bad << " " << (bad == 0 ? "within" : "NOT within")
-      << " tolerance " << Fmt(tol) << "\n";
+  out << paths.size() << " values compared, ";
+  if (bad == 0) {
+    out << "all within tolerance " << Fmt(tol) << "\n";
+  } else {
+    out << bad << " NOT within tolerance " << Fmt(tol) << "\n";
+  }
   return bad == 0 ? 0 : 1;
 }
 
