@@ -96,5 +96,30 @@ TEST(Executor, ALostControllerStopsTheSolve) {
   EXPECT_TRUE(scheme.Solve(c0, TangentBase(c0)).all_met);
 }
 
+// A long robot's ticks call the executor from several runs at once: through bytes they give the
+// threads' results, and a controller lost in one run stops the tick with the error, not a crash.
+TEST(Executor, TicksInRunsGoThroughItAndStopWhenAControllerIsLost) {
+  const Chain chain = test::Snake96();
+  Scheme threads(chain, BoltedParams(2)), remote(chain, BoltedParams(2));
+  const Backbone c0 = test::BreathingHelix(0);
+  const Pose base = TangentBase(c0);
+  const SchemeResult first = threads.Solve(c0, base);
+  ASSERT_TRUE(first.all_met);
+  auto bytes = std::make_shared<BytesExecutor>();
+  remote.UseExecutor(bytes);
+  SchemeResult a = first, b = first;
+  for (int t = 1; t <= 2; ++t) {
+    a = threads.Track(test::BreathingHelix(t), base, a);
+    b = remote.Track(test::BreathingHelix(t), base, b);
+    ASSERT_TRUE(a.warm && !a.rechosen) << "tick " << t;
+    ASSERT_EQ(a.q, b.q) << "tick " << t;
+  }
+  EXPECT_GE(bytes->calls[1], 2 * 12);
+  bytes->lose = true;
+  EXPECT_THROW(remote.Track(test::BreathingHelix(3), base, b), ModuleControllerLost);
+  remote.UseExecutor(nullptr);  // back on the threads
+  EXPECT_TRUE(remote.Track(test::BreathingHelix(3), base, b).all_met);
+}
+
 }  // namespace
 }  // namespace hyperfit

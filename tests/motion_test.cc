@@ -32,7 +32,7 @@ Pose TangentBase(const Backbone& c) {
 
 // the rules of Backbone::FromPoints hold for the curve's points
 void ExpectValid(const Backbone& c) {
-  EXPECT_NO_THROW(Backbone::FromPoints(c.points())) << c.size() << " points";
+  EXPECT_NO_THROW(Backbone::FromPoints(std::vector<V3>(c.points()))) << c.size() << " points";
   for (int i = 0; i < c.size(); ++i) ASSERT_NEAR(c.tangent(i).norm(), 1, 1e-12);
 }
 

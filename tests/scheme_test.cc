@@ -262,27 +262,18 @@ TEST(Track, ParallelTicksEqualSerialOnesBitForBit) {
   }
 }
 
-// A helix about a 96-joint snake (12 modules: a tick solves them in two runs) whose pitch
-// breathes between 3 and 5 at 0.25 Hz: tick i of a 200 Hz control loop.
-Backbone BreathingHelix(int tick) {
-  const double pitch = 4 + std::sin(2 * M_PI * 0.25 * tick / 200.0);
-  const double length = 96 * 1.5 + 0.75;
-  return HelixBackbone(6, pitch, length / std::hypot(2 * M_PI * 6, pitch), Eigen::Vector3d::Zero(), 0.02);
-}
-
 TEST(Track, RunsOfALongRobotJoinOnWholeFrames) {
-  MjModelPtr model = test::Snake("yaw-pitch", 96);
-  const Chain chain = Chain::FromModel(model.get(), "test_yaw-pitch");
+  const Chain chain = test::Snake96();
   Scheme s1(chain, BoltedParams(1)), s2(chain, BoltedParams(2));
-  const Backbone c0 = BreathingHelix(0);
+  const Backbone c0 = test::BreathingHelix(0);
   const Pose base = TangentBase(c0);
   SchemeResult a = s1.Solve(c0, base), b = s2.Solve(c0, base);
   ASSERT_TRUE(a.all_met);
   const double cold_rms = ModuleShapeRms(a);
   ChainData data(chain);
   for (int tick = 1; tick <= 8; ++tick) {
-    a = s1.Track(BreathingHelix(tick), base, a);
-    b = s2.Track(BreathingHelix(tick), base, b);
+    a = s1.Track(test::BreathingHelix(tick), base, a);
+    b = s2.Track(test::BreathingHelix(tick), base, b);
     ASSERT_EQ(a.q, b.q) << "tick " << tick << ": the runs' answers depend on the thread count";
     ASSERT_TRUE(a.warm && a.all_met) << "tick " << tick;
     EXPECT_EQ(a.tick, tick);

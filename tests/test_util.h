@@ -73,6 +73,14 @@ inline Chain Snake24() {
   return Chain::FromModel(m.get(), "snake24.xml");
 }
 
+/// A helix about the 96-joint snake whose pitch breathes between 3 and 5 at 0.25 Hz: tick i of
+/// a 200 Hz control loop.
+inline Backbone BreathingHelix(int tick) {
+  const double pitch = 4 + std::sin(2 * M_PI * 0.25 * tick / 200.0);
+  const double length = 96 * 1.5 + 0.75;
+  return HelixBackbone(6, pitch, length / std::hypot(2 * M_PI * 6, pitch), Eigen::Vector3d::Zero(), 0.02);
+}
+
 /// The base at a curve's start, its x axis along the start tangent.
 inline Pose TangentBase(const Backbone& b) {
   Pose X;
@@ -99,6 +107,13 @@ inline MjModelPtr Snake(const std::string& pattern, int joints = 24, int module 
   s.module_joints = module;
   s.name = "test_" + pattern;
   return LoadModelFromString(SnakeXml(s));
+}
+
+/// A generated 96-joint yaw/pitch snake: 12 modules of 8, so that a control tick solves them
+/// in two runs.
+inline Chain Snake96() {
+  static MjModelPtr m = Snake("yaw-pitch", 96);
+  return Chain::FromModel(m.get(), "test_yaw-pitch");
 }
 
 }  // namespace hyperfit::test

@@ -215,7 +215,7 @@ Motion::Motion(const MotionSpec& spec, const Backbone& curve, const Pose& base, 
     for (int i = 1; i < kMorphChecks; ++i) {
       const double w = static_cast<double>(i) / kMorphChecks;
       try {
-        Backbone::FromPoints(Blend(w).curve.points());
+        Backbone::FromPoints(std::vector<V3>(Blend(w).curve.points()));
       } catch (const std::invalid_argument& e) {
         throw std::invalid_argument("curve.motion.to: the blend at weight " + Num(w) + " is not a valid curve: " + e.what());
       }

@@ -492,13 +492,13 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   std::vector<double> q(chain_.joints(), 0.0);
   r.load.modules.assign(m, Load());
   r.tick = previous.tick + 1;
-  // the runs: kTrackRunModules modules each, their first junctions shifted by one every other
-  // tick, within the full modules' junctions
-  const int count = (m + kTrackRunModules - 1) / kTrackRunModules;
+  // the runs: about kTrackRunModules full modules each, their first junctions shifted by one
+  // every other tick; the last run holds the last full module and whatever follows it
+  const int count = (seg.full + kTrackRunModules - 1) / kTrackRunModules;
   std::vector<int> firsts{0};
   for (int i = 1; i < count; ++i) {
-    const int b = i * m / count + r.tick % 2;
-    if (b > firsts.back() && b <= seg.full) firsts.push_back(b);
+    const int b = i * seg.full / count + r.tick % 2;
+    if (b > firsts.back() && b < seg.full) firsts.push_back(b);
   }
   firsts.push_back(m);
   const int runs = static_cast<int>(firsts.size()) - 1;
@@ -508,18 +508,30 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   // 4. the runs side by side; when one misses, the tick again as one run, and when that misses
   // too, the junctions are chosen again
   Tick tick{curve, previous, settings, r, tasks, sols, q};
+  const std::vector<EndFrame> kept = r.junctions;
   std::vector<Load> run_main(runs);
   std::vector<char> done(runs, 0);
   if (runs == 1) {
     done[0] = TrackRun(tick, 0, m, false, -1, &run_main[0]);
   } else {
+    std::exception_ptr lost;  // a job must not throw: a lost controller is rethrown after
+    std::mutex lost_mutex;
     pool_->Run(runs, [&](int worker, int i) {
-      done[i] = TrackRun(tick, firsts[i], firsts[i + 1], i + 1 < runs, worker, &run_main[i]);
+      try {
+        done[i] = TrackRun(tick, firsts[i], firsts[i + 1], i + 1 < runs, worker, &run_main[i]);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(lost_mutex);
+        if (!lost) lost = std::current_exception();
+      }
     });
+    if (lost) std::rethrow_exception(lost);
   }
   for (const Load& l : run_main) main_load += l;
-  if (std::count(done.begin(), done.end(), 0) > 0 && (runs == 1 || !TrackRun(tick, 0, m, false, -1, &main_load)))
-    return choose_again();
+  if (std::count(done.begin(), done.end(), 0) > 0) {
+    if (runs == 1) return choose_again();
+    r.junctions = kept;  // the tick again as one run, from the kept junctions
+    if (!TrackRun(tick, 0, m, false, -1, &main_load)) return choose_again();
+  }
   r.solve_seconds = Since(ts);
 
   // 4. the robot assembled from the answers

@@ -29,6 +29,23 @@ class SharedPoints {
       : store_(std::make_shared<const std::vector<Eigen::Vector3d>>(std::move(v))),
         data_(store_->data()),
         size_(static_cast<int>(store_->size())) {}
+  SharedPoints(const SharedPoints&) = default;
+  SharedPoints& operator=(const SharedPoints&) = default;
+  // a moved-from view is empty, not a view of a store it no longer holds
+  SharedPoints(SharedPoints&& o) noexcept : store_(std::move(o.store_)), data_(o.data_), size_(o.size_) {
+    o.data_ = nullptr;
+    o.size_ = 0;
+  }
+  SharedPoints& operator=(SharedPoints&& o) noexcept {
+    if (this != &o) {
+      store_ = std::move(o.store_);
+      data_ = o.data_;
+      size_ = o.size_;
+      o.data_ = nullptr;
+      o.size_ = 0;
+    }
+    return *this;
+  }
   /// Elements [first, first + count), sharing this store.
   SharedPoints Sub(int first, int count) const {
     SharedPoints s = *this;
@@ -42,7 +59,7 @@ class SharedPoints {
   const Eigen::Vector3d& back() const { return data_[size_ - 1]; }
   const Eigen::Vector3d* begin() const { return data_; }
   const Eigen::Vector3d* end() const { return data_ + size_; }
-  operator std::vector<Eigen::Vector3d>() const { return {begin(), end()}; }
+  explicit operator std::vector<Eigen::Vector3d>() const { return {begin(), end()}; }
   bool operator==(const SharedPoints& o) const { return size_ == o.size_ && std::equal(begin(), end(), o.begin()); }
   bool operator!=(const SharedPoints& o) const { return !(*this == o); }
 

@@ -78,8 +78,9 @@ struct TipMoveResult {
   double max_body_motion = 0;   // largest displacement of a link end outside the last module
 };
 
-/// The main controller's CPU time, accumulated over its own stages (the pool's jobs that run on
-/// the calling thread are the module controllers', not the main's).
+/// The main controller's CPU time, accumulated over its own stages on the thread that runs them
+/// (the pool's jobs that run on the calling thread are the module controllers', not the main's;
+/// a control tick's runs build their modules' tasks, the main controller's work, on theirs).
 class MainClock {
  public:
   explicit MainClock(Load* load) : load_(load) {}
