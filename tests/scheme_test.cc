@@ -1,6 +1,10 @@
 // The modular control scheme: fit recovery, constraint satisfaction, WLN, determinism.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <stdexcept>
+#include <string>
+
 #include "hyperfit/model/snake_generator.h"
 #include "hyperfit/scheme/choose.h"
 #include "hyperfit/scheme/scheme.h"
@@ -452,6 +456,27 @@ TEST(ThreadPool, EveryBatchRunsEachIndexExactlyOnce) {
           ASSERT_EQ(bad_worker.load(), 0);
         }
       }
+    }
+  }
+}
+
+TEST(ThreadPool, AThrowingJobLetsTheOthersRunAndIsRethrown) {
+  // on workers and inline (one thread, or one job): every other job still runs, and Run throws
+  // the job's exception after the batch, never from a worker (which would end the process)
+  for (const int threads : {1, 2, 3}) {
+    ThreadPool pool(threads);
+    for (const int count : {1, 2, 50}) {
+      std::vector<std::atomic<int>> hits(count);
+      EXPECT_THROW(pool.Run(count,
+                            [&](int, int i) {
+                              hits[i].fetch_add(1);
+                              if (i == count / 2) throw std::runtime_error("job " + std::to_string(i));
+                            }),
+                   std::runtime_error)
+          << count << " jobs, " << threads << " threads";
+      for (int i = 0; i < count; ++i) EXPECT_EQ(hits[i].load(), 1) << "job " << i << " of " << count;
+      pool.Run(count, [&](int, int i) { hits[i].fetch_add(1); });  // the pool still works
+      for (int i = 0; i < count; ++i) EXPECT_EQ(hits[i].load(), 2) << "job " << i << " of " << count;
     }
   }
 }

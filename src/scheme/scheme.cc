@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <exception>
-#include <mutex>
 #include <stdexcept>
 #include <thread>
 
@@ -60,6 +58,12 @@ constexpr double kRechooseAbove = 1.5;
 // joints in one run): each run's first junction keeps its frame from the previous tick, so the
 // run before must meet its roll too, and more runs mean more such junctions.
 constexpr int kTrackRunModules = 6;
+
+// the step a junction candidate moves along the curve, in curve points: kShiftLinks mean links
+int ShiftStep(const Chain& chain, const Backbone& curve) {
+  const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 1.0;
+  return std::max(1, static_cast<int>(std::lround(kShiftLinks * chain.length() / chain.joints() / spacing)));
+}
 
 bool SameFrames(const std::vector<EndFrame>& a, const std::vector<EndFrame>& b) {
   if (a.size() != b.size()) return false;
@@ -169,9 +173,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
   const int controlled = seg.controlled();
   const CandidateParams& cp = params_.candidates;
   r->choice.surveyed = true;
-  // junction candidates move along the curve in steps of kShiftLinks mean links
-  const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 1.0;
-  const int step = std::max(1, static_cast<int>(std::lround(kShiftLinks * chain_.length() / chain_.joints() / spacing)));
+  const int step = ShiftStep(chain_, curve);
   // a survey of the candidates of `spec`; modules whose layers are `reuse`'s keep its answers
   auto survey = [&](const std::vector<LayerSpec>& spec, const Path* reuse) {
     Path p;
@@ -353,17 +355,7 @@ bool Scheme::SolvePaths(const Backbone& curve, const std::vector<Path>& paths, c
         take(j, SolveOne(worker, planned, previous));
       }
     };
-    std::exception_ptr lost;  // a job must not throw: a lost controller is rethrown after
-    std::mutex lost_mutex;
-    pool_->Run(static_cast<int>(paths.size()), [&](int worker, int k) {
-      try {
-        path_job(worker, k);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(lost_mutex);
-        if (!lost) lost = std::current_exception();
-      }
-    });
-    if (lost) std::rethrow_exception(lost);
+    pool_->Run(static_cast<int>(paths.size()), path_job);  // a lost controller is rethrown
   } else {
     sols = SolveAll(solve, previous);
   }
@@ -511,21 +503,9 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   const std::vector<EndFrame> kept = r.junctions;
   std::vector<Load> run_main(runs);
   std::vector<char> done(runs, 0);
-  if (runs == 1) {
-    done[0] = TrackRun(tick, 0, m, false, -1, &run_main[0]);
-  } else {
-    std::exception_ptr lost;  // a job must not throw: a lost controller is rethrown after
-    std::mutex lost_mutex;
-    pool_->Run(runs, [&](int worker, int i) {
-      try {
-        done[i] = TrackRun(tick, firsts[i], firsts[i + 1], i + 1 < runs, worker, &run_main[i]);
-      } catch (...) {
-        const std::lock_guard<std::mutex> lock(lost_mutex);
-        if (!lost) lost = std::current_exception();
-      }
-    });
-    if (lost) std::rethrow_exception(lost);
-  }
+  pool_->Run(runs, [&](int worker, int i) {  // one run: on this thread; a lost controller is rethrown
+    done[i] = TrackRun(tick, firsts[i], firsts[i + 1], i + 1 < runs, worker, &run_main[i]);
+  });
   for (const Load& l : run_main) main_load += l;
   if (std::count(done.begin(), done.end(), 0) > 0) {
     if (runs == 1) return choose_again();
@@ -588,9 +568,7 @@ bool Scheme::TrackRun(Tick& t, int first, int last, bool fixed_end, int worker, 
     task.settings.refine = params_.refine;
     return task;
   };
-  // the survey's shift step, in curve points
-  const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 1.0;
-  const int step = std::max(1, static_cast<int>(std::lround(kShiftLinks * chain_.length() / chain_.joints() / spacing)));
+  const int step = ShiftStep(chain_, curve);
 
   // base to tip, each module from the frame its predecessor reached to its junction's point and
   // tangent (its own end roll), from its previous answer: at its junction's point, else at

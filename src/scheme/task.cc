@@ -108,21 +108,23 @@ class Writer {
   }
   template <typename T>
   void operator()(const std::vector<T>& v) {
-    (*this)(static_cast<int>(v.size()));
-    for (const T& x : v) (*this)(x);
+    Sequence(v);
   }
+  void operator()(const SharedPoints& v) { Sequence(v); }
   void operator()(const Chain& c) {
     (*this)(c.joints());
     for (int i = 0; i < c.joints(); ++i) (*this)(c.axis(i)), (*this)(c.link(i)), (*this)(c.lower(i)), (*this)(c.upper(i));
-  }
-  void operator()(const SharedPoints& v) {
-    (*this)(v.size());
-    for (const Eigen::Vector3d& x : v) (*this)(x);
   }
   void operator()(const Backbone& b) { (*this)(b.points()), (*this)(b.tangents()), (*this)(b.arcs()); }
   std::vector<std::uint8_t> bytes;
 
  private:
+  // its size, then its elements
+  template <typename S>
+  void Sequence(const S& v) {
+    (*this)(static_cast<int>(v.size()));
+    for (const auto& x : v) (*this)(x);
+  }
   template <typename T>
   void Raw(const T& v) {
     const auto* p = reinterpret_cast<const std::uint8_t*>(&v);

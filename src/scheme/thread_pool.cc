@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 
 namespace hyperfit {
 namespace {
@@ -59,11 +60,24 @@ void ThreadPool::Finish(int count) {
 }
 
 void ThreadPool::Run(int count, const std::function<void(int, int)>& job) {
+  // an exception must not leave a worker (std::terminate) nor the caller while workers still
+  // run the job: each is caught, and the first rethrown after the batch
+  std::exception_ptr thrown;
+  std::mutex thrown_mutex;
+  const std::function<void(int, int)> guarded = [&](int worker, int i) {
+    try {
+      job(worker, i);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(thrown_mutex);
+      if (!thrown) thrown = std::current_exception();
+    }
+  };
   if (workers_.empty() || count <= 1) {
-    for (int i = 0; i < count; ++i) job(0, i);
-    return;
+    for (int i = 0; i < count; ++i) guarded(0, i);
+  } else {
+    for (int first = 0; first < count; first += kMaxBatch) RunBatch(first, std::min(kMaxBatch, count - first), guarded);
   }
-  for (int first = 0; first < count; first += kMaxBatch) RunBatch(first, std::min(kMaxBatch, count - first), job);
+  if (thrown) std::rethrow_exception(thrown);
 }
 
 void ThreadPool::RunBatch(int first, int count, const std::function<void(int, int)>& job) {

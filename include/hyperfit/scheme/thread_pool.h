@@ -13,7 +13,8 @@
 namespace hyperfit {
 
 /// Runs `job(i)` for i in [0, count) on `threads` workers (the caller is one of them) and
-/// waits. Jobs must not throw (wrap them). Workers persist between batches.
+/// waits. A job that throws does not stop the others: once every job has run, Run rethrows the
+/// first exception thrown (a lost module controller, say). Workers persist between batches.
 ///
 /// A solve issues batches of a few jobs of tens to hundreds of microseconds each (a beam layer's
 /// bases, the module controllers), as fast as a condition variable wakes a thread, so workers

@@ -57,21 +57,18 @@ int Refiner::Run(const Chain& chain, const SegmentView& segment, const Pose& tar
   // cost with nearest points searched near the previous ones; the residuals in the base frame
   const Backbone& curve = segment.curve;
   const Pose& X = segment.base;
-  auto near = [&](const Eigen::Vector3d& p, int c) {
-    return curve.Nearest(X * p, std::max(segment.first, hint[c] - kSearchWindow),
-                         std::min(segment.last, hint[c] + kSearchWindow));
-  };
   auto evaluate = [&](const double* qq, bool fill) {
     ForwardKinematics(chain, Pose(), qq, &data_);
     evaluations_ += n;
     double cost = 0;
     for (int c = 0; c < links; ++c) {
-      const Eigen::Vector3d& p = data_.frames[c + 1].p;
-      const NearestPoint np = near(p, c);
+      const Eigen::Vector3d p = X * data_.frames[c + 1].p;  // where the curve is
+      const NearestPoint np = curve.Nearest(p, std::max(segment.first, hint[c] - kSearchWindow),
+                                            std::min(segment.last, hint[c] + kSearchWindow));
       cost += np.distance * np.distance;
       if (fill) {
         hint[c] = np.segment;
-        r.segment<3>(3 * c) = X.R.transpose() * (X * p - np.point);
+        r.segment<3>(3 * c) = X.R.transpose() * (p - np.point);
         PointJacobian(chain, data_, c, Jp);
         A.middleRows<3>(3 * c) = Jp;
       }
