@@ -326,8 +326,9 @@ double ThreadSeconds() {
   return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 
-// At's cost on the 24-joint snake's curves (36 units at spacing 0.02): printed; bounded loosely
-// so that a loaded machine does not fail it
+// At's cost on the 24-joint snake's curves (36 units at spacing 0.02): printed, and bounded by
+// two resamplings of the scenario's curve measured in the same run (a ratio, so that a loaded
+// machine or a sanitizer build does not fail it: 0.3-0.6 in Release, 0.6-0.75 under ASan)
 TEST(Motion, AtIsCheapEnoughForTheControlLoop) {
   const Backbone c = BezierBackbone(kPath, 0.02);
   const Pose base = TangentBase(c);
@@ -342,12 +343,14 @@ TEST(Motion, AtIsCheapEnoughForTheControlLoop) {
   MotionSpec tip;
   tip.type = "tip_path";
   tip.control_points = {{31, 15, 9}, {27, 20, 7}};
+  double resample_us = 0;
   {
     // the yardstick: one resampling of the scenario's curve (what a static solve's curve costs)
     const double t0 = ThreadSeconds();
     size_t points = 0;
     for (int i = 0; i < 50; ++i) points += c.Resampled(0.02 + 1e-9 * i).size();
-    std::cout << "Backbone::Resampled: " << (ThreadSeconds() - t0) * 1e6 / 50 << " us CPU, " << points / 50 << " points\n";
+    resample_us = (ThreadSeconds() - t0) * 1e6 / 50;
+    std::cout << "Backbone::Resampled: " << resample_us << " us CPU, " << points / 50 << " points\n";
   }
   for (const MotionSpec& spec : {FollowSpec(), WaveSpec(), wave, morph, tip}) {
     const Motion m(spec, c, base, kRobot);
@@ -358,7 +361,7 @@ TEST(Motion, AtIsCheapEnoughForTheControlLoop) {
     const double us = (ThreadSeconds() - t0) * 1e6 / calls;
     std::cout << spec.type << (spec.spatial ? " (spatial)" : "") << ": " << us << " us CPU per At, "
               << points / calls << " points\n";
-    EXPECT_LT(us, 2000) << spec.type;
+    EXPECT_LT(us, 2 * resample_us) << spec.type;
   }
 }
 
