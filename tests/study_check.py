@@ -31,7 +31,7 @@ assert s["all_constraints_met"] == sum(c["all_met"] for c in a["curves"])
 assert s["all_constraints_met"] + sum(s["failure_modes"].values()) == 6
 
 # --shape: the single method's shape and the bound per curve, the verdict recomputed here
-out = f"{workdir}/study_shape.json"
+out = f"{workdir}/study_check_shape.json"  # not study_shape.json: independent_check_random_curves writes that, maybe at once
 subprocess.run([binary, "study", "--curves", "6", "--seed", "7", "--shape", "6", "--json", out], check=True,
                stdout=subprocess.DEVNULL)
 d = json.load(open(out))
