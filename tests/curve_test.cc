@@ -111,6 +111,33 @@ TEST(Curve, NearestEqualsAPlainScanBitForBit) {
   }
 }
 
+TEST(Curve, NearestFromAStepAwayIsTheNearest) {
+  // a point that moved a little from a point of the curve, walked to from the segment it was
+  // nearest before: the nearest of the whole curve, where the curve does not come back near
+  const Backbone b = BezierBackbone(kPaper2d, 0.02);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int walked_far = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const int i = std::uniform_int_distribution<int>(1, b.size() - 2)(rng);
+    const Eigen::Vector3d before = b.point(i) + 0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d now = before + 0.05 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const int from = b.Nearest(before).segment;
+    const NearestPoint got = b.NearestFrom(now, from, 0, b.size() - 1);
+    const NearestPoint want = b.Nearest(now);
+    ASSERT_NEAR(got.distance, want.distance, 1e-12) << k;
+    ASSERT_NEAR(got.arc, want.arc, 1e-9) << k;
+    walked_far += std::abs(got.segment - from) > 1;
+  }
+  EXPECT_GT(walked_far, 100);  // the walks went somewhere
+  // within the range asked for, and a local minimum: the curve's far side is not seen
+  const NearestPoint local = b.NearestFrom(b.point(10), 10, 0, 50);
+  EXPECT_LE(local.segment, 49);
+  EXPECT_NEAR(local.distance, 0, 1e-12);
+  const NearestPoint clamped = b.NearestFrom(b.point(200), 5, 0, 50);
+  EXPECT_EQ(clamped.segment, 49);
+}
+
 TEST(Curve, TransformAndSlice) {
   const Backbone b = BezierBackbone(kPaper2d, 0.05);
   Pose X;

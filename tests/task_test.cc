@@ -79,6 +79,18 @@ TEST(Task, AnAnswerDependsOnTheTaskAlone) {
     EXPECT_EQ(Bytes(x), Bytes(y)) << "module " << t.index + 1;
     EXPECT_EQ(x.status, SolveStatus::kConverged);
     EXPECT_EQ(DecodeSolution(Encode(x)).q, x.q);
+    // a control tick's solve: seeded by that answer, its link ends' nearest points searched
+    // from where they were
+    ASSERT_EQ(x.near_arcs.size(), t.chain.joints() - 1);
+    ModuleTask tick = s;
+    tick.q_fit = tick.q_seed = x.q;
+    tick.settings.refine.iterations = 1;
+    tick.settings.refine.starts = 0;
+    tick.near_arcs = x.near_arcs;
+    const ModuleSolution u = used.Solve(tick);
+    EXPECT_EQ(Bytes(u), Bytes(ModuleController().Solve(DecodeTask(Encode(tick))))) << "module " << t.index + 1;
+    EXPECT_EQ(u.status, SolveStatus::kConverged);
+    EXPECT_LE(u.shape_cost, x.shape_cost * (1 + 1e-9));
     ++solved;
   }
   EXPECT_GT(solved, 0);

@@ -184,6 +184,39 @@ NearestPoint Backbone::Nearest(const Eigen::Vector3d& p, int first, int last) co
   return best;
 }
 
+NearestPoint Backbone::NearestFrom(const Eigen::Vector3d& p, int from, int first, int last) const {
+  if (last < 0 || last >= size()) last = size() - 1;
+  first = std::clamp(first, 0, last);
+  if (last - first < 1) return Nearest(p, first, last);
+  // segment i's nearest point to p, and its squared distance
+  auto dist2 = [&](int i, double* a) {
+    const Eigen::Vector3d d = points_[i + 1] - points_[i];
+    *a = std::clamp((p - points_[i]).dot(d) / d.squaredNorm(), 0.0, 1.0);
+    return (p - points_[i] - *a * d).squaredNorm();
+  };
+  int i = std::clamp(from, first, last - 1);
+  double a = 0, next_a = 0;
+  double best2 = dist2(i, &a);
+  for (const int step : {1, -1}) {
+    bool moved = false;
+    for (int j = i + step; j >= first && j < last; j += step) {
+      const double d2 = dist2(j, &next_a);
+      if (!(d2 < best2)) break;
+      best2 = d2;
+      a = next_a;
+      i = j;
+      moved = true;
+    }
+    if (moved) break;  // a minimum on this side: the other side only grows
+  }
+  NearestPoint best;
+  best.segment = i;
+  best.point = points_[i] + a * (points_[i + 1] - points_[i]);
+  best.arc = arc_[i] + a * (arc_[i + 1] - arc_[i]);
+  best.distance = std::sqrt(best2);
+  return best;
+}
+
 int Backbone::IndexAtArc(double s) const {
   auto it = std::upper_bound(arc_.begin(), arc_.end(), s);
   return std::max(0, static_cast<int>(it - arc_.begin()) - 1);

@@ -556,7 +556,11 @@ bool Scheme::TrackRun(Tick& t, int first, int last, bool fixed_end, int worker, 
     main.Start();
     for (int l = j; l <= j + 1 && l < static_cast<int>(layers.size()); ++l) layers[l] = {junctions[l]};
     ModuleTask task = MakeTask(chain_, curve, seg, layers, j, nm, t.settings);
-    if (j < seg.controlled()) task.q_fit = task.q_seed = t.previous.modules[j].solution.q;
+    if (j < seg.controlled()) {
+      const ModuleSolution& was = t.previous.modules[j].solution;
+      task.q_fit = task.q_seed = was.q;
+      task.near_arcs = was.near_arcs;
+    }
     if (fixed_end && j + 1 == last) task.settings.free_end_roll = false;
     main.Stop();
     return task;
@@ -565,6 +569,7 @@ bool Scheme::TrackRun(Tick& t, int first, int last, bool fixed_end, int worker, 
   auto cold = [&](ModuleTask task) {
     task.q_fit.resize(0);
     task.q_seed.resize(0);
+    task.near_arcs.resize(0);
     task.settings.refine = params_.refine;
     return task;
   };

@@ -62,7 +62,7 @@ void Fields(A& a, ModuleSettings& s) {
 template <class A>
 void Fields(A& a, ModuleTask& t) {
   a(t.index), a(t.kind), a(t.chain), a(t.stretch), a(t.starts), a(t.ends), a(t.settings);
-  a(t.q_fit), a(t.q_seed), a(t.inject_fault);
+  a(t.q_fit), a(t.q_seed), a(t.near_arcs), a(t.inject_fault);
 }
 template <class A>
 void Fields(A& a, Edge& e) {
@@ -76,7 +76,7 @@ template <class A>
 void Fields(A& a, ModuleSolution& s) {
   a(s.index), a(s.q_fit), a(s.q), a(s.status), a(s.fit_cost), a(s.wln_iterations), a(s.refine_iterations);
   a(s.starts), a(s.shape_cost_fit), a(s.shape_cost), a(s.pos_error), a(s.rot_error), a(s.repaired);
-  a(s.message), a(s.load);
+  a(s.near_arcs), a(s.message), a(s.load);
 }
 
 class Writer {

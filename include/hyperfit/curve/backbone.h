@@ -104,6 +104,11 @@ class Backbone {
   /// Nearest point on the polyline restricted to points [first, last] (last inclusive;
   /// -1 = the end).
   NearestPoint Nearest(const Eigen::Vector3d& p, int first = 0, int last = -1) const;
+  /// The nearest point found walking from segment `from` along the polyline (within points
+  /// [first, last]) while the distance falls: a local minimum, a few segments' work. It is
+  /// Nearest's answer when p moved little since `from` was its nearest segment and the
+  /// polyline does not come back within reach.
+  NearestPoint NearestFrom(const Eigen::Vector3d& p, int from, int first, int last) const;
   /// Point and tangent at arc length s (clamped to [0, length]), linearly interpolated.
   Eigen::Vector3d PointAt(double s) const;
   Eigen::Vector3d TangentAt(double s) const;

@@ -63,6 +63,9 @@ struct ModuleTask {
   ModuleSettings settings;
   ModuleVector q_fit;            // solve: the survey's fit from this start (empty: fit here)
   ModuleVector q_seed;           // solve: the survey's configuration reaching this end
+  ModuleVector near_arcs;        // solve: where its link ends' nearest points were (arc from the
+                                 // start; a control tick's, from its previous answer): searched
+                                 // near there, not over the whole segment (empty: everywhere)
   bool inject_fault = false;     // testing: the controller throws (fault handling)
 };
 
@@ -116,6 +119,8 @@ struct ModuleSolution {
   double rot_error = 0;                      // angle between end and target frames (rad; the
                                              // x axes' angle when the end roll is free)
   bool repaired = false;                     // re-solved from the upstream frame actually reached
+  ModuleVector near_arcs;                    // the link ends' nearest points on the segment (arc
+                                             // from the start; refined solves): the next tick's
   std::string message;                       // why, when not converged
   Load load;
 };

@@ -195,9 +195,12 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   }
   sol.wln_iterations = r.iterations;
 
-  // 3. shape refinement in the null space of the end constraints
+  // 3. shape refinement in the null space of the end constraints (near the nearest points the
+  // task names, when it names them)
+  Refiner refiner(chain);
+  const bool near = task.near_arcs.size() == n - 1;
+  if (near) refiner.SearchNear(segment, task.near_arcs);
   if (set.refine_stage && set.refine.iterations > 0 && n > 6) {
-    Refiner refiner(chain);
     const bool position_only = r.status != SolveStatus::kConverged;
     const TaskMode kept = position_only ? TaskMode::kPosition : mode;
     sol.refine_iterations = refiner.Run(chain, segment, target, set.wln, kept, sol.q.data(), set.refine.iterations);
@@ -214,8 +217,10 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     }
   }
   sol.status = r.status;
-  sol.shape_cost = segment.Cost(chain, sol.q.data(), &data);
+  sol.shape_cost = near ? refiner.Cost(chain, segment, sol.q.data()) : segment.Cost(chain, sol.q.data(), &data);
   if (set.refine_stage) ExtraStarts(chain, segment, target, task, &sol);
+  if (sol.starts > 0) refiner.Locate(chain, segment, sol.q.data());  // q may be another start's
+  sol.near_arcs = refiner.NearArcs(segment);
 
   // the end errors and why, when not converged
   ForwardKinematics(chain, Pose(), sol.q.data(), &data);

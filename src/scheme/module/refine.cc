@@ -29,6 +29,45 @@ double ShapeCost(const Chain& chain, const Pose& base, const Backbone& curve, in
   return cost;
 }
 
+NearestPoint Refiner::Near(const Backbone& curve, const SegmentView& segment, const Eigen::Vector3d& p, int hint) const {
+  if (walk_) return curve.NearestFrom(p, hint, segment.first, segment.last);
+  return curve.Nearest(p, std::max(segment.first, hint - kSearchWindow), std::min(segment.last, hint + kSearchWindow));
+}
+
+void Refiner::SearchNear(const SegmentView& segment, const ModuleVector& arcs) {
+  walk_ = true;
+  hints_ = static_cast<int>(arcs.size());
+  const double s0 = segment.curve.arc(segment.first);
+  for (int c = 0; c < hints_; ++c)
+    hint_[c] = std::clamp(segment.curve.IndexAtArc(s0 + arcs(c)), segment.first, segment.last);
+}
+
+double Refiner::Cost(const Chain& chain, const SegmentView& segment, const double* q) {
+  const int links = chain.joints() - 1;
+  if (hints_ != links) return segment.Cost(chain, q, &data_);
+  ForwardKinematics(chain, segment.base, q, &data_);
+  double cost = 0;
+  for (int c = 0; c < links; ++c) {
+    const NearestPoint np = Near(segment.curve, segment, data_.frames[c + 1].p, hint_[c]);
+    hint_[c] = np.segment;
+    cost += np.distance * np.distance;
+  }
+  return cost;
+}
+
+void Refiner::Locate(const Chain& chain, const SegmentView& segment, const double* q) {
+  hints_ = chain.joints() - 1;
+  ForwardKinematics(chain, segment.base, q, &data_);
+  for (int c = 0; c < hints_; ++c)
+    hint_[c] = segment.curve.Nearest(data_.frames[c + 1].p, segment.first, segment.last).segment;
+}
+
+ModuleVector Refiner::NearArcs(const SegmentView& segment) const {
+  ModuleVector arcs(hints_);
+  for (int c = 0; c < hints_; ++c) arcs(c) = segment.curve.arc(hint_[c]) - segment.curve.arc(segment.first);
+  return arcs;
+}
+
 int Refiner::Run(const Chain& chain, const SegmentView& segment, const Pose& target, const WlnParams& wln_params,
                  TaskMode mode, double* q, int iterations, double min_gain) {
   const int n = chain.joints();
@@ -51,8 +90,7 @@ int Refiner::Run(const Chain& chain, const SegmentView& segment, const Pose& tar
   // the plane normal to the end frame's x axis (kPositionAxis: the axis error's two components)
   const Eigen::Vector3d xd = target.R.col(0), b1 = xd.unitOrthogonal(), b2 = xd.cross(b1);
   ModuleVector qn(n), dq(n);
-  int hint[kMaxModuleJoints];
-  std::fill(hint, hint + n, 0);
+  int* hint = hint_;
 
   // cost with nearest points searched near the previous ones; the residuals in the base frame
   const Backbone& curve = segment.curve;
@@ -63,8 +101,7 @@ int Refiner::Run(const Chain& chain, const SegmentView& segment, const Pose& tar
     double cost = 0;
     for (int c = 0; c < links; ++c) {
       const Eigen::Vector3d p = X * data_.frames[c + 1].p;  // where the curve is
-      const NearestPoint np = curve.Nearest(p, std::max(segment.first, hint[c] - kSearchWindow),
-                                            std::min(segment.last, hint[c] + kSearchWindow));
+      const NearestPoint np = Near(curve, segment, p, hint[c]);
       cost += np.distance * np.distance;
       if (fill) {
         hint[c] = np.segment;
@@ -84,11 +121,14 @@ int Refiner::Run(const Chain& chain, const SegmentView& segment, const Pose& tar
     }
     return cost;
   };
-  // seed the search hints with a full search
-  ForwardKinematics(chain, Pose(), q, &data_);
-  evaluations_ += n;
-  for (int c = 0; c < links; ++c)
-    hint[c] = curve.Nearest(X * data_.frames[c + 1].p, segment.first, segment.last).segment;
+  // the search hints: the ones given, else from a full search
+  if (!walk_ || hints_ != links) {
+    ForwardKinematics(chain, Pose(), q, &data_);
+    evaluations_ += n;
+    for (int c = 0; c < links; ++c)
+      hint[c] = curve.Nearest(X * data_.frames[c + 1].p, segment.first, segment.last).segment;
+    hints_ = links;
+  }
 
   // the end errors a refined configuration must not exceed
   const WlnResult base = wln_.Solve(chain, target, wp, q, q, mode);

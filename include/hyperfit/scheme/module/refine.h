@@ -40,12 +40,27 @@ class Refiner {
   /// iterations run.
   int Run(const Chain& chain, const SegmentView& segment, const Pose& target, const WlnParams& wln, TaskMode mode,
           double* q, int iterations, double min_gain = 0);
+  /// Where the link ends' nearest points were (arcs from the segment's start, one per link end
+  /// but the last; a control tick's, whose curve moved little): Run then walks from them along
+  /// the curve, not searching a window of it or the whole segment.
+  void SearchNear(const SegmentView& segment, const ModuleVector& arcs);
+  /// The shape cost of q, its nearest points searched near the last ones found (after Run).
+  double Cost(const Chain& chain, const SegmentView& segment, const double* q);
+  /// Finds q's nearest points over the whole segment.
+  void Locate(const Chain& chain, const SegmentView& segment, const double* q);
+  /// The last nearest points found (arcs from the segment's start), empty before any.
+  ModuleVector NearArcs(const SegmentView& segment) const;
   long evaluations() const { return evaluations_; }  // link-end positions evaluated so far
 
  private:
   ChainData data_;
   WlnSolver wln_;
   long evaluations_ = 0;
+  // the nearest point to p near segment `hint`: in a window around it, or walked to from it
+  NearestPoint Near(const Backbone& curve, const SegmentView& segment, const Eigen::Vector3d& p, int hint) const;
+  int hint_[kMaxModuleJoints] = {};  // nearest segment per link end, searched near
+  int hints_ = 0;                    // how many of hint_ are set
+  bool walk_ = false;                // hints given (a control tick): walk from them
 };
 
 }  // namespace hyperfit
