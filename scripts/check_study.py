@@ -13,11 +13,15 @@ hyperfit code), evaluates the exact Bezier curve, and checks:
   1e-4, and the verdict recomputed from them: RMS <= 1.1 x single, or the bound > 1.1 x single
   and RMS <= 1.1 x bound.
 A curve succeeds when all of that holds. Prints the counts; exits 1 if a curve the report calls a
-success fails here, or if fewer than --min curves succeed.
+success fails here, or if fewer than --min curves succeed, or if the median of the recomputed
+RMS exceeds --median-rms, or (--eq1) if on a curve where the scheme with Eq. 1's junctions met
+them all the recomputed RMS exceeds its reported one.
 
-usage: check_study.py MODEL.xml STUDY.json [--junctions TOL (1e-6)] [--min N]
+usage: check_study.py MODEL.xml STUDY.json [--junctions TOL (1e-6)] [--min N] [--median-rms R] [--eq1]
 """
+import argparse
 import json
+import statistics
 import math
 import os
 import sys
@@ -88,9 +92,16 @@ def rms(robot, base, q, curve, covered):
 
 
 def main():
-    model, study = sys.argv[1], sys.argv[2]
-    tol = float(sys.argv[sys.argv.index("--junctions") + 1]) if "--junctions" in sys.argv else 1e-6
-    need = int(sys.argv[sys.argv.index("--min") + 1]) if "--min" in sys.argv else 0
+    ap = argparse.ArgumentParser(description="independent check of a hyperfit study report")
+    ap.add_argument("model")
+    ap.add_argument("study")
+    ap.add_argument("--junctions", type=float, default=1e-6, help="junction tolerance (units and rad)")
+    ap.add_argument("--min", type=int, default=0, help="curves that must succeed")
+    ap.add_argument("--median-rms", type=float, default=math.inf, help="largest median shape RMS")
+    ap.add_argument("--eq1", action="store_true", help="never worse than Eq. 1's junctions where they are all met")
+    a = ap.parse_args()
+    model, study, tol, need = a.model, a.study, a.junctions, a.min
+    all_rms, worse_than_eq1, eq1_met = [], [], 0
     d = json.load(open(study))
     st = d["settings"]
     robot = load_robot(model)
@@ -135,6 +146,11 @@ def main():
                                    ("bound rms", r_b, c["bound_shape_rms"])):
             if abs(mine - theirs) > 1e-4 * max(1.0, theirs):
                 fails.append(f"{name} {mine:.6f} here, {theirs:.6f} in the report")
+        all_rms.append(r_m)
+        if c.get("eq1_all_met"):
+            eq1_met += 1
+            if r_m > c["eq1_shape_rms"] * (1 + 1e-6):
+                worse_than_eq1.append(c["index"])
         verdict = r_m <= RATIO * r_s or (r_b > RATIO * r_s and r_m <= RATIO * r_b)
         if not verdict:
             fails.append(f"shape: rms {r_m:.4f}, single {r_s:.4f}, bound {r_b:.4f}")
@@ -150,7 +166,11 @@ def main():
           f"that impossible, within {RATIO} x the bound)")
     for i, f in disagree:
         print(f"DISAGREES with the report: curve {i}: {'; '.join(f)}")
-    return 1 if disagree or ok_count < need or checked == 0 else 0
+    median = statistics.median(all_rms) if all_rms else math.inf
+    print(f"median shape RMS {median:.4f} (at most {a.median_rms:g}); Eq. 1's junctions all met on {eq1_met} curves, "
+          f"the scheme worse there on {len(worse_than_eq1)} {worse_than_eq1}")
+    bad_eq1 = a.eq1 and worse_than_eq1
+    return 1 if disagree or ok_count < need or checked == 0 or median > a.median_rms or bad_eq1 else 0
 
 
 if __name__ == "__main__":

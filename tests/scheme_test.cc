@@ -50,28 +50,35 @@ TEST(Fit, RecoversACurveTracedAtGridAngles) {
 }
 
 TEST(Fit, PruningKeepsTheArgmin) {
-  // branch-and-bound from an incumbent (the previous same-axis joint's angle) against the plain
-  // exhaustive search: the same angles and cost, less work; both paper curves, overlapping
-  // windows too
+  // branch-and-bound from an incumbent (the cheaper of the previous same-axis joint's angle and
+  // the joint-by-joint nearest pose) against the plain exhaustive search: the same angles and
+  // cost, less work; both paper curves, from their starts and along their last (tightest)
+  // stretches, overlapping windows too
   const Chain module = Snake24().Sub(0, 8);
   for (const auto* control : {&kPaper2d, &kPaper3d}) {
-    const Backbone curve = BezierBackbone(*control, 0.02).Slice(0, 600);
-    for (int k : {1, 2, 3}) {
-      for (int commit : {0, 1}) {
-        FitParams a, b;
-        a.k = b.k = k;
-        a.commit = b.commit = commit;
-        b.prune = false;
-        GridFitter fa, fb;
-        std::vector<double> qa(8), qb(8);
-        const FitStats sa = fa.Fit(module, curve, a, qa.data());
-        const FitStats sb = fb.Fit(module, curve, b, qb.data());
-        EXPECT_EQ(qa, qb) << "k " << k << " commit " << commit;
-        EXPECT_DOUBLE_EQ(sa.cost, sb.cost);
-        if (k > 1) {
-          EXPECT_LT(sa.evaluations, sb.evaluations);  // k = 1 has nothing to prune below
+    for (const bool tail : {false, true}) {
+      const Backbone whole = BezierBackbone(*control, 0.02);
+      const Backbone curve = tail ? whole.Slice(whole.size() - 601, whole.size() - 1) : whole.Slice(0, 600);
+      for (int k : {1, 2, 3}) {
+        for (int commit : {0, 1}) {
+          FitParams a, b;
+          a.k = b.k = k;
+          a.commit = b.commit = commit;
+          b.prune = false;
+          GridFitter fa, fb;
+          std::vector<double> qa(8), qb(8);
+          Pose base;  // on the curve's first point, along its tangent
+          base.p = curve.point(0);
+          base.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
+          const FitStats sa = fa.Fit(module, curve, 0, curve.size() - 1, base, a, qa.data());
+          const FitStats sb = fb.Fit(module, curve, 0, curve.size() - 1, base, b, qb.data());
+          EXPECT_EQ(qa, qb) << "k " << k << " commit " << commit;
+          EXPECT_DOUBLE_EQ(sa.cost, sb.cost);
+          if (k > 1) {
+            EXPECT_LT(sa.evaluations, sb.evaluations);  // k = 1 has nothing to prune below
+          }
+          EXPECT_LT(sa.distance_tests, sb.distance_tests);  // ... but its distances stop early
         }
-        EXPECT_LT(sa.distance_tests, sb.distance_tests);  // ... but its distances stop early
       }
     }
   }

@@ -96,6 +96,25 @@ TEST(Task, AnAnswerDependsOnTheTaskAlone) {
   EXPECT_GT(solved, 0);
 }
 
+TEST(Task, AFitGivenWithItsStartIsTheSurveysOwn) {
+  // the fits a survey made, given back with the same starts: the same answer, bit for bit,
+  // without fitting again
+  const Chain chain = Snake24();
+  const Backbone curve = BezierBackbone(kPaper3d, 0.02);
+  for (ModuleTask t : SurveyTasks(chain, curve, SchemeParams())) {
+    const Survey a = ModuleController().Answer(t);
+    t.start_fits = a.fits;
+    t.start_fits[0].resize(0);  // ... but the first: fitted here
+    const Survey b = ModuleController().Answer(DecodeTask(Encode(t)));
+    Survey b0 = b;
+    b0.load = a.load;
+    EXPECT_EQ(Bytes(a), Bytes(b0)) << "module " << t.index + 1;
+    EXPECT_LT(b.load.evaluations, a.load.evaluations);
+    t.start_fits[1].resize(3);
+    EXPECT_THROW(DecodeTask(Encode(t)), std::invalid_argument);  // a fit of the wrong size
+  }
+}
+
 TEST(Task, MalformedBytesAreRejected) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper3d, 0.02);

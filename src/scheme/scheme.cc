@@ -174,6 +174,9 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
   const CandidateParams& cp = params_.candidates;
   r->choice.surveyed = true;
   const int step = ShiftStep(chain_, curve);
+  // the fits the module controllers reported so far, per module: a start asked for again over
+  // the same stretch goes with its fit, which the controller then does not redo
+  std::vector<std::vector<KnownFit>> known(m);
   // a survey of the candidates of `spec`; modules whose layers are `reuse`'s keep its answers
   auto survey = [&](const std::vector<LayerSpec>& spec, const Path* reuse) {
     Path p;
@@ -185,12 +188,15 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
       for (int j = 0; j < controlled; ++j)
         keep[j] = SameFrames(p.layers[j], reuse->layers[j]) &&
                   (j >= seg.full || SameFrames(p.layers[j + 1], reuse->layers[j + 1]));
+    for (int j = 0; j < controlled; ++j) GiveKnownFits(p.layers, j, known[j], &p.tasks[j]);
     for (const auto& layer : p.layers) r->choice.candidates += static_cast<int>(layer.size());
     main->Stop();
     p.surveys = SurveyAll(p.tasks, r, keep);
     for (int j = 0; j < m; ++j)
       if (keep[j]) p.surveys[j] = reuse->surveys[j];
     main->Start();
+    for (int j = 0; j < controlled; ++j)
+      if (!keep[j]) KeepFits(p.layers, j, p.surveys[j], &known[j]);
     p.choice = ChooseJunctions(p.layers, p.surveys, seg.partial);
     main->Stop();
     return p;
@@ -202,6 +208,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
   int rolls = cp.rolls;
   bool halved = false;  // the last resort: every junction over the widest span, in half steps
   Path p = survey(FirstCandidates(seg, rolls, widen, step, base_roll_, free_roll_), nullptr);
+  const bool eq1_reached = EquationOneReached(curve, seg, p);
   while (!p.choice.complete) {
     const int d = p.choice.deepest;  // module d joins layer d to layer d + 1
     bool wider = false;
@@ -258,9 +265,54 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
     paths.push_back(std::move(q));
   }
   // and Eq. 1's own junctions, solved as the scheme without candidates solves them: the choice
-  // is never worse than theirs where they are all met
-  paths.push_back(EquationOnePath(curve, seg, inject_fault_module));
+  // is never worse than theirs where they are all met (unless the first survey already found a
+  // module that does not reach its Eq. 1 end from its Eq. 1 start, even with its end roll free)
+  if (eq1_reached) paths.push_back(EquationOnePath(curve, seg, inject_fault_module));
   return paths;
+}
+
+bool Scheme::EquationOneReached(const Backbone& curve, const Segmentation& seg, const Path& p) const {
+  // Eq. 1's frames are the candidates of roll 0 at Eq. 1's points
+  auto eq1 = [&](int j, const EndFrame& e) {
+    const int at = j == 0 ? 0 : seg.end_index[j - 1];
+    const double roll = RollOf(curve, seg, j, e);
+    return e.index == at && std::min(roll, 2 * M_PI - roll) < 1e-9;
+  };
+  for (int j = 0; j < seg.full; ++j) {
+    bool reached = false;
+    for (const Edge& e : p.surveys[j].edges) {
+      const EndFrame& end = p.layers[j + 1][e.end];
+      const int at = seg.end_index[j];
+      reached = reached || (eq1(j, p.layers[j][e.start]) && (free_roll_ ? end.index == at : eq1(j + 1, end)));
+    }
+    if (!reached) return false;
+  }
+  return true;
+}
+
+void Scheme::GiveKnownFits(const Layers& layers, int j, const std::vector<KnownFit>& known, ModuleTask* task) const {
+  const int far = FitEnd(layers, j);
+  task->start_fits.assign(task->starts.size(), ModuleVector());
+  for (size_t a = 0; a < task->starts.size(); ++a)
+    for (const KnownFit& k : known)
+      if (k.far == far && k.start.index == layers[j][a].index && k.start.frame.p == layers[j][a].frame.p &&
+          k.start.frame.R == layers[j][a].frame.R) {
+        task->start_fits[a] = k.q;
+        break;
+      }
+}
+
+void Scheme::KeepFits(const Layers& layers, int j, const Survey& survey, std::vector<KnownFit>* known) const {
+  const int far = FitEnd(layers, j);
+  for (size_t a = 0; a < survey.fits.size() && a < layers[j].size(); ++a) known->push_back({layers[j][a], far, survey.fits[a]});
+}
+
+int Scheme::FitEnd(const Layers& layers, int j) const {
+  // a survey's fits run to the farthest end candidate (a partial module: the curve's end, -1)
+  if (j + 1 >= static_cast<int>(layers.size())) return -1;
+  int far = 0;
+  for (const EndFrame& e : layers[j + 1]) far = std::max(far, e.index);
+  return far;
 }
 
 void Scheme::Keep(ModuleSolution* kept, ModuleSolution next) {

@@ -151,6 +151,7 @@ ModuleTask Narrow(const ModuleTask& task, int start, int end, const ModuleVector
   const int hi = end >= 0 ? task.ends[end].index : task.stretch.size() - 1;
   t.stretch = task.stretch.Slice(lo, hi);
   t.starts = {{0, task.starts[start].frame}};
+  t.start_fits.clear();  // a solve's fit is q_fit
   t.ends.clear();
   if (end >= 0) t.ends.push_back({hi - lo, task.ends[end].frame});
   t.q_fit = q_fit;

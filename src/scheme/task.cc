@@ -61,7 +61,7 @@ void Fields(A& a, ModuleSettings& s) {
 }
 template <class A>
 void Fields(A& a, ModuleTask& t) {
-  a(t.index), a(t.kind), a(t.chain), a(t.stretch), a(t.starts), a(t.ends), a(t.settings);
+  a(t.index), a(t.kind), a(t.chain), a(t.stretch), a(t.starts), a(t.ends), a(t.start_fits), a(t.settings);
   a(t.q_fit), a(t.q_seed), a(t.near_arcs), a(t.inject_fault);
 }
 template <class A>
@@ -250,6 +250,9 @@ ModuleTask DecodeTask(const std::vector<std::uint8_t>& bytes) {
   for (const std::vector<EndFrame>* v : {&t.starts, &t.ends})
     for (const EndFrame& e : *v)
       if (e.index < 0 || e.index >= t.stretch.size()) throw std::invalid_argument("module message: frame off the stretch");
+  if (t.start_fits.size() > t.starts.size()) throw std::invalid_argument("module message: more fits than starts");
+  for (const ModuleVector& f : t.start_fits)
+    if (f.size() != 0 && f.size() != t.chain.joints()) throw std::invalid_argument("module message: a fit of the wrong size");
   t.settings.fit.Check();
   t.settings.wln.Check();
   t.settings.refine.Check();

@@ -151,6 +151,18 @@ class Scheme {
   // the survey rounds: the chosen path of the first candidates that reach every module, of the
   // finer rounds around it, and Eq. 1's own junctions (none: no path reaches every module)
   std::vector<Path> SurveyPaths(const Backbone& curve, int inject_fault_module, SchemeResult* r, MainClockRef main);
+  // whether the first survey reached every module's Eq. 1 end from its Eq. 1 start
+  bool EquationOneReached(const Backbone& curve, const Segmentation& seg, const Path& p) const;
+  // a grid fit a module controller reported: from this start, as far as curve point `far`
+  struct KnownFit {
+    EndFrame start;
+    int far = -1;
+    ModuleVector q;
+  };
+  // module j's task gets the known fits of its starts; a survey's fits are kept
+  void GiveKnownFits(const Layers& layers, int j, const std::vector<KnownFit>& known, ModuleTask* task) const;
+  void KeepFits(const Layers& layers, int j, const Survey& survey, std::vector<KnownFit>* known) const;
+  int FitEnd(const Layers& layers, int j) const;  // the farthest end candidate of module j (-1: partial)
   // Eq. 1's junctions, one candidate each, no survey
   Path EquationOnePath(const Backbone& curve, const Segmentation& seg, int inject_fault_module) const;
   // every path's segments solved by the module controllers (in parallel); assembles the best

@@ -60,6 +60,8 @@ struct ModuleTask {
   Backbone stretch;              // the curve points the module may cover (world)
   std::vector<EndFrame> starts;  // candidate base frames
   std::vector<EndFrame> ends;    // candidate end frames (none for a partial module)
+  std::vector<ModuleVector> start_fits;  // survey: per start, its grid fit when already made
+                                         // over this stretch (empty: fit it here)
   ModuleSettings settings;
   ModuleVector q_fit;            // solve: the survey's fit from this start (empty: fit here)
   ModuleVector q_seed;           // solve: the survey's configuration reaching this end

@@ -76,7 +76,9 @@ Survey ModuleController::Answer(const ModuleTask& task) {
     // 1. the grid fit from this start (Eqs. 2-3)
     ModuleVector q_fit = ModuleVector::Zero(n);
     const int fitted = partial ? chain.JointsCovering(curve.arc(far) - curve.arc(start.index)) : n;
-    if (task.settings.fit_stage && far > start.index)
+    if (a < static_cast<int>(task.start_fits.size()) && task.start_fits[a].size() == n)
+      q_fit = task.start_fits[a];  // made before, over this stretch
+    else if (task.settings.fit_stage && far > start.index)
       s.load.evaluations +=
           fitter_.Fit(chain, curve, start.index, far, start.frame, task.settings.fit, q_fit.data(), fitted).evaluations;
     s.fits.push_back(q_fit);

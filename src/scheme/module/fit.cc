@@ -132,6 +132,29 @@ double GridFitter::WindowCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& 
   return cost;
 }
 
+double GridFitter::GreedyCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& p0, int* choice) {
+  Eigen::Matrix3d R = R0;
+  Eigen::Vector3d p = p0;
+  double cost = 0;
+  for (int d = 0; d < depth_; ++d) {
+    const std::vector<Candidate>& cands = *table_[d];
+    double best = std::numeric_limits<double>::infinity();
+    for (int c = 0; c < static_cast<int>(cands.size()); ++c) {
+      ++evaluations_;
+      const double d2 = Dist2(p + R * cands[c].p, best);
+      if (d2 < best) {
+        best = d2;
+        choice[d] = c;
+      }
+    }
+    const Candidate& c = cands[choice[d]];
+    p = p + R * c.p;
+    R = R * c.R;
+    cost += best;
+  }
+  return cost;
+}
+
 FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, int last, const Pose& base,
                          const FitParams& params, double* q, int joints_to_fit) {
   const int n = chain.joints();
@@ -196,7 +219,17 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
         const int s = static_cast<int>(std::lround((v - t.front().value) / params.step));
         best_choice_[d] = std::clamp(s, 0, static_cast<int>(t.size()) - 1);
       }
-      const double c = WindowCost(F.R, F.p, best_choice_);
+      double c = WindowCost(F.R, F.p, best_choice_);
+      // ... or, when it costs less, each joint in turn at the value that puts its link end
+      // nearest the curve (the pose a tight bend needs, where the first one overshoots it;
+      // measured on the 3-D paper curve's last module: half the evaluations). One joint: that
+      // is the search itself
+      int greedy[kMaxModuleJoints];
+      const double g = kk > 1 ? GreedyCost(F.R, F.p, greedy) : std::numeric_limits<double>::infinity();
+      if (g < c) {
+        c = g;
+        std::copy(greedy, greedy + kk, best_choice_);
+      }
       best_ = c + 1e-9 * std::max(c, 1e-12);
     }
     Search(0, F.R, F.p, 0.0);

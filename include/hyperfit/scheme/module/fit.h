@@ -46,6 +46,7 @@ class GridFitter {
     double value;       // joint angle
   };
   // the window cost of the candidates `choice` (one per window joint), Search's objective
+  double GreedyCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& p0, int* choice);  // joint by joint
   double WindowCost(const Eigen::Matrix3d& R, const Eigen::Vector3d& p, const int* choice);
   double Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double partial);
   // squared distance to the bracket polyline, exact when below `bound`; +inf when it is
