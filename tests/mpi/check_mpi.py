@@ -154,12 +154,13 @@ def main():
 
     elif check == "late":
         out = os.path.join(work, "late")
-        # rank 2 runs module 2; its call on the 20th tick (one a tick) sleeps 1.5 s against a
-        # deadline of 0.3 s
+        # rank 2 runs module 2; its call on the 20th tick (one a tick) sleeps 3 s against a
+        # deadline of 1 s (a cold solve's calls under ASan on a loaded machine take up to about
+        # 0.3 s: a shorter deadline flags the first tick too)
         call = first_solve_calls(hyperfit, mpirun, short, work, 2) + 20
         p = run(mpirun_cmd(mpirun, 4) + [hyperfit, "run", short, "--no-render", "--out", out, "--mpi",
-                                          "--mpi-deadline", "0.3", "--mpi-lost", "20"],
-                env={"HYPERFIT_MPI_FAULT": "delay:2:%d:1.5" % call})
+                                          "--mpi-deadline", "1", "--mpi-lost", "20"],
+                env={"HYPERFIT_MPI_FAULT": "delay:2:%d:3" % call})
         if p.returncode != 0:
             fail("exit %d (expected 0): %s" % (p.returncode, p.stderr))
         if "missed its deadline" not in p.stderr:
