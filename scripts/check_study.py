@@ -21,9 +21,9 @@ usage: check_study.py MODEL.xml STUDY.json [--junctions TOL (1e-6)] [--min N] [-
 """
 import argparse
 import json
-import statistics
 import math
 import os
+import statistics
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))

@@ -196,7 +196,7 @@ std::vector<Scheme::Path> Scheme::SurveyPaths(const Backbone& curve, int inject_
       if (keep[j]) p.surveys[j] = reuse->surveys[j];
     main->Start();
     for (int j = 0; j < controlled; ++j)
-      if (!keep[j]) KeepFits(p.layers, j, p.surveys[j], &known[j]);
+      if (!keep[j]) KeepFits(p.layers, j, p.tasks[j], p.surveys[j], &known[j]);
     p.choice = ChooseJunctions(p.layers, p.surveys, seg.partial);
     main->Stop();
     return p;
@@ -279,12 +279,11 @@ bool Scheme::EquationOneReached(const Backbone& curve, const Segmentation& seg, 
     return e.index == at && std::min(roll, 2 * M_PI - roll) < 1e-9;
   };
   for (int j = 0; j < seg.full; ++j) {
-    bool reached = false;
-    for (const Edge& e : p.surveys[j].edges) {
-      const EndFrame& end = p.layers[j + 1][e.end];
-      const int at = seg.end_index[j];
-      reached = reached || (eq1(j, p.layers[j][e.start]) && (free_roll_ ? end.index == at : eq1(j + 1, end)));
-    }
+    const auto& edges = p.surveys[j].edges;
+    const bool reached = std::any_of(edges.begin(), edges.end(), [&](const Edge& e) {
+      const EndFrame& end = p.layers[j + 1][e.end];  // with a free roll, any roll at Eq. 1's point
+      return eq1(j, p.layers[j][e.start]) && (free_roll_ ? end.index == seg.end_index[j] : eq1(j + 1, end));
+    });
     if (!reached) return false;
   }
   return true;
@@ -302,9 +301,12 @@ void Scheme::GiveKnownFits(const Layers& layers, int j, const std::vector<KnownF
       }
 }
 
-void Scheme::KeepFits(const Layers& layers, int j, const Survey& survey, std::vector<KnownFit>* known) const {
+void Scheme::KeepFits(const Layers& layers, int j, const ModuleTask& task, const Survey& survey,
+                      std::vector<KnownFit>* known) const {
   const int far = FitEnd(layers, j);
-  for (size_t a = 0; a < survey.fits.size() && a < layers[j].size(); ++a) known->push_back({layers[j][a], far, survey.fits[a]});
+  for (size_t a = 0; a < survey.fits.size() && a < layers[j].size(); ++a)
+    if (a >= task.start_fits.size() || task.start_fits[a].size() == 0)  // (a given one is known)
+      known->push_back({layers[j][a], far, survey.fits[a]});
 }
 
 int Scheme::FitEnd(const Layers& layers, int j) const {

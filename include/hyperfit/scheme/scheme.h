@@ -161,7 +161,8 @@ class Scheme {
   };
   // module j's task gets the known fits of its starts; a survey's fits are kept
   void GiveKnownFits(const Layers& layers, int j, const std::vector<KnownFit>& known, ModuleTask* task) const;
-  void KeepFits(const Layers& layers, int j, const Survey& survey, std::vector<KnownFit>* known) const;
+  void KeepFits(const Layers& layers, int j, const ModuleTask& task, const Survey& survey,
+                std::vector<KnownFit>* known) const;
   int FitEnd(const Layers& layers, int j) const;  // the farthest end candidate of module j (-1: partial)
   // Eq. 1's junctions, one candidate each, no survey
   Path EquationOnePath(const Backbone& curve, const Segmentation& seg, int inject_fault_module) const;

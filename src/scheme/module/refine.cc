@@ -29,7 +29,8 @@ double ShapeCost(const Chain& chain, const Pose& base, const Backbone& curve, in
   return cost;
 }
 
-NearestPoint Refiner::Near(const Backbone& curve, const SegmentView& segment, const Eigen::Vector3d& p, int hint) const {
+NearestPoint Refiner::Near(const SegmentView& segment, const Eigen::Vector3d& p, int hint) const {
+  const Backbone& curve = segment.curve;
   if (walk_) return curve.NearestFrom(p, hint, segment.first, segment.last);
   return curve.Nearest(p, std::max(segment.first, hint - kSearchWindow), std::min(segment.last, hint + kSearchWindow));
 }
@@ -48,7 +49,7 @@ double Refiner::Cost(const Chain& chain, const SegmentView& segment, const doubl
   ForwardKinematics(chain, segment.base, q, &data_);
   double cost = 0;
   for (int c = 0; c < links; ++c) {
-    const NearestPoint np = Near(segment.curve, segment, data_.frames[c + 1].p, hint_[c]);
+    const NearestPoint np = Near(segment, data_.frames[c + 1].p, hint_[c]);
     hint_[c] = np.segment;
     cost += np.distance * np.distance;
   }
@@ -57,9 +58,10 @@ double Refiner::Cost(const Chain& chain, const SegmentView& segment, const doubl
 
 void Refiner::Locate(const Chain& chain, const SegmentView& segment, const double* q) {
   hints_ = chain.joints() - 1;
-  ForwardKinematics(chain, segment.base, q, &data_);
+  ForwardKinematics(chain, Pose(), q, &data_);
+  evaluations_ += chain.joints();
   for (int c = 0; c < hints_; ++c)
-    hint_[c] = segment.curve.Nearest(data_.frames[c + 1].p, segment.first, segment.last).segment;
+    hint_[c] = segment.curve.Nearest(segment.base * data_.frames[c + 1].p, segment.first, segment.last).segment;
 }
 
 ModuleVector Refiner::NearArcs(const SegmentView& segment) const {
@@ -90,10 +92,8 @@ int Refiner::Run(const Chain& chain, const SegmentView& segment, const Pose& tar
   // the plane normal to the end frame's x axis (kPositionAxis: the axis error's two components)
   const Eigen::Vector3d xd = target.R.col(0), b1 = xd.unitOrthogonal(), b2 = xd.cross(b1);
   ModuleVector qn(n), dq(n);
-  int* hint = hint_;
 
   // cost with nearest points searched near the previous ones; the residuals in the base frame
-  const Backbone& curve = segment.curve;
   const Pose& X = segment.base;
   auto evaluate = [&](const double* qq, bool fill) {
     ForwardKinematics(chain, Pose(), qq, &data_);
@@ -101,10 +101,10 @@ int Refiner::Run(const Chain& chain, const SegmentView& segment, const Pose& tar
     double cost = 0;
     for (int c = 0; c < links; ++c) {
       const Eigen::Vector3d p = X * data_.frames[c + 1].p;  // where the curve is
-      const NearestPoint np = Near(curve, segment, p, hint[c]);
+      const NearestPoint np = Near(segment, p, hint_[c]);
       cost += np.distance * np.distance;
       if (fill) {
-        hint[c] = np.segment;
+        hint_[c] = np.segment;
         r.segment<3>(3 * c) = X.R.transpose() * (p - np.point);
         PointJacobian(chain, data_, c, Jp);
         A.middleRows<3>(3 * c) = Jp;
@@ -122,13 +122,7 @@ int Refiner::Run(const Chain& chain, const SegmentView& segment, const Pose& tar
     return cost;
   };
   // the search hints: the ones given, else from a full search
-  if (!walk_ || hints_ != links) {
-    ForwardKinematics(chain, Pose(), q, &data_);
-    evaluations_ += n;
-    for (int c = 0; c < links; ++c)
-      hint[c] = curve.Nearest(X * data_.frames[c + 1].p, segment.first, segment.last).segment;
-    hints_ = links;
-  }
+  if (!walk_ || hints_ != links) Locate(chain, segment, q);
 
   // the end errors a refined configuration must not exceed
   const WlnResult base = wln_.Solve(chain, target, wp, q, q, mode);

@@ -45,8 +45,9 @@ class GridFitter {
     Eigen::Vector3d p;  // translation part
     double value;       // joint angle
   };
+  // the window cost of each joint in turn at its link end's nearest grid value (`choice` out)
+  double GreedyCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& p0, int* choice);
   // the window cost of the candidates `choice` (one per window joint), Search's objective
-  double GreedyCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& p0, int* choice);  // joint by joint
   double WindowCost(const Eigen::Matrix3d& R, const Eigen::Vector3d& p, const int* choice);
   double Search(int depth, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, double partial);
   // squared distance to the bracket polyline, exact when below `bound`; +inf when it is

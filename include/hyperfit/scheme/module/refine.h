@@ -57,7 +57,7 @@ class Refiner {
   WlnSolver wln_;
   long evaluations_ = 0;
   // the nearest point to p near segment `hint`: in a window around it, or walked to from it
-  NearestPoint Near(const Backbone& curve, const SegmentView& segment, const Eigen::Vector3d& p, int hint) const;
+  NearestPoint Near(const SegmentView& segment, const Eigen::Vector3d& p, int hint) const;
   int hint_[kMaxModuleJoints] = {};  // nearest segment per link end, searched near
   int hints_ = 0;                    // how many of hint_ are set
   bool walk_ = false;                // hints given (a control tick): walk from them
