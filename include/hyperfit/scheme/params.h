@@ -49,7 +49,8 @@ struct WlnParams {
 /// Null-space shape refinement and the extra starts of a module controller.
 struct RefineParams {
   int iterations = 10;  // Gauss-Newton iterations on the shape cost (0: off)
-  int starts = 3;       // extra random starts when the shape is poor (each: WLN, refinement)
+  int starts = 3;       // extra random starts of a module that misses its end (each: WLN,
+                        // refinement): a rescue of reachability, not a polish of the shape
   void Check() const;
 };
 

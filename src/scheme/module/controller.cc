@@ -15,7 +15,7 @@ constexpr double kTestGiveUpError = 3e-3;  // error is still above this (positio
 constexpr double kTestTol = 1e-6;          // a test reaches its end frame within this
 
 // The extra starts of a solve.
-constexpr double kStartsAbove = 1.2;     // run only when the shape cost exceeds this x the fit's
+constexpr double kStartsAbove = 1.2;     // they stop at a start whose shape is within this x the fit's
 constexpr int kStartIterations = 2;      // refinement iterations per start (the best gets the rest)
 constexpr double kFinishMinGain = 3e-3;  // the winner's remaining refinement stops below this gain
 
@@ -240,10 +240,11 @@ void ModuleController::ExtraStarts(const Chain& chain, const SegmentView& segmen
   const ModuleSettings& set = task.settings;
   const int n = chain.joints();
   ModuleSolution& sol = *out;
-  double best = sol.status == SolveStatus::kConverged ? sol.shape_cost : INFINITY;
-  // only when the shape is well above the unconstrained fit's (or the end was missed)
-  if (set.refine.starts <= 0 || set.refine.iterations <= 0 || n <= 6 || best <= kStartsAbove * sol.shape_cost_fit)
-    return;
+  // only when the end was missed: as a polish of a met end's shape they ran on the hardest
+  // modules alone, unbalancing the controllers' load (3-D paper curve: largest / mean module
+  // CPU 1.28, against 1.19), for 0.00016 RMS on average over 1000 random curves
+  if (sol.status == SolveStatus::kConverged || set.refine.starts <= 0 || set.refine.iterations <= 0 || n <= 6) return;
+  double best = INFINITY;
   ChainData data(chain);
   WlnSolver wln(chain);
   Refiner refiner(chain);
