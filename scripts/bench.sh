@@ -86,8 +86,11 @@ fi
 build_bench . "$build"
 bin="$build/hyperfit_bench"
 json="$build/bench.json"
-# min_time 0.5 s per case; the slow cases (k = 3, 4; 192 and 384 joints) set their own
-"$bin" --benchmark_min_time=0.5 --benchmark_out="$json" --benchmark_out_format=json \
+# min_time 0.5 s per case; the slow cases (k = 3, 4; 192 and 384 joints) set their own. Three
+# repetitions of every case in random order, of which the report takes the median: the shared
+# machine's bursts of load (twice as slow for a minute) then spoil one repetition, not a table
+"$bin" --benchmark_min_time=0.5 --benchmark_repetitions=3 --benchmark_enable_random_interleaving=true \
+  --benchmark_out="$json" --benchmark_out_format=json \
   --benchmark_counters_tabular=false ${HYPERFIT_BENCH_ARGS:-} | tee "$build/bench.txt"
 
 profile=""

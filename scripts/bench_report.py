@@ -21,17 +21,23 @@ UNIT = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
 def load(path):
     with open(path) as f:
         data = json.load(f)
-    runs = {}
+    reps = {}
     for b in data["benchmarks"]:
         if b.get("run_type", "iteration") != "iteration":
             continue
-        name = re.sub(r"/(real_time|min_time:[0-9.]+s?|iterations:[0-9]+)", "", b["name"])
+        name = re.sub(r"/(real_time|min_time:[0-9.]+s?|iterations:[0-9]+|repeats:[0-9]+)", "", b["name"])
         if b.get("error_occurred"):
-            runs[name] = {"error": b.get("error_message", "error")}
+            reps[name] = [{"error": b.get("error_message", "error")}]
             continue
         b = dict(b)
         b["seconds"] = b["real_time"] * UNIT[b.get("time_unit", "ns")]
-        runs[name] = b
+        reps.setdefault(name, []).append(b)
+    # of a benchmark's repetitions (interleaved with the others'), the run of the median time:
+    # one real run, its counters with it, and a burst of load on the shared machine left out
+    runs = {}
+    for name, rs in reps.items():
+        rs = sorted(rs, key=lambda r: r.get("seconds", 0.0))
+        runs[name] = rs[(len(rs) - 1) // 2]
     return data["context"], runs
 
 
