@@ -26,13 +26,14 @@ class ModuleController {
 
   /// Solves the segment between the task's first start and first end: the grid fit (or the
   /// survey's, task.q_fit), WLN from it (or from the survey's configuration, task.q_seed) to
-  /// the settings' tolerance, the null-space refinement and, when the shape stays well above
-  /// the fit's, extra random starts. Never throws for numerical trouble (the status says it);
+  /// the settings' tolerance, the null-space refinement and, when the end is still missed,
+  /// extra random starts. Never throws for numerical trouble (the status says it);
   /// throws std::runtime_error for a task with inject_fault.
   ModuleSolution Solve(const ModuleTask& task);
 
  private:
-  // random in-limit starts, each put on the end constraints and refined, the best shape kept
+  // random in-limit starts of a module that missed its end, each put on the end constraints
+  // and refined, the best shape kept
   void ExtraStarts(const Chain& chain, const SegmentView& segment, const Pose& target, const ModuleTask& task,
                    ModuleSolution* sol);
   GridFitter fitter_;
