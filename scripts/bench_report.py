@@ -169,6 +169,8 @@ def main():
       "reachability test per end), the main controller chooses paths through the layered candidate "
       "graph, the module controllers solve them (WLN, null-space refinement, extra starts), and a "
       "module whose base was not reached is repaired (docs/design.md)")
+    w("- every case ran three times, its repetitions interleaved in random order with the other "
+      "cases'; each figure is from the repetition of the median time")
     w("- counters: `main CPU` is the main controller's own thread CPU time, `max module` and "
       "`module CPU` the module controllers' (largest, and sum); `survey`, `solve` and `repair` are "
       "the wall times of those stages of `Scheme::Solve`; evaluations are link-end positions computed "
@@ -440,7 +442,8 @@ def main():
 
     w("### Candidates and extra starts (k = 2, one thread)")
     w()
-    w("`modular_serial` is the default (candidate junctions, `refine.starts` extra starts); "
+    w("`modular_serial` is the default (candidate junctions; `refine.starts` random starts for a "
+      "module that misses its end); "
       "`modular_plain` solves Eq. 1's junctions (six constraints each) with one start; "
       "`modular_candidates_one_start` and `modular_eq1_junctions` add one of the two alone.")
     w()
