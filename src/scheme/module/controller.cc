@@ -240,9 +240,9 @@ void ModuleController::ExtraStarts(const Chain& chain, const SegmentView& segmen
   const ModuleSettings& set = task.settings;
   const int n = chain.joints();
   ModuleSolution& sol = *out;
-  // only when the end was missed: as a polish of a met end's shape they ran on the hardest
-  // modules alone, unbalancing the controllers' load (3-D paper curve: largest / mean module
-  // CPU 1.28, against 1.19), for 0.00016 RMS on average over 1000 random curves
+  // only when the end was missed: run after every poor shape of a met end, they would fall on
+  // the hardest modules alone and unbalance the controllers' load (3-D paper curve: largest /
+  // mean module CPU 1.28 instead of 1.19) for 0.00016 RMS on average over 1000 random curves
   if (sol.status == SolveStatus::kConverged || set.refine.starts <= 0 || set.refine.iterations <= 0 || n <= 6) return;
   double best = INFINITY;
   ChainData data(chain);
