@@ -99,7 +99,7 @@ if(TARGET hyperfit_app AND PYTHON3)
   # 100 random reachable curves (seed 1): every junction met and the shape check passed on at
   # least 99 of them (100 measured), recomputed by an independent program from q, base and the
   # model; their median shape RMS at most the greedy planner's before the survey (0.0865, commit
-  # b110eb2: 0.0591 measured), and never worse than Eq. 1's junctions where those are all met
+  # b110eb2: 0.0592 measured), and never worse than Eq. 1's junctions where those are all met
   add_test(NAME independent_check_random_curves
            COMMAND sh -c "$<TARGET_FILE:hyperfit_app> study --curves 100 --seed 1 --shape 50 --json study_shape.json > study_shape.txt && ${PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_study.py ${PROJECT_SOURCE_DIR}/models/snake24.xml study_shape.json --min 99 --median-rms 0.0865 --eq1"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

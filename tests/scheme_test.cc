@@ -56,8 +56,8 @@ TEST(Fit, PruningKeepsTheArgmin) {
   // stretches, overlapping windows too
   const Chain module = Snake24().Sub(0, 8);
   for (const auto* control : {&kPaper2d, &kPaper3d}) {
+    const Backbone whole = BezierBackbone(*control, 0.02);
     for (const bool tail : {false, true}) {
-      const Backbone whole = BezierBackbone(*control, 0.02);
       const Backbone curve = tail ? whole.Slice(whole.size() - 601, whole.size() - 1) : whole.Slice(0, 600);
       for (int k : {1, 2, 3}) {
         for (int commit : {0, 1}) {

@@ -65,11 +65,13 @@ int ShiftStep(const Chain& chain, const Backbone& curve) {
   return std::max(1, static_cast<int>(std::lround(kShiftLinks * chain.length() / chain.joints() / spacing)));
 }
 
+// the same candidate, bit for bit: its point and its frame
+bool SameFrame(const EndFrame& a, const EndFrame& b) {
+  return a.index == b.index && a.frame.p == b.frame.p && a.frame.R == b.frame.R;
+}
+
 bool SameFrames(const std::vector<EndFrame>& a, const std::vector<EndFrame>& b) {
-  if (a.size() != b.size()) return false;
-  for (size_t i = 0; i < a.size(); ++i)
-    if (a[i].index != b[i].index || a[i].frame.p != b[i].frame.p || a[i].frame.R != b[i].frame.R) return false;
-  return true;
+  return std::equal(a.begin(), a.end(), b.begin(), b.end(), SameFrame);
 }
 
 }  // namespace
@@ -294,8 +296,7 @@ void Scheme::GiveKnownFits(const Layers& layers, int j, const std::vector<KnownF
   task->start_fits.assign(task->starts.size(), ModuleVector());
   for (size_t a = 0; a < task->starts.size(); ++a)
     for (const KnownFit& k : known)
-      if (k.far == far && k.start.index == layers[j][a].index && k.start.frame.p == layers[j][a].frame.p &&
-          k.start.frame.R == layers[j][a].frame.R) {
+      if (k.far == far && SameFrame(k.start, layers[j][a])) {
         task->start_fits[a] = k.q;
         break;
       }

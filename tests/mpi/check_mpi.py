@@ -155,8 +155,7 @@ def main():
     elif check == "late":
         out = os.path.join(work, "late")
         # rank 2 runs module 2; its call on the 20th tick (one a tick) sleeps 3 s against a
-        # deadline of 1 s (with 0.3 s, an ASan build on a machine at load average 5 flagged the
-        # first tick late too)
+        # deadline of 1 s: room for a sanitizer build's first calls on a loaded machine
         call = first_solve_calls(hyperfit, mpirun, short, work, 2) + 20
         p = run(mpirun_cmd(mpirun, 4) + [hyperfit, "run", short, "--no-render", "--out", out, "--mpi",
                                           "--mpi-deadline", "1", "--mpi-lost", "20"],

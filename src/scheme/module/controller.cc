@@ -161,8 +161,8 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
     sol.load.evaluations += fs.evaluations;
   }
   sol.q = task.q_seed.size() == n ? task.q_seed : sol.q_fit;
-  // the fit's shape: what extra starts are judged against (a control tick, seeded by its
-  // previous answer and without extra starts, needs none)
+  // the fit's shape: reported as the fit's cost, and what extra starts stop against (a control
+  // tick, seeded by its previous answer and without extra starts, needs none)
   const bool seeded = task.q_fit.size() == n && task.q_seed.size() == n;
   if (partial || !set.wln_stage || !seeded || (set.refine_stage && set.refine.starts > 0)) {
     sol.shape_cost_fit = segment.Cost(chain, sol.q_fit.data(), &data, partial);
