@@ -146,3 +146,14 @@ if(TARGET hyperfit_app AND PYTHON3)
     set_tests_properties(mpi_skipped PROPERTIES LABELS mpi SKIP_REGULAR_EXPRESSION "MPI tests skipped")
   endif()
 endif()
+
+# the run gallery (scripts/gallery.py): the committed pages match the summaries, and
+# renders/index.html and a scenario's page load every image in headless Chromium (skipped
+# without Chromium)
+if(HYPERFIT_TEST_PYTHON)
+  add_test(NAME gallery_up_to_date COMMAND ${HYPERFIT_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/gallery.py --check)
+  add_test(NAME gallery_in_browser
+           COMMAND ${HYPERFIT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/gallery_check.py
+                   ${PROJECT_SOURCE_DIR}/renders ${CMAKE_CURRENT_BINARY_DIR}/gallery serpenoid)
+  set_tests_properties(gallery_in_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+endif()
