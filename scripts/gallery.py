@@ -6,11 +6,12 @@
 From every DIR/<scenario>/summary.json (default DIR: renders/): an overview table (one row per
 scenario: a thumbnail of final.png, what it shows, status, headline numbers) and one page per
 scenario (its final still, its stills, errors.png, video.mp4, every headline number). Pages
-link to files in their folder only, so a browser opens them from disk. video.mp4 is not
-committed: the page shows a note where it is absent. A tiny inline script marks on <html> how
-many images loaded (data-images="loaded/total"), for tests/gallery_check.py. The output depends
+link to files in their folder (and the shared renders/gallery.css and gallery.js) only, so a
+browser opens them from disk. video.mp4 is not committed: the page shows a note where it is
+absent. A tiny script (gallery.js, no framework) marks on <html> how many images loaded
+(data-images="loaded/total"), for tests/gallery_check.py. The output depends
 on the summaries alone (no timestamp, no file probing): a rerun writes the same bytes.
---check writes nothing and exits 1 if a page differs from the one it would write.
+--check writes nothing and exits 1 if a file differs from the one it would write.
 Standard library only (Debian's /usr/bin/python3).
 """
 import argparse
@@ -26,6 +27,7 @@ from scenario_table import g  # noqa: E402  (one number format for the tables an
 # the headline numbers the overview shows of each scenario (its page shows them all)
 OVERVIEW_NUMBERS = 4
 
+# renders/gallery.css, which every page links
 STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1200px; color: #222; }
 h1 { margin-bottom: 0.2em; }
@@ -45,7 +47,7 @@ figure img, video { max-width: 100%; height: auto; border: 1px solid #ddd; }
 .note { background: #fff7d6; border: 1px solid #e8d890; padding: 0.6em; }
 """
 
-# counts the images that loaded; shows the video's note instead of the video when its file fails
+# renders/gallery.js, which every page loads in its <head>: counts the images that loaded; shows the video's note instead of the video when its file fails
 # to load or to play (the error listener is registered before the <video> is parsed)
 SCRIPT = """
 var videoFailed = false;
@@ -135,12 +137,13 @@ def numbers_list(numbers):
     return "<dl>" + "".join("<dt>%s</dt><dd>%s</dd>" % (e(k), e(v)) for k, v in numbers) + "</dl>"
 
 
-def page(title, body):
-    """A whole HTML document: the style and the script inline, the body as given."""
+def page(title, body, top):
+    """A whole HTML document linking gallery.css and gallery.js in top (the renders folder)."""
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
-            "<title>%s</title>\n<style>%s</style>\n<script>%s</script>\n</head>\n<body>\n%s</body>\n</html>\n"
-            % (e(title), STYLE, SCRIPT, body))
+            "<title>%s</title>\n<link rel=\"stylesheet\" href=\"%sgallery.css\">\n"
+            "<script src=\"%sgallery.js\"></script>\n</head>\n<body>\n%s</body>\n</html>\n"
+            % (e(title), top, top, body))
 
 
 def figure(src, alt, caption):
@@ -180,7 +183,7 @@ def scenario_page(s):
                  figure(out["errors_plot"], name + ": errors against time",
                         "Tip, junction and shape errors (log scale).")]
     body += ["<h2>Video</h2>\n", video_block(s)]
-    return page("hyperfit: " + name, "".join(body))
+    return page("hyperfit: " + name, "".join(body), "../")
 
 
 def overview_row(s):
@@ -199,16 +202,18 @@ def overview_page(summaries):
             "the model's units.</p>\n<table>\n<tr><th>final state</th><th>scenario</th><th>what it shows</th>"
             "<th>status</th><th>headline numbers</th></tr>\n"
             + "".join(overview_row(s) for s in summaries) + "</table>\n")
-    return page("hyperfit runs", body)
+    return page("hyperfit runs", body, "")
 
 
 def pages(renders):
-    """Every page to write: {path: text}."""
+    """Every file to write: {path: text}."""
     summaries = []
     for path in sorted(glob.glob(os.path.join(renders, "*", "summary.json"))):
         with open(path) as f:
             summaries.append(json.load(f))
-    out = {os.path.join(renders, "index.html"): overview_page(summaries)}
+    out = {os.path.join(renders, "gallery.css"): STYLE.lstrip("\n"),
+           os.path.join(renders, "gallery.js"): SCRIPT.lstrip("\n"),
+           os.path.join(renders, "index.html"): overview_page(summaries)}
     for s in summaries:
         out[os.path.join(renders, s["scenario"], "index.html")] = scenario_page(s)
     return out

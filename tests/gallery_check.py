@@ -3,7 +3,7 @@
 
     gallery_check.py RENDERS_DIR WORK_DIR [SCENARIO]
 
-For each page: every <img> loaded (the page's inline script sets data-images="loaded/total" on
+For each page: every <img> loaded (gallery.js sets data-images="loaded/total" on
 <html>; --dump-dom prints the DOM after it ran), the video or its note shown as video.mp4 is
 there or not, and a 1280x2000 screenshot that is a real picture (a PNG of that size, larger than
 a blank page compresses to). Exit status 77 (ctest: skipped) when Chromium is not installed.
