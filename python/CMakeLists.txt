@@ -1,4 +1,5 @@
-# The Python module `import hyperfit` (pybind11): build/python/hyperfit*.so and its pytest suite.
+# The Python module `import hyperfit` (pybind11): build/python/hyperfit*.so, installed into the
+# interpreter's site directory under the install prefix, and its pytest suite.
 # Built when pybind11 and the Debian interpreter (HYPERFIT_PYTHON, default /usr/bin/python3,
 # its development headers) are found; never in sanitizer or fuzzing builds.
 set(HYPERFIT_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python interpreter the hyperfit module is built for")
@@ -60,6 +61,19 @@ if(TARGET hyperfit_sim)
   target_compile_definitions(hyperfit_python PRIVATE HYPERFIT_HAVE_SIM=1)
 endif()
 
+# `cmake --install` puts the module where the interpreter imports it from for that prefix: the
+# interpreter's own platlib for its local prefix, relative (Debian: lib/python3.X/dist-packages,
+# on sys.path for /usr/local; elsewhere lib/python3.X/site-packages), as Pinocchio and PyKDL do
+execute_process(COMMAND "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/site_dir.py"
+                OUTPUT_VARIABLE _site_dir OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _rc)
+if(NOT _rc EQUAL 0 OR _site_dir STREQUAL "")
+  set(_site_dir "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages")
+endif()
+set(HYPERFIT_PYTHON_INSTALL_DIR "${_site_dir}" CACHE PATH
+    "Where `cmake --install` puts the hyperfit module (relative: under the install prefix)")
+install(TARGETS hyperfit_python LIBRARY DESTINATION "${HYPERFIT_PYTHON_INSTALL_DIR}" COMPONENT python)
+message(STATUS "hyperfit Python module: installs into <prefix>/${HYPERFIT_PYTHON_INSTALL_DIR}")
+
 if(HYPERFIT_BUILD_TESTS)
   set(_cli "")
   if(TARGET hyperfit_app)
@@ -71,4 +85,12 @@ if(HYPERFIT_BUILD_TESTS)
                    ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(python_module PROPERTIES TIMEOUT 900)
+  # `cmake --install` into a fresh prefix: Debian's interpreter imports the installed module from
+  # that prefix's site directory, with no PYTHONPATH and away from the build tree
+  add_test(NAME python_install
+           COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/python_install -DPYTHON3=${Python3_EXECUTABLE}
+                   -DSITE_DIR=${HYPERFIT_PYTHON_INSTALL_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_install.cmake)
+  set_tests_properties(python_install PROPERTIES TIMEOUT 600)
 endif()

@@ -1,4 +1,4 @@
-"""Tests of the hyperfit Python module (ctest: python_module; PYTHONPATH=<build>/python).
+"""Tests of the hyperfit Python module (ctest: python_module, on the build tree's <build>/python).
 
 HYPERFIT_SOURCE_DIR names the source tree (default: this file's), HYPERFIT_CLI the `hyperfit`
 binary (default: <build>/hyperfit next to <build>/python); the tests that compare with the CLI
