@@ -105,9 +105,6 @@ void LoadProblemModel(Problem* problem) {
   } catch (const std::invalid_argument& e) {
     throw BadInput(s.path + ": " + e.what());
   }
-  if (s.scheme.fit.k > s.scheme.module_joints)
-    throw BadInput(s.path + ": scheme.k: k = " + std::to_string(s.scheme.fit.k) + " is larger than a module (" +
-                   std::to_string(s.scheme.module_joints) + " joints)");
   try {
     p.model = LoadModel(s.model);
     p.chain = Chain::FromModel(p.model.get(), s.model);
@@ -129,13 +126,11 @@ void LoadProblemModel(Problem* problem) {
   if (s.scheme.epsilon >= module_length)
     throw BadInput(s.path + ": scheme.epsilon: " + Num(s.scheme.epsilon) + " is not below a module's length (" +
                    Num(module_length) + ")");
-  // the grid: it must overlap every joint's range and stay a sane size (values^k per window)
+  // the grid (its values per joint checked by FitParams::Check): it must overlap every joint's
+  // range and stay a sane size (values^k per window)
   {
     const FitParams& f = s.scheme.fit;
     const double values = std::floor((f.q_max - f.q_min) / f.step + 1e-9) + 1;
-    if (values > 10000)
-      throw BadInput(s.path + ": scheme.grid.step_deg: " + std::to_string(f.step / kDeg) + " gives " +
-                     std::to_string(static_cast<long long>(values)) + " grid values per joint (more than 10000)");
     if (std::pow(values, f.k) > 1e10)
       throw BadInput(s.path + ": scheme.grid: " + std::to_string(static_cast<long long>(values)) + "^" +
                      std::to_string(f.k) + " grid points per window (more than 1e10): raise step_deg or lower k");

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -107,6 +108,13 @@ struct Reader {
     return static_cast<int>(v);
   }
 
+  // an integer whose range its settings' Check() gives (here: only what an int holds)
+  int Integer(const YAML::Node& n, const std::string& key) const {
+    constexpr int kMost = std::numeric_limits<int>::max();
+    if (std::abs(Number(n, key)) > kMost) Fail(n, key, "value " + n.Scalar() + " is too large for an integer");
+    return Int(n, key, -kMost, kMost);
+  }
+
   bool Bool(const YAML::Node& n, const std::string& key) const {
     if (!n.IsScalar()) Fail(n, key, "expected true or false");
     const std::string t = n.Scalar();
@@ -146,6 +154,43 @@ std::string Resolve(const std::string& scenario, const std::string& rel) {
   return p;
 }
 
+// the [x, y, z] points of the list at `key`, at most `most` of them
+std::vector<Eigen::Vector3d> ReadPoints(const Reader& rd, const YAML::Node& p, const std::string& key, size_t most) {
+  if (!p.IsSequence()) rd.Fail(p, key, "expected a list of [x, y, z] points");
+  if (p.size() > most) rd.Fail(p, key, std::to_string(p.size()) + " points, more than " + std::to_string(most));
+  std::vector<Eigen::Vector3d> points;
+  for (size_t i = 0; i < p.size(); ++i) points.push_back(rd.Vec3(p[i], key + "[" + std::to_string(i) + "]"));
+  return points;
+}
+
+// true if two of the points differ
+bool Distinct(const std::vector<Eigen::Vector3d>& points) {
+  for (const Eigen::Vector3d& q : points)
+    if ((q - points.front()).norm() > 1e-12) return true;
+  return false;
+}
+
+// a Bezier curve's or a polyline's points under `key`.`name`: at least two, two distinct
+void ReadCurvePoints(const Reader& rd, const YAML::Node& c, const std::string& key, const char* name, CurveSpec* spec) {
+  const std::string k = key + "." + name;
+  const bool bezier = spec->type == "bezier";
+  spec->points = ReadPoints(rd, c[name], k, bezier ? kMaxControlPoints : kMaxPolylinePoints);
+  if (spec->points.size() < 2)
+    rd.Fail(c[name], k, bezier ? "a Bezier curve needs at least 2 control points" : "a polyline needs at least 2 points");
+  if (!Distinct(spec->points)) rd.Fail(c[name], k, "fewer than two distinct points");
+}
+
+// a polyline's points, given in the scenario or in a CSV file (`path`: the scenario)
+void ReadPolyline(const Reader& rd, const YAML::Node& c, const std::string& key, const std::string& path,
+                  CurveSpec* spec) {
+  if (c["points"]) ReadCurvePoints(rd, c, key, "points", spec);
+  if (c["file"]) spec->file = Resolve(path, rd.String(c["file"], key + ".file"));
+  if (c["points"].IsDefined() == !spec->file.empty()) rd.Fail(c, key, "a polyline needs exactly one of 'points' or 'file'");
+  if (!spec->file.empty())
+    if (const std::string problem = FileProblem(spec->file); !problem.empty())
+      rd.Fail(c["file"], key + ".file", "file '" + spec->file + "' " + problem);
+}
+
 // a curve spec under `key` ("curve", or "curve.motion.to" for a morph's target)
 CurveSpec ReadCurve(const Reader& rd, const YAML::Node& c, const std::string& key, const std::string& path,
                     double spacing, bool with_motion) {
@@ -157,37 +202,11 @@ CurveSpec ReadCurve(const Reader& rd, const YAML::Node& c, const std::string& ke
   if (!c["type"]) rd.Fail(c, key + ".type", "missing (bezier, polyline or helix)");
   spec.type = rd.Choice(c["type"], key + ".type", {"bezier", "polyline", "helix"});
   if (c["spacing"]) spec.spacing = rd.Range(c["spacing"], key + ".spacing", 0.0, 10.0, true);
-  auto points = [&](const char* name) {
-    const YAML::Node p = c[name];
-    const std::string k = key + "." + name;
-    if (!p.IsSequence()) rd.Fail(p, k, "expected a list of [x, y, z] points");
-    const size_t most = spec.type == "bezier" ? kMaxControlPoints : kMaxPolylinePoints;
-    if (p.size() > most) rd.Fail(p, k, std::to_string(p.size()) + " points, more than " + std::to_string(most));
-    for (size_t i = 0; i < p.size(); ++i) spec.points.push_back(rd.Vec3(p[i], k + "[" + std::to_string(i) + "]"));
-  };
-  auto distinct = [&](const char* name) {
-    for (const Eigen::Vector3d& q : spec.points)
-      if ((q - spec.points.front()).norm() > 1e-12) return;
-    rd.Fail(c[name], key + "." + name, "fewer than two distinct points");
-  };
   if (spec.type == "bezier") {
     if (!c["control_points"]) rd.Fail(c, key + ".control_points", "missing");
-    points("control_points");
-    if (spec.points.size() < 2)
-      rd.Fail(c["control_points"], key + ".control_points", "a Bezier curve needs at least 2 control points");
-    distinct("control_points");
+    ReadCurvePoints(rd, c, key, "control_points", &spec);
   } else if (spec.type == "polyline") {
-    if (c["points"]) {
-      points("points");
-      if (spec.points.size() < 2) rd.Fail(c["points"], key + ".points", "a polyline needs at least 2 points");
-      distinct("points");
-    }
-    if (c["file"]) spec.file = Resolve(path, rd.String(c["file"], key + ".file"));
-    if (c["points"].IsDefined() == !spec.file.empty())
-      rd.Fail(c, key, "a polyline needs exactly one of 'points' or 'file'");
-    if (!spec.file.empty())
-      if (const std::string problem = FileProblem(spec.file); !problem.empty())
-        rd.Fail(c["file"], key + ".file", "file '" + spec.file + "' " + problem);
+    ReadPolyline(rd, c, key, path, &spec);
   } else {
     if (c["radius"]) spec.radius = rd.Range(c["radius"], key + ".radius", 0.0, 1e6, true);
     if (c["pitch"]) spec.pitch = rd.Range(c["pitch"], key + ".pitch", -1e6, 1e6);
@@ -214,292 +233,343 @@ Eigen::Vector3d StartOf(const Reader& rd, const YAML::Node& node, const std::str
   }
 }
 
+constexpr const char* kMotionKey = "curve.motion";
+
+// curve.motion's setting `name`, which its type needs
+YAML::Node Needed(const Reader& rd, const YAML::Node& m, const std::string& type, const char* name) {
+  if (!m[name]) rd.Fail(m, std::string(kMotionKey) + "." + name, "missing (curve.motion type " + type + " needs it)");
+  return m[name];
+}
+
+// follow_the_leader: the speed and travel of the lead-in along the curve
+void ReadLeader(const Reader& rd, const YAML::Node& m, const CurveSpec& curve, MotionSpec* mo) {
+  const std::string mk = kMotionKey;
+  mo->speed = rd.Range(Needed(rd, m, mo->type, "speed"), mk + ".speed", 0.0, 1e3, true);
+  mo->travel = rd.Range(Needed(rd, m, mo->type, "travel"), mk + ".travel", 0.0, 1e6, true);
+  if (m["profile"]) mo->profile = rd.Choice(m["profile"], mk + ".profile", {"constant", "minimum_jerk"});
+  const double points = mo->travel / curve.spacing;
+  if (!(points <= kMaxCurvePoints))
+    rd.Fail(m["travel"], mk + ".travel",
+            "would give about " + std::to_string(static_cast<long long>(points)) +
+                " lead-in points at curve.spacing (more than " + std::to_string(kMaxCurvePoints) + ")");
+}
+
+// serpenoid: the wave, resolved by the curve's points
+void ReadSerpenoid(const Reader& rd, const YAML::Node& m, const CurveSpec& curve, MotionSpec* mo) {
+  const std::string mk = kMotionKey;
+  mo->amplitude = rd.Range(Needed(rd, m, mo->type, "amplitude"), mk + ".amplitude", 0.0, 10.0);
+  mo->wavelength = rd.Range(Needed(rd, m, mo->type, "wavelength"), mk + ".wavelength", 0.0, 1e6, true);
+  mo->frequency_hz = rd.Range(Needed(rd, m, mo->type, "frequency_hz"), mk + ".frequency_hz", 0.0, 100.0, true);
+  if (m["spatial"]) mo->spatial = rd.Bool(m["spatial"], mk + ".spatial");
+  for (const char* name : {"pitch_amplitude", "pitch_phase_deg"})
+    if (m[name] && !mo->spatial) rd.Fail(m[name], mk + "." + name, "only with spatial: true");
+  if (mo->spatial) {
+    mo->pitch_amplitude = rd.Range(Needed(rd, m, mo->type, "pitch_amplitude"), mk + ".pitch_amplitude", 0.0, 10.0);
+    if (m["pitch_phase_deg"])
+      mo->pitch_phase = rd.Range(m["pitch_phase_deg"], mk + ".pitch_phase_deg", -360, 360) * kDeg;
+  }
+  // the turn between two points: the wave must stay resolved by the curve's points
+  const double curvature = std::hypot(mo->amplitude, mo->pitch_amplitude);
+  const double turn = curvature * curve.spacing;
+  if (turn > Motion::kMaxWaveTurn) {
+    std::ostringstream o;
+    o << "curvature " << curvature << " at curve.spacing " << curve.spacing << " turns by " << turn
+      << " rad per point (more than " << Motion::kMaxWaveTurn << "): lower it or curve.spacing";
+    rd.Fail(m["amplitude"], mk + ".amplitude", o.str());
+  }
+}
+
+// morph: the target curve, starting where the curve starts, and the morph's duration
+void ReadMorph(const Reader& rd, const YAML::Node& m, const std::string& path, const CurveSpec& curve,
+               MotionSpec* mo) {
+  const std::string mk = kMotionKey;
+  mo->to = ReadCurve(rd, Needed(rd, m, mo->type, "to"), mk + ".to", path, curve.spacing, false);
+  mo->duration = rd.Range(Needed(rd, m, mo->type, "duration"), mk + ".duration", 0.0, 3600, true);
+  const Eigen::Vector3d a = StartOf(rd, m, "curve", curve), b = StartOf(rd, m["to"], mk + ".to", mo->to);
+  if ((a - b).norm() > kSameStart)
+    rd.Fail(m["to"], mk + ".to",
+            "starts at " + Point(b) + ", not at the curve's first point " + Point(a) + ": a morph keeps the start");
+}
+
+// tip_path: the tip's Bezier path and its duration
+void ReadTipPath(const Reader& rd, const YAML::Node& m, MotionSpec* mo) {
+  const std::string k = std::string(kMotionKey) + ".control_points";
+  const YAML::Node p = Needed(rd, m, mo->type, "control_points");
+  mo->control_points = ReadPoints(rd, p, k, kMaxControlPoints);
+  if (mo->control_points.size() < 2) rd.Fail(p, k, "a Bezier path needs at least 2 control points");
+  if (!Distinct(mo->control_points))
+    rd.Fail(p, k, "fewer than two distinct points (a fixed tip target is sim.tip_targets)");
+  mo->duration = rd.Range(Needed(rd, m, mo->type, "duration"), std::string(kMotionKey) + ".duration", 0.0, 3600, true);
+}
+
 // curve.motion: the type and its settings (`curve`: the scenario's curve, already read)
 MotionSpec ReadMotion(const Reader& rd, const YAML::Node& m, const std::string& path, const CurveSpec& curve) {
-  const std::string mk = "curve.motion";
+  const std::string mk = kMotionKey;
   MotionSpec mo;
   mo.spacing = curve.spacing;
   if (!m.IsMap()) rd.Fail(m, mk, "expected a mapping of keys (type and its settings)");
   if (!m["type"]) rd.Fail(m, mk + ".type", "missing (follow_the_leader, serpenoid, morph or tip_path)");
   mo.type = rd.Choice(m["type"], mk + ".type", {"follow_the_leader", "serpenoid", "morph", "tip_path"});
-  if (mo.type == "follow_the_leader")
-    rd.Keys(m, mk, {"type", "speed", "travel", "profile"});
-  else if (mo.type == "serpenoid")
-    rd.Keys(m, mk, {"type", "amplitude", "wavelength", "frequency_hz", "spatial", "pitch_amplitude", "pitch_phase_deg"});
-  else if (mo.type == "morph")
-    rd.Keys(m, mk, {"type", "to", "duration"});
-  else
-    rd.Keys(m, mk, {"type", "control_points", "duration"});
-  auto need = [&](const char* name) {
-    if (!m[name]) rd.Fail(m, mk + "." + name, std::string("missing (curve.motion type ") + mo.type + " needs it)");
-    return m[name];
-  };
   if (mo.type == "follow_the_leader") {
-    mo.speed = rd.Range(need("speed"), mk + ".speed", 0.0, 1e3, true);
-    mo.travel = rd.Range(need("travel"), mk + ".travel", 0.0, 1e6, true);
-    if (m["profile"]) mo.profile = rd.Choice(m["profile"], mk + ".profile", {"constant", "minimum_jerk"});
-    const double points = mo.travel / curve.spacing;
-    if (!(points <= kMaxCurvePoints))
-      rd.Fail(m["travel"], mk + ".travel",
-              "would give about " + std::to_string(static_cast<long long>(points)) + " lead-in points at curve.spacing (more than " +
-                  std::to_string(kMaxCurvePoints) + ")");
+    rd.Keys(m, mk, {"type", "speed", "travel", "profile"});
+    ReadLeader(rd, m, curve, &mo);
   } else if (mo.type == "serpenoid") {
-    mo.amplitude = rd.Range(need("amplitude"), mk + ".amplitude", 0.0, 10.0);
-    mo.wavelength = rd.Range(need("wavelength"), mk + ".wavelength", 0.0, 1e6, true);
-    mo.frequency_hz = rd.Range(need("frequency_hz"), mk + ".frequency_hz", 0.0, 100.0, true);
-    if (m["spatial"]) mo.spatial = rd.Bool(m["spatial"], mk + ".spatial");
-    for (const char* name : {"pitch_amplitude", "pitch_phase_deg"})
-      if (m[name] && !mo.spatial) rd.Fail(m[name], mk + "." + name, "only with spatial: true");
-    if (mo.spatial) {
-      mo.pitch_amplitude = rd.Range(need("pitch_amplitude"), mk + ".pitch_amplitude", 0.0, 10.0);
-      if (m["pitch_phase_deg"]) mo.pitch_phase = rd.Range(m["pitch_phase_deg"], mk + ".pitch_phase_deg", -360, 360) * kDeg;
-    }
-    // the turn between two points: the wave must stay resolved by the curve's points
-    const double turn = std::hypot(mo.amplitude, mo.pitch_amplitude) * curve.spacing;
-    if (turn > Motion::kMaxWaveTurn) {
-      std::ostringstream o;
-      o << "curvature " << std::hypot(mo.amplitude, mo.pitch_amplitude) << " at curve.spacing " << curve.spacing
-        << " turns by " << turn << " rad per point (more than " << Motion::kMaxWaveTurn << "): lower it or curve.spacing";
-      rd.Fail(m["amplitude"], mk + ".amplitude", o.str());
-    }
+    rd.Keys(m, mk, {"type", "amplitude", "wavelength", "frequency_hz", "spatial", "pitch_amplitude", "pitch_phase_deg"});
+    ReadSerpenoid(rd, m, curve, &mo);
   } else if (mo.type == "morph") {
-    mo.to = ReadCurve(rd, need("to"), mk + ".to", path, curve.spacing, false);
-    mo.duration = rd.Range(need("duration"), mk + ".duration", 0.0, 3600, true);
-    const Eigen::Vector3d a = StartOf(rd, m, "curve", curve), b = StartOf(rd, m["to"], mk + ".to", mo.to);
-    if ((a - b).norm() > kSameStart)
-      rd.Fail(m["to"], mk + ".to",
-              "starts at " + Point(b) + ", not at the curve's first point " + Point(a) + ": a morph keeps the start");
+    rd.Keys(m, mk, {"type", "to", "duration"});
+    ReadMorph(rd, m, path, curve, &mo);
   } else {
-    const YAML::Node p = need("control_points");
-    const std::string k = mk + ".control_points";
-    if (!p.IsSequence()) rd.Fail(p, k, "expected a list of [x, y, z] points");
-    if (p.size() > kMaxControlPoints) rd.Fail(p, k, std::to_string(p.size()) + " points, more than " + std::to_string(kMaxControlPoints));
-    for (size_t i = 0; i < p.size(); ++i) mo.control_points.push_back(rd.Vec3(p[i], k + "[" + std::to_string(i) + "]"));
-    if (mo.control_points.size() < 2) rd.Fail(p, k, "a Bezier path needs at least 2 control points");
-    bool moves = false;
-    for (const Eigen::Vector3d& q : mo.control_points) moves = moves || (q - mo.control_points.front()).norm() > 1e-12;
-    if (!moves) rd.Fail(p, k, "fewer than two distinct points (a fixed tip target is sim.tip_targets)");
-    mo.duration = rd.Range(need("duration"), mk + ".duration", 0.0, 3600, true);
+    rd.Keys(m, mk, {"type", "control_points", "duration"});
+    ReadTipPath(rd, m, &mo);
   }
   return mo;
 }
 
-}  // namespace
+// a YAML error as "<file>[:<line>]: <what>" on one line
+ScenarioError YamlError(const std::string& path, const YAML::Mark& mark, const std::string& what) {
+  std::ostringstream o;
+  o << path;
+  if (mark.line >= 0) o << ":" << mark.line + 1;
+  o << ": " << what;
+  return ScenarioError(OneLine(o.str()));
+}
 
-namespace {
-
-Scenario LoadFile(const std::string& path) {
-  Reader rd{path};
-  {
-    const std::string problem = FileProblem(path);
-    if (!problem.empty()) throw ScenarioError(path + ": cannot open scenario file: " + problem);
-    std::error_code ec;
-    if (fs::file_size(path, ec) > kMaxScenarioBytes)
-      throw ScenarioError(path + ": scenario file is larger than 1 MiB: not a scenario");
-  }
+// the file's YAML document, not empty (a missing, huge or malformed file is a ScenarioError)
+YAML::Node ParseFile(const std::string& path) {
+  const std::string problem = FileProblem(path);
+  if (!problem.empty()) throw ScenarioError(path + ": cannot open scenario file: " + problem);
+  std::error_code ec;
+  if (fs::file_size(path, ec) > kMaxScenarioBytes)
+    throw ScenarioError(path + ": scenario file is larger than 1 MiB: not a scenario");
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::DeepRecursion& e) {
     // yaml-cpp 0.7 gives this one the message "bad file"
-    std::ostringstream o;
-    o << path;
-    if (e.mark.line >= 0) o << ":" << e.mark.line + 1;
-    o << ": YAML syntax error: nested more than " << e.depth() << " levels deep";
-    throw ScenarioError(OneLine(o.str()));
+    throw YamlError(path, e.mark, "YAML syntax error: nested more than " + std::to_string(e.depth()) + " levels deep");
   } catch (const YAML::Exception& e) {
-    std::ostringstream o;
-    o << path;
-    if (e.mark.line >= 0) o << ":" << e.mark.line + 1;
-    o << ": YAML syntax error: " << e.msg;
-    throw ScenarioError(OneLine(o.str()));
+    throw YamlError(path, e.mark, "YAML syntax error: " + e.msg);
   }
   if (!root || root.IsNull()) throw ScenarioError(path + ": scenario file is empty");
-  Scenario s;
-  s.path = path;
-  s.name = fs::path(path).stem().string();
-  rd.Keys(root, "", {"name", "description", "model", "curve", "base", "scheme", "sim", "render", "control"});
+  return root;
+}
+
+// name, description and model (`s->path`: the scenario file)
+void ReadHeader(const Reader& rd, const YAML::Node& root, Scenario* s) {
+  s->name = fs::path(s->path).stem().string();
   if (root["name"]) {
-    s.name = rd.String(root["name"], "name");
+    s->name = rd.String(root["name"], "name");
     // the name becomes a folder (renders/<name>): a plain file name, nothing that climbs out
-    bool plain = !s.name.empty() && s.name != "." && s.name != ".." && s.name.size() <= 128;
-    for (char ch : s.name)
+    bool plain = !s->name.empty() && s->name != "." && s->name != ".." && s->name.size() <= 128;
+    for (char ch : s->name)
       plain = plain && (std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '-' || ch == '.');
     if (!plain)
-      rd.Fail(root["name"], "name", "'" + s.name + "' is not a plain name (letters, digits, '_', '-', '.'; at most 128)");
+      rd.Fail(root["name"], "name", "'" + s->name + "' is not a plain name (letters, digits, '_', '-', '.'; at most 128)");
   }
-  if (root["description"]) s.description = rd.String(root["description"], "description");
+  if (root["description"]) s->description = rd.String(root["description"], "description");
   if (!root["model"]) rd.Fail(root, "model", "missing (the MJCF scene or robot file)");
-  s.model = Resolve(path, rd.String(root["model"], "model"));
-  if (const std::string problem = FileProblem(s.model); !problem.empty())
-    rd.Fail(root["model"], "model", "file '" + s.model + "' " + problem);
+  s->model = Resolve(s->path, rd.String(root["model"], "model"));
+  if (const std::string problem = FileProblem(s->model); !problem.empty())
+    rd.Fail(root["model"], "model", "file '" + s->model + "' " + problem);
+}
 
-  // curve
-  if (!root["curve"]) rd.Fail(root, "curve", "missing");
-  {
-    const YAML::Node c = root["curve"];
-    s.curve = ReadCurve(rd, c, "curve", path, s.curve.spacing, true);
-    if (const YAML::Node m = c["motion"]) s.motion = ReadMotion(rd, m, path, s.curve);
+ControlSpec ReadControl(const Reader& rd, const YAML::Node& ctl) {
+  ControlSpec c;
+  rd.Keys(ctl, "control", {"rate_hz"});
+  if (ctl["rate_hz"]) c.rate_hz = rd.Range(ctl["rate_hz"], "control.rate_hz", 0.0, 10000, true);
+  return c;
+}
+
+// base (`motion`: curve.motion, already read)
+BaseSpec ReadBase(const Reader& rd, const YAML::Node& b, const MotionSpec& motion) {
+  BaseSpec base;
+  rd.Keys(b, "base", {"align", "pos", "roll_deg"});
+  if (b["align"]) base.align = rd.Choice(b["align"], "base.align", {"tangent", "x", "model"});
+  if (b["pos"]) {
+    base.has_pos = true;
+    base.pos = rd.Vec3(b["pos"], "base.pos");
+    if (motion.type == "follow_the_leader")
+      rd.Fail(b["pos"], "base.pos", "not with curve.motion type follow_the_leader (the base starts at the lead-in's start)");
   }
-
-  // control
-  if (const YAML::Node ctl = root["control"]) {
-    rd.Keys(ctl, "control", {"rate_hz"});
-    if (ctl["rate_hz"]) s.control.rate_hz = rd.Range(ctl["rate_hz"], "control.rate_hz", 0.0, 10000, true);
+  if (b["roll_deg"]) {
+    base.roll_auto = b["roll_deg"].IsScalar() && b["roll_deg"].Scalar() == "auto";
+    if (!base.roll_auto) base.roll = rd.Range(b["roll_deg"], "base.roll_deg", -180, 180) * kDeg;
   }
+  return base;
+}
 
-  // base
-  if (const YAML::Node b = root["base"]) {
-    rd.Keys(b, "base", {"align", "pos", "roll_deg"});
-    if (b["align"]) s.base.align = rd.Choice(b["align"], "base.align", {"tangent", "x", "model"});
-    if (b["pos"]) {
-      s.base.has_pos = true;
-      s.base.pos = rd.Vec3(b["pos"], "base.pos");
-      if (s.motion.type == "follow_the_leader")
-        rd.Fail(b["pos"], "base.pos", "not with curve.motion type follow_the_leader (the base starts at the lead-in's start)");
-    }
-    if (b["roll_deg"]) {
-      if (b["roll_deg"].IsScalar() && b["roll_deg"].Scalar() == "auto") {
-        s.base.roll_auto = true;
-      } else {
-        s.base.roll_auto = false;
-        s.base.roll = rd.Range(b["roll_deg"], "base.roll_deg", -180, 180) * kDeg;
-      }
-    }
+// the node of a scheme key ("scheme.grid.step_deg") under `scheme`, or its nearest given parent
+YAML::Node SchemeNode(const YAML::Node& scheme, const std::string& key) {
+  YAML::Node node = scheme;
+  size_t from = std::string("scheme.").size();
+  while (from < key.size() && node.IsMap()) {
+    const size_t dot = key.find('.', from);
+    const std::string part = key.substr(from, dot == std::string::npos ? std::string::npos : dot - from);
+    if (!node[part]) break;
+    node = node[part];
+    if (dot == std::string::npos) break;
+    from = dot + 1;
   }
+  return node;
+}
 
-  // scheme
-  if (const YAML::Node sc = root["scheme"]) {
-    rd.Keys(sc, "scheme", {"method", "module_joints", "epsilon", "k", "commit", "grid", "threads", "candidates", "refine", "wln"});
-    SchemeParams& p = s.scheme;
-    if (sc["method"]) {
-      try {
-        p.method = ParseMethod(rd.String(sc["method"], "scheme.method"));
-      } catch (const std::invalid_argument& e) {
-        rd.Fail(sc["method"], "scheme.method", e.what());
-      }
-    }
-    if (sc["module_joints"]) p.module_joints = rd.Int(sc["module_joints"], "scheme.module_joints", 7, kMaxModuleJoints);
-    if (sc["epsilon"]) p.epsilon = rd.Range(sc["epsilon"], "scheme.epsilon", 0.0, 100.0, true);
-    if (sc["k"]) p.fit.k = rd.Int(sc["k"], "scheme.k", 1, 6);
-    if (sc["commit"]) p.fit.commit = rd.Int(sc["commit"], "scheme.commit", 0, 6);
-    if (sc["threads"]) p.threads = rd.Int(sc["threads"], "scheme.threads", 0, 256);
-    if (const YAML::Node g = sc["grid"]) {
-      rd.Keys(g, "scheme.grid", {"min_deg", "max_deg", "step_deg"});
-      if (g["min_deg"]) p.fit.q_min = rd.Range(g["min_deg"], "scheme.grid.min_deg", -180, 180) * kDeg;
-      if (g["max_deg"]) p.fit.q_max = rd.Range(g["max_deg"], "scheme.grid.max_deg", -180, 180) * kDeg;
-      if (g["step_deg"]) p.fit.step = rd.Range(g["step_deg"], "scheme.grid.step_deg", 0.0, 360, true) * kDeg;
-    }
-    if (const YAML::Node c = sc["candidates"]) {
-      rd.Keys(c, "scheme.candidates", {"shifts", "rolls"});
-      if (c["shifts"]) p.candidates.shifts = rd.Int(c["shifts"], "scheme.candidates.shifts", 0, 20);
-      if (c["rolls"]) p.candidates.rolls = rd.Int(c["rolls"], "scheme.candidates.rolls", 1, 72);
-    }
-    if (const YAML::Node r = sc["refine"]) {
-      rd.Keys(r, "scheme.refine", {"iterations", "starts"});
-      if (r["iterations"]) p.refine.iterations = rd.Int(r["iterations"], "scheme.refine.iterations", 0, 10000);
-      if (r["starts"]) p.refine.starts = rd.Int(r["starts"], "scheme.refine.starts", 0, 10000);
-    }
-    if (const YAML::Node w = sc["wln"]) {
-      rd.Keys(w, "scheme.wln", {"iterations", "tol"});
-      if (w["iterations"]) p.wln.max_iterations = rd.Int(w["iterations"], "scheme.wln.iterations", 1, 100000);
-      if (w["tol"]) p.wln.tol_pos = p.wln.tol_rot = rd.Range(w["tol"], "scheme.wln.tol", 0.0, 1.0, true);
-    }
-    // the settings' own checks (the same as the CLI's and the scheme's), reported at their key
+// the grid, the candidates, the refinement and WLN blocks of `scheme`
+void ReadSchemeStages(const Reader& rd, const YAML::Node& sc, SchemeParams* p) {
+  if (const YAML::Node g = sc["grid"]) {
+    rd.Keys(g, "scheme.grid", {"min_deg", "max_deg", "step_deg"});
+    if (g["min_deg"]) p->fit.q_min = rd.Number(g["min_deg"], "scheme.grid.min_deg") * kDeg;
+    if (g["max_deg"]) p->fit.q_max = rd.Number(g["max_deg"], "scheme.grid.max_deg") * kDeg;
+    if (g["step_deg"]) p->fit.step = rd.Number(g["step_deg"], "scheme.grid.step_deg") * kDeg;
+  }
+  if (const YAML::Node c = sc["candidates"]) {
+    rd.Keys(c, "scheme.candidates", {"shifts", "rolls"});
+    if (c["shifts"]) p->candidates.shifts = rd.Integer(c["shifts"], "scheme.candidates.shifts");
+    if (c["rolls"]) p->candidates.rolls = rd.Integer(c["rolls"], "scheme.candidates.rolls");
+  }
+  if (const YAML::Node r = sc["refine"]) {
+    rd.Keys(r, "scheme.refine", {"iterations", "starts"});
+    if (r["iterations"]) p->refine.iterations = rd.Integer(r["iterations"], "scheme.refine.iterations");
+    if (r["starts"]) p->refine.starts = rd.Integer(r["starts"], "scheme.refine.starts");
+  }
+  if (const YAML::Node w = sc["wln"]) {
+    rd.Keys(w, "scheme.wln", {"iterations", "tol"});
+    if (w["iterations"]) p->wln.max_iterations = rd.Integer(w["iterations"], "scheme.wln.iterations");
+    if (w["tol"]) p->wln.tol_pos = p->wln.tol_rot = rd.Number(w["tol"], "scheme.wln.tol");
+  }
+}
+
+// scheme: the values as given, then SchemeParams::Check's ranges, reported at their key
+SchemeParams ReadScheme(const Reader& rd, const YAML::Node& sc) {
+  rd.Keys(sc, "scheme", {"method", "module_joints", "epsilon", "k", "commit", "grid", "threads", "candidates", "refine", "wln"});
+  SchemeParams p;
+  if (sc["method"]) {
     try {
-      p.Check();
+      p.method = ParseMethod(rd.String(sc["method"], "scheme.method"));
     } catch (const std::invalid_argument& e) {
-      const std::string what = e.what();
-      const size_t colon = what.find(": ");
-      const std::string key = what.substr(0, colon);
-      YAML::Node node = sc;
-      size_t from = std::string("scheme.").size();
-      while (from < key.size() && node.IsMap()) {
-        const size_t dot = key.find('.', from);
-        const std::string part = key.substr(from, dot == std::string::npos ? std::string::npos : dot - from);
-        if (!node[part]) break;
-        node = node[part];
-        if (dot == std::string::npos) break;
-        from = dot + 1;
-      }
-      rd.Fail(node, key, colon == std::string::npos ? what : what.substr(colon + 2));
+      rd.Fail(sc["method"], "scheme.method", e.what());
     }
   }
+  if (sc["module_joints"]) p.module_joints = rd.Integer(sc["module_joints"], "scheme.module_joints");
+  if (sc["epsilon"]) p.epsilon = rd.Number(sc["epsilon"], "scheme.epsilon");
+  if (sc["k"]) p.fit.k = rd.Integer(sc["k"], "scheme.k");
+  if (sc["commit"]) p.fit.commit = rd.Integer(sc["commit"], "scheme.commit");
+  if (sc["threads"]) p.threads = rd.Integer(sc["threads"], "scheme.threads");
+  ReadSchemeStages(rd, sc, &p);
+  try {
+    p.Check();
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    const size_t colon = what.find(": ");
+    const std::string key = what.substr(0, colon);
+    rd.Fail(SchemeNode(sc, key), key, colon == std::string::npos ? what : what.substr(colon + 2));
+  }
+  return p;
+}
 
-  // sim
-  if (const YAML::Node sm = root["sim"]) {
-    rd.Keys(sm, "sim", {"duration", "move_time", "gravity", "gravity_compensation", "log_every", "settle_tol", "tip_targets", "faults"});
-    SimSpec& m = s.sim;
-    if (sm["duration"]) m.duration = rd.Range(sm["duration"], "sim.duration", 0.0, 3600, true);
-    if (sm["move_time"]) m.move_time = rd.Range(sm["move_time"], "sim.move_time", 0.0, 3600, true);
-    if (sm["gravity"]) m.gravity = rd.Bool(sm["gravity"], "sim.gravity");
-    if (sm["gravity_compensation"]) m.gravity_compensation = rd.Bool(sm["gravity_compensation"], "sim.gravity_compensation");
-    if (sm["log_every"]) m.log_every = rd.Int(sm["log_every"], "sim.log_every", 1, 1000000);
-    if (sm["settle_tol"]) m.settle_tol = rd.Range(sm["settle_tol"], "sim.settle_tol", 0.0, 100, true);
-    if (const YAML::Node tt = sm["tip_targets"]) {
-      if (!tt.IsSequence()) rd.Fail(tt, "sim.tip_targets", "expected a list of {time, pos[, approach]}");
-      double last = 0;
-      for (size_t i = 0; i < tt.size(); ++i) {
-        const std::string k = "sim.tip_targets[" + std::to_string(i) + "]";
-        rd.Keys(tt[i], k, {"time", "pos", "approach"});
-        TipTarget t;
-        if (!tt[i]["time"]) rd.Fail(tt[i], k + ".time", "missing");
-        if (!tt[i]["pos"]) rd.Fail(tt[i], k + ".pos", "missing");
-        t.time = rd.Range(tt[i]["time"], k + ".time", 0.0, 3600);
-        t.pos = rd.Vec3(tt[i]["pos"], k + ".pos");
-        if (tt[i]["approach"]) {
-          t.has_approach = true;
-          t.approach = rd.Vec3(tt[i]["approach"], k + ".approach");
-          if (t.approach.norm() < 1e-9) rd.Fail(tt[i]["approach"], k + ".approach", "zero vector");
-        }
-        if (t.time < last) rd.Fail(tt[i]["time"], k + ".time", "targets must be in time order");
-        last = t.time;
-        m.tip_targets.push_back(t);
-      }
-    }
-    if (const YAML::Node fl = sm["faults"]) {
-      if (!fl.IsSequence()) rd.Fail(fl, "sim.faults", "expected a list of {time, kind, module}");
-      double last = 0;
-      for (size_t i = 0; i < fl.size(); ++i) {
-        const std::string k = "sim.faults[" + std::to_string(i) + "]";
-        rd.Keys(fl[i], k, {"time", "kind", "module"});
-        FaultSpec f;
-        if (!fl[i]["time"]) rd.Fail(fl[i], k + ".time", "missing");
-        f.time = rd.Range(fl[i]["time"], k + ".time", 0.0, 3600);
-        if (fl[i]["kind"]) f.kind = rd.Choice(fl[i]["kind"], k + ".kind", {"controller", "nan_ctrl", "nan_state"});
-        if (fl[i]["module"]) f.module = rd.Int(fl[i]["module"], k + ".module", 1, 1000);
-        if (f.time < last) rd.Fail(fl[i]["time"], k + ".time", "faults must be in time order");
-        last = f.time;
-        m.faults.push_back(f);
-      }
-    }
-    if (s.motion.type == "tip_path" && !m.tip_targets.empty())
-      rd.Fail(sm["tip_targets"], "sim.tip_targets", "not with curve.motion type tip_path (the motion gives the tip target)");
-    if (m.move_time > m.duration) rd.Fail(sm["move_time"] ? sm["move_time"] : sm, "sim.move_time", "longer than sim.duration");
-    for (size_t i = 0; i < m.tip_targets.size(); ++i)
-      if (m.tip_targets[i].time >= m.duration)
-        rd.Fail(sm["tip_targets"][i]["time"], "sim.tip_targets[" + std::to_string(i) + "].time",
-                "not before sim.duration: the move would never start");
+// a time-ordered list under `key` (sim.tip_targets, sim.faults) of {`shape`} entries with
+// `keys`: each entry's time (required, in [0, 3600], not before the one before it), then the
+// rest by `read_rest`
+template <class T, class ReadRest>
+std::vector<T> ReadTimed(const Reader& rd, const YAML::Node& list, const std::string& key, const std::string& shape,
+                         const std::set<std::string>& keys, const std::string& entries, ReadRest read_rest) {
+  if (!list.IsSequence()) rd.Fail(list, key, "expected a list of {" + shape + "}");
+  std::vector<T> out;
+  double last = 0;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const std::string k = key + "[" + std::to_string(i) + "]";
+    rd.Keys(list[i], k, keys);
+    if (!list[i]["time"]) rd.Fail(list[i], k + ".time", "missing");
+    T t;
+    t.time = rd.Range(list[i]["time"], k + ".time", 0.0, 3600);
+    read_rest(list[i], k, &t);
+    if (t.time < last) rd.Fail(list[i]["time"], k + ".time", entries + " must be in time order");
+    last = t.time;
+    out.push_back(t);
   }
+  return out;
+}
 
-  // render
-  if (const YAML::Node r = root["render"]) {
-    rd.Keys(r, "render", {"width", "height", "fps", "camera", "lookat", "distance", "azimuth", "elevation", "video"});
-    RenderSpec& v = s.render;
-    if (r["width"]) v.width = rd.Int(r["width"], "render.width", 16, 4096);
-    if (r["height"]) v.height = rd.Int(r["height"], "render.height", 16, 4096);
-    if (r["fps"]) v.fps = rd.Range(r["fps"], "render.fps", 0.0, 240, true);
-    if (r["camera"]) v.camera = rd.String(r["camera"], "render.camera");
-    if (r["lookat"]) v.lookat = rd.Vec3(r["lookat"], "render.lookat");
-    if (r["distance"]) v.distance = rd.Range(r["distance"], "render.distance", 0.0, 1e5, true);
-    if (r["azimuth"]) v.azimuth = rd.Range(r["azimuth"], "render.azimuth", -360, 360);
-    if (r["elevation"]) v.elevation = rd.Range(r["elevation"], "render.elevation", -90, 90);
-    if (r["video"]) v.video = rd.Bool(r["video"], "render.video");
-    const double frames = v.fps * s.sim.duration;
-    if (frames > 100000)
-      rd.Fail(r["fps"] ? r["fps"] : r, "render.fps",
-              "would write " + std::to_string(static_cast<long>(frames)) + " frames over sim.duration (more than 100000)");
-  }
+std::vector<TipTarget> ReadTipTargets(const Reader& rd, const YAML::Node& tt) {
+  return ReadTimed<TipTarget>(rd, tt, "sim.tip_targets", "time, pos[, approach]", {"time", "pos", "approach"}, "targets",
+                              [&rd](const YAML::Node& n, const std::string& k, TipTarget* t) {
+                                if (!n["pos"]) rd.Fail(n, k + ".pos", "missing");
+                                t->pos = rd.Vec3(n["pos"], k + ".pos");
+                                if (!n["approach"]) return;
+                                t->has_approach = true;
+                                t->approach = rd.Vec3(n["approach"], k + ".approach");
+                                if (t->approach.norm() < 1e-9) rd.Fail(n["approach"], k + ".approach", "zero vector");
+                              });
+}
+
+std::vector<FaultSpec> ReadFaults(const Reader& rd, const YAML::Node& fl) {
+  return ReadTimed<FaultSpec>(rd, fl, "sim.faults", "time, kind, module", {"time", "kind", "module"}, "faults",
+                              [&rd](const YAML::Node& n, const std::string& k, FaultSpec* f) {
+                                if (n["kind"])
+                                  f->kind = rd.Choice(n["kind"], k + ".kind", {"controller", "nan_ctrl", "nan_state"});
+                                if (n["module"]) f->module = rd.Int(n["module"], k + ".module", 1, 1000);
+                              });
+}
+
+// sim (`motion`: curve.motion, already read)
+SimSpec ReadSim(const Reader& rd, const YAML::Node& sm, const MotionSpec& motion) {
+  rd.Keys(sm, "sim", {"duration", "move_time", "gravity", "gravity_compensation", "log_every", "settle_tol", "tip_targets", "faults"});
+  SimSpec m;
+  if (sm["duration"]) m.duration = rd.Range(sm["duration"], "sim.duration", 0.0, 3600, true);
+  if (sm["move_time"]) m.move_time = rd.Range(sm["move_time"], "sim.move_time", 0.0, 3600, true);
+  if (sm["gravity"]) m.gravity = rd.Bool(sm["gravity"], "sim.gravity");
+  if (sm["gravity_compensation"]) m.gravity_compensation = rd.Bool(sm["gravity_compensation"], "sim.gravity_compensation");
+  if (sm["log_every"]) m.log_every = rd.Int(sm["log_every"], "sim.log_every", 1, 1000000);
+  if (sm["settle_tol"]) m.settle_tol = rd.Range(sm["settle_tol"], "sim.settle_tol", 0.0, 100, true);
+  if (sm["tip_targets"]) m.tip_targets = ReadTipTargets(rd, sm["tip_targets"]);
+  if (sm["faults"]) m.faults = ReadFaults(rd, sm["faults"]);
+  if (motion.type == "tip_path" && !m.tip_targets.empty())
+    rd.Fail(sm["tip_targets"], "sim.tip_targets", "not with curve.motion type tip_path (the motion gives the tip target)");
+  if (m.move_time > m.duration) rd.Fail(sm["move_time"] ? sm["move_time"] : sm, "sim.move_time", "longer than sim.duration");
+  for (size_t i = 0; i < m.tip_targets.size(); ++i)
+    if (m.tip_targets[i].time >= m.duration)
+      rd.Fail(sm["tip_targets"][i]["time"], "sim.tip_targets[" + std::to_string(i) + "].time",
+              "not before sim.duration: the move would never start");
+  return m;
+}
+
+constexpr double kMaxFrames = 100000;  // PNG files of one run: far more than any video needs
+
+// render (`sim`: the simulation settings, already read)
+RenderSpec ReadRender(const Reader& rd, const YAML::Node& r, const SimSpec& sim) {
+  rd.Keys(r, "render", {"width", "height", "fps", "camera", "lookat", "distance", "azimuth", "elevation", "video"});
+  RenderSpec v;
+  if (r["width"]) v.width = rd.Int(r["width"], "render.width", 16, 4096);
+  if (r["height"]) v.height = rd.Int(r["height"], "render.height", 16, 4096);
+  if (r["fps"]) v.fps = rd.Range(r["fps"], "render.fps", 0.0, 240, true);
+  if (r["camera"]) v.camera = rd.String(r["camera"], "render.camera");
+  if (r["lookat"]) v.lookat = rd.Vec3(r["lookat"], "render.lookat");
+  if (r["distance"]) v.distance = rd.Range(r["distance"], "render.distance", 0.0, 1e5, true);
+  if (r["azimuth"]) v.azimuth = rd.Range(r["azimuth"], "render.azimuth", -360, 360);
+  if (r["elevation"]) v.elevation = rd.Range(r["elevation"], "render.elevation", -90, 90);
+  if (r["video"]) v.video = rd.Bool(r["video"], "render.video");
+  const double frames = v.fps * sim.duration;
+  if (frames > kMaxFrames)
+    rd.Fail(r["fps"] ? r["fps"] : r, "render.fps",
+            "would write " + std::to_string(static_cast<long>(frames)) + " frames over sim.duration (more than 100000)");
+  return v;
+}
+
+Scenario LoadFile(const std::string& path) {
+  const Reader rd{path};
+  const YAML::Node root = ParseFile(path);
+  Scenario s;
+  s.path = path;
+  rd.Keys(root, "", {"name", "description", "model", "curve", "base", "scheme", "sim", "render", "control"});
+  ReadHeader(rd, root, &s);
+  if (!root["curve"]) rd.Fail(root, "curve", "missing");
+  s.curve = ReadCurve(rd, root["curve"], "curve", path, s.curve.spacing, true);
+  if (const YAML::Node m = root["curve"]["motion"]) s.motion = ReadMotion(rd, m, path, s.curve);
+  if (const YAML::Node c = root["control"]) s.control = ReadControl(rd, c);
+  if (const YAML::Node b = root["base"]) s.base = ReadBase(rd, b, s.motion);
+  if (const YAML::Node sc = root["scheme"]) s.scheme = ReadScheme(rd, sc);
+  if (const YAML::Node sm = root["sim"]) s.sim = ReadSim(rd, sm, s.motion);
+  if (const YAML::Node r = root["render"]) s.render = ReadRender(rd, r, s.sim);
   // the base roll is the main controller's choice only when the scenario leaves it open
   s.scheme.base_roll = s.base.align == "tangent" && s.base.roll_auto;
   return s;
@@ -512,11 +582,7 @@ Scenario LoadScenario(const std::string& path) {
     return LoadFile(path);
   } catch (const YAML::Exception& e) {
     // anything yaml-cpp throws past the checks above still gets the one-line form
-    std::ostringstream o;
-    o << path;
-    if (e.mark.line >= 0) o << ":" << e.mark.line + 1;
-    o << ": YAML error: " << e.msg;
-    throw ScenarioError(OneLine(o.str()));
+    throw YamlError(path, e.mark, "YAML error: " + e.msg);
   }
 }
 

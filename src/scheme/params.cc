@@ -1,5 +1,6 @@
 #include "hyperfit/scheme/params.h"
 
+#include <sstream>
 #include <stdexcept>
 
 #include "hyperfit/model/chain.h"  // kMaxModuleJoints
@@ -7,8 +8,23 @@
 namespace hyperfit {
 namespace {
 
+constexpr int kMinModuleJoints = 7;  // the six end constraints and one joint of redundancy
+
 void Require(bool ok, const std::string& key, const std::string& what) {
   if (!ok) throw std::invalid_argument(key + ": " + what);
+}
+
+std::string Num(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
+// "<key>: value <v> out of range [lo, hi]" ("(lo, hi]" with `open`) unless v lies in it; the
+// value and the bounds in the key's unit (`unit`: its size in the value's, kDeg for a _deg key)
+void RequireIn(double v, const std::string& key, double lo, double hi, bool open = false, double unit = 1) {
+  const bool in = (open ? v > lo * unit : v >= lo * unit) && v <= hi * unit;
+  Require(in, key, "value " + Num(v / unit) + " out of range " + (open ? "(" : "[") + Num(lo) + ", " + Num(hi) + "]");
 }
 
 }  // namespace
@@ -31,11 +47,13 @@ Method ParseMethod(const std::string& s) {
 }
 
 void FitParams::Check() const {
-  Require(k >= 1 && k <= 6, "scheme.k", "must be an integer in [1, 6]");
-  Require(commit >= 0 && commit <= k, "scheme.commit", "must be in [0, k] (0: k)");
-  Require(std::isfinite(q_min) && std::isfinite(q_max) && q_min < q_max, "scheme.grid",
-          "empty or inverted range: min_deg must be below max_deg");
-  Require(std::isfinite(step) && step > 0, "scheme.grid.step_deg", "must be positive");
+  RequireIn(k, "scheme.k", 1, 6);
+  Require(commit >= 0 && commit <= k, "scheme.commit",
+          "value " + std::to_string(commit) + " out of range [0, k = " + std::to_string(k) + "] (0: k)");
+  RequireIn(q_min, "scheme.grid.min_deg", -180, 180, false, kDeg);
+  RequireIn(q_max, "scheme.grid.max_deg", -180, 180, false, kDeg);
+  Require(q_min < q_max, "scheme.grid", "empty or inverted range: min_deg must be below max_deg");
+  RequireIn(step, "scheme.grid.step_deg", 0, 360, true, kDeg);
   // the grid tables hold every value of a joint: keep them to a sane size
   const double values = std::floor((q_max - q_min) / step + 1e-9) + 1;
   Require(values <= 10000, "scheme.grid.step_deg",
@@ -43,28 +61,27 @@ void FitParams::Check() const {
 }
 
 void WlnParams::Check() const {
-  Require(max_iterations >= 1 && max_iterations <= 100000, "scheme.wln.iterations", "must be in [1, 100000]");
-  Require(std::isfinite(tol_pos) && tol_pos > 0 && tol_pos <= 1, "scheme.wln.tol", "must be in (0, 1]");
-  Require(std::isfinite(tol_rot) && tol_rot > 0 && tol_rot <= 1, "scheme.wln.tol", "must be in (0, 1]");
+  RequireIn(max_iterations, "scheme.wln.iterations", 1, 100000);
+  RequireIn(tol_pos, "scheme.wln.tol", 0, 1, true);
+  RequireIn(tol_rot, "scheme.wln.tol", 0, 1, true);
   Require(give_up_iteration >= 0 && std::isfinite(give_up_error) && give_up_error >= 0, "scheme.wln",
           "give-up iteration and error must be non-negative");
 }
 
 void RefineParams::Check() const {
-  Require(iterations >= 0 && iterations <= 10000, "scheme.refine.iterations", "must be in [0, 10000]");
-  Require(starts >= 0 && starts <= 10000, "scheme.refine.starts", "must be in [0, 10000]");
+  RequireIn(iterations, "scheme.refine.iterations", 0, 10000);
+  RequireIn(starts, "scheme.refine.starts", 0, 10000);
 }
 
 void CandidateParams::Check() const {
-  Require(shifts >= 0 && shifts <= 20, "scheme.candidates.shifts", "must be in [0, 20]");
-  Require(rolls >= 1 && rolls <= 72, "scheme.candidates.rolls", "must be in [1, 72]");
+  RequireIn(shifts, "scheme.candidates.shifts", 0, 20);
+  RequireIn(rolls, "scheme.candidates.rolls", 1, 72);
 }
 
 void SchemeParams::Check() const {
-  Require(module_joints >= 1 && module_joints <= kMaxModuleJoints, "scheme.module_joints",
-          "must be in [1, " + std::to_string(kMaxModuleJoints) + "]");
-  Require(std::isfinite(epsilon) && epsilon > 0 && epsilon <= 100, "scheme.epsilon", "must be in (0, 100]");
-  Require(threads >= 0 && threads <= 256, "scheme.threads", "must be in [0, 256] (0: every core)");
+  RequireIn(module_joints, "scheme.module_joints", kMinModuleJoints, kMaxModuleJoints);
+  RequireIn(epsilon, "scheme.epsilon", 0, 100, true);
+  RequireIn(threads, "scheme.threads", 0, 256);
   fit.Check();
   wln.Check();
   refine.Check();

@@ -29,7 +29,7 @@ struct BaseSpec {
   Eigen::Vector3d pos = Eigen::Vector3d::Zero();
   double roll = 0;                // roll about the base x axis (rad) after the alignment
   bool roll_auto = true;          // roll_deg: auto (default) - with align: tangent, the main
-                                  // controller chooses the roll (scheme.junctions)
+                                  // controller chooses the roll (SchemeParams::base_roll)
 };
 
 /// A tip target of the end-effector move (paper 2.4).
