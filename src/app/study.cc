@@ -143,7 +143,10 @@ RandomCurve RandomReachableBezier(const CurveGenerator& g, double robot_length, 
   }
 }
 
-int StudyCommand(const StudyOptions& o) {
+namespace {
+
+// fails before the work, not after it (and leaves nothing behind)
+void CheckStudyOptions(const StudyOptions& o) {
   if (o.curves < 1 || o.curves > 1000000) throw BadInput("--curves: " + std::to_string(o.curves) + " out of range [1, 1000000]");
   if (o.jobs < 0 || o.jobs > 256) throw BadInput("--jobs: " + std::to_string(o.jobs) + " out of range [0, 256]");
   const CurveGenerator& g = o.generator;
@@ -151,152 +154,196 @@ int StudyCommand(const StudyOptions& o) {
   if (!(g.max_curvature > 0) || !std::isfinite(g.max_curvature))
     throw BadInput("--max-curvature: must be a positive number");
   if (!o.json.empty()) {
-    // fail before the work, not after it (and leave nothing behind)
     const std::filesystem::path parent = std::filesystem::absolute(o.json).parent_path();
     if (std::filesystem::is_directory(o.json)) throw BadInput("--json: " + o.json + ": is a folder");
     if (!std::filesystem::is_directory(parent)) throw BadInput("--json: " + o.json + ": folder " + parent.string() + " does not exist");
     CheckOutputFolder("--json", parent.string());
   }
+}
+
+// the robot, the settings and how the work is shared
+struct StudySetup {
+  Problem problem;
+  SchemeParams params;  // the scenario's, with the options' overrides and threads
+  int jobs = 1;         // curves solved at the same time
+  double robot_length = 0;
+};
+
+StudySetup SetUpStudy(const StudyOptions& o) {
   Overrides ov;
   ov.method = o.method;
+  ov.has_k = o.k != 0;  // 0: the scenario's
+  ov.k = o.k;
   ov.junctions = o.junctions;
   ov.shifts = o.shifts;
   ov.rolls = o.rolls;
-  if (o.k != 0) {
-    ov.has_k = true;
-    ov.k = o.k;
-  }
-  Problem p = LoadProblem(o.scenario, ov);
-  Scenario& s = p.scenario;
-  s.base.has_pos = false;  // the root body at each curve's start
-  SchemeParams params = s.scheme;
+  StudySetup st;
+  st.problem = LoadProblem(o.scenario, ov);
+  st.problem.scenario.base.has_pos = false;  // the root body at each curve's start
+  st.params = st.problem.scenario.scheme;
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  params.threads = o.threads > 0 ? o.threads : cores;  // 1 by default: parallel over curves instead
-  const int jobs = o.jobs > 0 ? o.jobs : cores;
-  const double L = p.chain.length();
+  st.params.threads = o.threads > 0 ? o.threads : cores;  // 1 by default: parallel over curves instead
+  st.jobs = o.jobs > 0 ? o.jobs : cores;
+  st.robot_length = st.problem.chain.length();
+  return st;
+}
 
-  // the curves first (serial, one generator per curve: independent of the job count)
+// the curves, before any solve (one generator per curve: independent of the job count)
+std::vector<Outcome> GenerateCurves(const StudyOptions& o, double robot_length) {
   std::vector<Outcome> out(o.curves);
   for (int i = 0; i < o.curves; ++i) {
     std::seed_seq seq{static_cast<std::uint32_t>(o.seed), static_cast<std::uint32_t>(o.seed >> 32),
                       static_cast<std::uint32_t>(i)};
     std::mt19937_64 rng(seq);
-    out[i].curve = RandomReachableBezier(g, L, rng);
+    out[i].curve = RandomReachableBezier(o.generator, robot_length, rng);
   }
+  return out;
+}
 
-  const auto t0 = std::chrono::steady_clock::now();
-  std::atomic<int> next{0}, done{0};
-  std::mutex progress_mutex;
-  // --mpi: every curve's module calls go to the module ranks (the curves stay on these jobs)
-  const std::shared_ptr<ModuleExecutor> mpi = MpiExecutorFor(p.chain.joints() / params.module_joints);
-  auto worker = [&] {
-    Scheme scheme(p.chain, params);
+// the schemes one job solves with: the study's and, with --shape, the ones it is compared with
+struct Solvers {
+  Scheme scheme;
+  std::unique_ptr<Scheme> single, plain, eq1;  // the single method; Eq. 1's junctions, one start; with all starts
+
+  Solvers(const Chain& chain, const SchemeParams& params, bool shape, const std::shared_ptr<ModuleExecutor>& mpi)
+      : scheme(chain, params) {
     if (mpi) scheme.UseExecutor(mpi);
+    if (!shape) return;
     SchemeParams single_params = params;
     single_params.method = Method::kSingle;
     SchemeParams eq1_params = params;
     UseEquationOneJunctions(&eq1_params);
     SchemeParams plain_params = eq1_params;
     plain_params.refine.starts = 0;
-    std::unique_ptr<Scheme> single, plain, eq1;
-    if (o.shape_starts > 0) {
-      single = std::make_unique<Scheme>(p.chain, single_params);
-      plain = std::make_unique<Scheme>(p.chain, plain_params);
-      eq1 = std::make_unique<Scheme>(p.chain, eq1_params);
-    }
-    for (int i = next++; i < o.curves; i = next++) {
-      Outcome& r = out[i];
-      try {
-        const Backbone curve = BezierBackbone(r.curve.control, s.curve.spacing);
-        const Pose base = BuildBase(s, curve, p.chain.model_base());
-        const SchemeResult res = scheme.Solve(curve, base);
-        r.solved = true;
-        auto record_times = [&r](const SchemeResult& x) {
-          r.seconds = x.seconds;
-          r.survey_seconds = x.survey_seconds;
-          r.solve_seconds = x.solve_seconds;
-          r.main_cpu = x.load.main.cpu_seconds;
-          double sum = 0, most = 0;
-          int count = 0;
-          for (const Load& l : x.load.modules) {
-            if (l.cpu_seconds <= 0) continue;
-            sum += l.cpu_seconds;
-            most = std::max(most, l.cpu_seconds);
-            ++count;
-          }
-          r.max_module_cpu = most;
-          r.mean_module_cpu = count ? sum / count : 0;
-        };
-        record_times(res);
-        r.plan = !res.choice.surveyed ? "eq1" : !res.choice.complete ? "eq1 fallback"
-                 : res.choice.escalated ? "escalated" : "candidates";
-        r.tests = res.choice.tests;
-        for (const ModuleReport& m : res.modules) r.start_modules += m.solution.starts > 0 ? 1 : 0;
-        r.tip_error = res.tip_error;
-        r.tip_angle_error = res.tip_angle_error;
-        r.shape_rms = res.shape.rms;
-        r.shape_max = res.shape.max;
-        r.q = res.q;
-        r.base = res.base;
-        r.covered = res.segmentation.covered_length;
-        for (double v : res.q) r.finite = r.finite && std::isfinite(v);
-        for (double v : {res.tip_error, res.tip_angle_error, res.shape.rms, res.shape.max})
-          r.finite = r.finite && std::isfinite(v);
-        bool met = res.segmentation.controlled_modules > 0;
-        std::vector<std::string> bad;  // "<status> in module <j>"
-        for (size_t j = 0; j < res.modules.size(); ++j) {
-          const ModuleReport& m = res.modules[j];
-          r.status.push_back(ToString(m.solution.status));
-          if (m.kind != ModuleKind::kFull) continue;
-          r.finite = r.finite && std::isfinite(m.junction_pos_error) && std::isfinite(m.junction_rot_error);
-          r.max_junction_pos = std::max(r.max_junction_pos, m.junction_pos_error);
-          r.max_junction_rot = std::max(r.max_junction_rot, m.junction_rot_error);
-          if (!(m.junction_pos_error <= kPosTol && m.junction_rot_error <= kRotTol)) met = false;
-          if (m.solution.status != SolveStatus::kConverged)
-            bad.push_back(std::string(ToString(m.solution.status)) + " in module " + std::to_string(j + 1));
-        }
-        r.all_met = met && r.finite;
-        if (single) {
-          try {
-            // the times side by side: the fastest of `repeat` alternating runs of each
-            r.plain_seconds = INFINITY;
-            for (int k = 0; k < o.repeat; ++k) {
-              if (k > 0) {
-                const SchemeResult again = scheme.Solve(curve, base);
-                if (again.seconds < r.seconds) record_times(again);
-              }
-              r.plain_seconds = std::min(r.plain_seconds, plain->Solve(curve, base).seconds);
-            }
-            const SchemeResult re = eq1->Solve(curve, base);
-            r.eq1_rms = re.shape.rms;
-            r.eq1_met = re.all_met;
-            const SchemeResult rs = single->Solve(curve, base);
-            r.single_rms = rs.shape.rms;
-            r.single_q = rs.q;
-            r.single_base = rs.base;
-            r.single_covered = rs.segmentation.covered_length;
-            const ShapeBound b = BoundShape(scheme, curve, res, o.shape_starts, static_cast<unsigned>(i + 1));
-            r.bound_rms = b.shape.rms;
-            r.bound_q = b.q;
-            r.shape_ok = r.shape_rms <= kShapeRatio * r.single_rms ||
-                         (r.bound_rms > kShapeRatio * r.single_rms && r.shape_rms <= kShapeRatio * r.bound_rms);
-          } catch (const std::exception& e) {
-            r.shape_error = e.what();
-          }
-        }
-        if (!r.finite) {
-          r.mode = "non-finite result";
-        } else if (!r.all_met) {
-          if (bad.empty()) {
-            r.mode = "modules converged, assembled junction off";
-          } else {
-            for (const std::string& b : bad) r.mode += (r.mode.empty() ? "" : " + ") + b;
-          }
-        }
-      } catch (const std::exception& e) {
-        r.error = e.what();
-        r.mode = "exception";
+    single = std::make_unique<Scheme>(chain, single_params);
+    plain = std::make_unique<Scheme>(chain, plain_params);
+    eq1 = std::make_unique<Scheme>(chain, eq1_params);
+  }
+};
+
+// a solve's times and load
+void RecordTimes(const SchemeResult& x, Outcome* r) {
+  r->seconds = x.seconds;
+  r->survey_seconds = x.survey_seconds;
+  r->solve_seconds = x.solve_seconds;
+  r->main_cpu = x.load.main.cpu_seconds;
+  double sum = 0, most = 0;
+  int count = 0;
+  for (const Load& l : x.load.modules) {
+    if (l.cpu_seconds <= 0) continue;
+    sum += l.cpu_seconds;
+    most = std::max(most, l.cpu_seconds);
+    ++count;
+  }
+  r->max_module_cpu = most;
+  r->mean_module_cpu = count ? sum / count : 0;
+}
+
+// the solve's result, its junction errors and whether it met them all; returns the modules
+// that did not converge ("<status> in module <j>")
+std::vector<std::string> RecordResult(const SchemeResult& res, Outcome* r) {
+  r->solved = true;
+  RecordTimes(res, r);
+  r->plan = !res.choice.surveyed ? "eq1" : !res.choice.complete ? "eq1 fallback"
+            : res.choice.escalated ? "escalated" : "candidates";
+  r->tests = res.choice.tests;
+  for (const ModuleReport& m : res.modules) r->start_modules += m.solution.starts > 0 ? 1 : 0;
+  r->tip_error = res.tip_error;
+  r->tip_angle_error = res.tip_angle_error;
+  r->shape_rms = res.shape.rms;
+  r->shape_max = res.shape.max;
+  r->q = res.q;
+  r->base = res.base;
+  r->covered = res.segmentation.covered_length;
+  for (double v : res.q) r->finite = r->finite && std::isfinite(v);
+  for (double v : {res.tip_error, res.tip_angle_error, res.shape.rms, res.shape.max})
+    r->finite = r->finite && std::isfinite(v);
+  bool met = res.segmentation.controlled_modules > 0;
+  std::vector<std::string> bad;
+  for (size_t j = 0; j < res.modules.size(); ++j) {
+    const ModuleReport& m = res.modules[j];
+    r->status.push_back(ToString(m.solution.status));
+    if (m.kind != ModuleKind::kFull) continue;
+    r->finite = r->finite && std::isfinite(m.junction_pos_error) && std::isfinite(m.junction_rot_error);
+    r->max_junction_pos = std::max(r->max_junction_pos, m.junction_pos_error);
+    r->max_junction_rot = std::max(r->max_junction_rot, m.junction_rot_error);
+    if (!(m.junction_pos_error <= kPosTol && m.junction_rot_error <= kRotTol)) met = false;
+    if (m.solution.status != SolveStatus::kConverged)
+      bad.push_back(std::string(ToString(m.solution.status)) + " in module " + std::to_string(j + 1));
+  }
+  r->all_met = met && r->finite;
+  return bad;
+}
+
+// --shape: the times against the plain scheme's, the shape against the single method's, Eq. 1's
+// junctions' and the bound's (curve `i`: the bound's seed)
+void CheckShape(Solvers& sv, const Backbone& curve, const Pose& base, const SchemeResult& res, const StudyOptions& o,
+                int i, Outcome* r) {
+  try {
+    // the times side by side: the fastest of `repeat` alternating runs of each
+    r->plain_seconds = INFINITY;
+    for (int k = 0; k < o.repeat; ++k) {
+      if (k > 0) {
+        const SchemeResult again = sv.scheme.Solve(curve, base);
+        if (again.seconds < r->seconds) RecordTimes(again, r);
       }
+      r->plain_seconds = std::min(r->plain_seconds, sv.plain->Solve(curve, base).seconds);
+    }
+    const SchemeResult re = sv.eq1->Solve(curve, base);
+    r->eq1_rms = re.shape.rms;
+    r->eq1_met = re.all_met;
+    const SchemeResult rs = sv.single->Solve(curve, base);
+    r->single_rms = rs.shape.rms;
+    r->single_q = rs.q;
+    r->single_base = rs.base;
+    r->single_covered = rs.segmentation.covered_length;
+    const ShapeBound b = BoundShape(sv.scheme, curve, res, o.shape_starts, static_cast<unsigned>(i + 1));
+    r->bound_rms = b.shape.rms;
+    r->bound_q = b.q;
+    r->shape_ok = r->shape_rms <= kShapeRatio * r->single_rms ||
+                  (r->bound_rms > kShapeRatio * r->single_rms && r->shape_rms <= kShapeRatio * r->bound_rms);
+  } catch (const std::exception& e) {
+    r->shape_error = e.what();
+  }
+}
+
+// the failure mode of a solved curve ("" when every junction is met)
+std::string FailureMode(const Outcome& r, const std::vector<std::string>& bad) {
+  if (!r.finite) return "non-finite result";
+  if (r.all_met) return "";
+  if (bad.empty()) return "modules converged, assembled junction off";
+  std::string mode;
+  for (const std::string& b : bad) mode += (mode.empty() ? "" : " + ") + b;
+  return mode;
+}
+
+// curve `i`: solved, checked and, with --shape, compared
+void SolveCurve(Solvers& sv, const StudySetup& st, const StudyOptions& o, int i, Outcome* r) {
+  const Scenario& s = st.problem.scenario;
+  try {
+    const Backbone curve = BezierBackbone(r->curve.control, s.curve.spacing);
+    const Pose base = BuildBase(s, curve, st.problem.chain.model_base());
+    const SchemeResult res = sv.scheme.Solve(curve, base);
+    const std::vector<std::string> bad = RecordResult(res, r);
+    if (sv.single) CheckShape(sv, curve, base, res, o, i, r);
+    r->mode = FailureMode(*r, bad);
+  } catch (const std::exception& e) {
+    r->error = e.what();
+    r->mode = "exception";
+  }
+}
+
+// every curve, on st.jobs threads; returns the wall time (s)
+double SolveCurves(const StudySetup& st, const StudyOptions& o, std::vector<Outcome>* out) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::atomic<int> next{0}, done{0};
+  std::mutex progress_mutex;
+  // --mpi: every curve's module calls go to the module ranks (the curves stay on these jobs)
+  const std::shared_ptr<ModuleExecutor> mpi = MpiExecutorFor(st.problem.chain.joints() / st.params.module_joints);
+  auto worker = [&] {
+    Solvers sv(st.problem.chain, st.params, o.shape_starts > 0, mpi);
+    for (int i = next++; i < o.curves; i = next++) {
+      SolveCurve(sv, st, o, i, &(*out)[i]);
       const int d = ++done;
       if (o.progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
@@ -306,13 +353,16 @@ int StudyCommand(const StudyOptions& o) {
     }
   };
   std::vector<std::thread> threads;
-  for (int t = 1; t < jobs; ++t) threads.emplace_back(worker);
+  for (int t = 1; t < st.jobs; ++t) threads.emplace_back(worker);
   worker();
   for (std::thread& t : threads) t.join();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (o.progress) std::fprintf(stderr, "\n");
+  return wall;
+}
 
-  // aggregate
+// the study's totals over every curve
+struct Totals {
   int met = 0, solved = 0, nonfinite = 0, rejected = 0;
   int shape_single = 0, shape_bound = 0, shape_fail = 0, success = 0;
   std::vector<double> over_single, over_bound, over_plain, survey_secs, solve_secs, plain_secs, over_eq1;
@@ -321,221 +371,264 @@ int StudyCommand(const StudyOptions& o) {
   double sum_seconds = 0, sum_plain = 0;
   std::map<std::string, int> modes, module_status;
   std::vector<double> tip, tip_angle, rms, shape_max, secs, length, kappa, jpos, jrot;
+};
+
+// a solved curve's --shape comparison, added to `t`
+void AddShape(const Outcome& r, Totals* t) {
+  if (!r.shape_error.empty() || !(r.shape_ok)) ++t->shape_fail;
+  else if (r.shape_rms <= kShapeRatio * r.single_rms) ++t->shape_single;
+  else ++t->shape_bound;
+  t->success += r.all_met && r.shape_ok ? 1 : 0;
+  if (!r.shape_error.empty()) return;
+  t->over_single.push_back(r.shape_rms / r.single_rms);
+  t->over_bound.push_back(r.shape_rms / r.bound_rms);
+  t->over_plain.push_back(r.seconds / r.plain_seconds);
+  t->within_2x += r.seconds <= 2 * r.plain_seconds ? 1 : 0;
+  t->sum_seconds += r.seconds;
+  t->sum_plain += r.plain_seconds;
+  t->plain_secs.push_back(r.plain_seconds);
+  if (r.eq1_met) {
+    ++t->eq1_met;
+    t->over_eq1.push_back(r.shape_rms / r.eq1_rms);
+    t->worse_than_eq1 += r.shape_rms > r.eq1_rms * (1 + 1e-9) ? 1 : 0;
+  }
+}
+
+Totals Aggregate(const std::vector<Outcome>& out, bool shape) {
+  Totals t;
   for (const Outcome& r : out) {
-    rejected += r.curve.rejected;
-    length.push_back(r.curve.length);
-    kappa.push_back(r.curve.max_curvature);
+    t.rejected += r.curve.rejected;
+    t.length.push_back(r.curve.length);
+    t.kappa.push_back(r.curve.max_curvature);
     if (!r.solved) {
-      ++modes[r.mode];
+      ++t.modes[r.mode];
       continue;
     }
-    ++solved;
-    met += r.all_met ? 1 : 0;
-    nonfinite += r.finite ? 0 : 1;
-    if (!r.all_met) ++modes[r.mode];
-    for (const std::string& st : r.status) ++module_status[st];
-    tip.push_back(r.tip_error);
-    tip_angle.push_back(r.tip_angle_error);
-    rms.push_back(r.shape_rms);
-    shape_max.push_back(r.shape_max);
-    secs.push_back(r.seconds);
-    survey_secs.push_back(r.survey_seconds);
-    solve_secs.push_back(r.solve_seconds);
+    ++t.solved;
+    t.met += r.all_met ? 1 : 0;
+    t.nonfinite += r.finite ? 0 : 1;
+    if (!r.all_met) ++t.modes[r.mode];
+    for (const std::string& st : r.status) ++t.module_status[st];
+    t.tip.push_back(r.tip_error);
+    t.tip_angle.push_back(r.tip_angle_error);
+    t.rms.push_back(r.shape_rms);
+    t.shape_max.push_back(r.shape_max);
+    t.secs.push_back(r.seconds);
+    t.survey_secs.push_back(r.survey_seconds);
+    t.solve_secs.push_back(r.solve_seconds);
     if (r.mean_module_cpu > 0) {
-      main_share.push_back(r.main_cpu / (r.main_cpu + r.mean_module_cpu * r.status.size()));
-      module_balance.push_back(r.max_module_cpu / r.mean_module_cpu);
+      t.main_share.push_back(r.main_cpu / (r.main_cpu + r.mean_module_cpu * r.status.size()));
+      t.module_balance.push_back(r.max_module_cpu / r.mean_module_cpu);
     }
-    jpos.push_back(r.max_junction_pos);
-    jrot.push_back(r.max_junction_rot);
-    if (o.shape_starts > 0) {
-      if (!r.shape_error.empty() || !(r.shape_ok)) ++shape_fail;
-      else if (r.shape_rms <= kShapeRatio * r.single_rms) ++shape_single;
-      else ++shape_bound;
-      success += r.all_met && r.shape_ok ? 1 : 0;
-      if (r.shape_error.empty()) {
-        over_single.push_back(r.shape_rms / r.single_rms);
-        over_bound.push_back(r.shape_rms / r.bound_rms);
-        over_plain.push_back(r.seconds / r.plain_seconds);
-        within_2x += r.seconds <= 2 * r.plain_seconds ? 1 : 0;
-        sum_seconds += r.seconds;
-        sum_plain += r.plain_seconds;
-        plain_secs.push_back(r.plain_seconds);
-        if (r.eq1_met) {
-          ++eq1_met;
-          over_eq1.push_back(r.shape_rms / r.eq1_rms);
-          worse_than_eq1 += r.shape_rms > r.eq1_rms * (1 + 1e-9) ? 1 : 0;
-        }
-      }
-    }
+    t.jpos.push_back(r.max_junction_pos);
+    t.jrot.push_back(r.max_junction_rot);
+    if (shape) AddShape(r, &t);
   }
-  const double rate = static_cast<double>(met) / o.curves;
+  return t;
+}
 
+double SumOverPlain(const Totals& t) { return t.sum_plain > 0 ? t.sum_seconds / t.sum_plain : NAN; }
+
+Json SummaryJson(const Totals& t, const StudyOptions& o, double wall) {
   Json summary;
   summary["curves"] = o.curves;
-  summary["solved"] = solved;
-  summary["all_constraints_met"] = met;
-  summary["success_rate"] = rate;
-  summary["non_finite"] = nonfinite;
-  summary["failure_modes"] = modes;
-  summary["module_status"] = module_status;
-  summary["tip_error"] = Distribution(tip);
-  summary["tip_angle_error"] = Distribution(tip_angle);
-  summary["max_junction_pos_error"] = Distribution(jpos);
-  summary["max_junction_rot_error"] = Distribution(jrot);
-  summary["shape_rms"] = Distribution(rms);
-  summary["shape_max"] = Distribution(shape_max);
-  summary["solve_seconds"] = Distribution(secs);
-  summary["survey_seconds"] = Distribution(survey_secs);
-  summary["module_solve_seconds"] = Distribution(solve_secs);
-  summary["main_cpu_share"] = Distribution(main_share);
-  summary["largest_module_over_mean"] = Distribution(module_balance);
+  summary["solved"] = t.solved;
+  summary["all_constraints_met"] = t.met;
+  summary["success_rate"] = static_cast<double>(t.met) / o.curves;
+  summary["non_finite"] = t.nonfinite;
+  summary["failure_modes"] = t.modes;
+  summary["module_status"] = t.module_status;
+  summary["tip_error"] = Distribution(t.tip);
+  summary["tip_angle_error"] = Distribution(t.tip_angle);
+  summary["max_junction_pos_error"] = Distribution(t.jpos);
+  summary["max_junction_rot_error"] = Distribution(t.jrot);
+  summary["shape_rms"] = Distribution(t.rms);
+  summary["shape_max"] = Distribution(t.shape_max);
+  summary["solve_seconds"] = Distribution(t.secs);
+  summary["survey_seconds"] = Distribution(t.survey_secs);
+  summary["module_solve_seconds"] = Distribution(t.solve_secs);
+  summary["main_cpu_share"] = Distribution(t.main_share);
+  summary["largest_module_over_mean"] = Distribution(t.module_balance);
   summary["wall_seconds"] = wall;
-  summary["curve_length"] = Distribution(length);
-  summary["curve_max_curvature"] = Distribution(kappa);
-  summary["rejected_walks"] = rejected;
+  summary["curve_length"] = Distribution(t.length);
+  summary["curve_max_curvature"] = Distribution(t.kappa);
+  summary["rejected_walks"] = t.rejected;
   if (o.shape_starts > 0) {
     summary["shape_check"] = {{"bound_starts", o.shape_starts},
-                              {"within_1.1_single", shape_single},
-                              {"within_1.1_bound_where_single_impossible", shape_bound},
-                              {"failed", shape_fail},
-                              {"rms_over_single", Distribution(over_single)},
-                              {"rms_over_bound", Distribution(over_bound)},
-                              {"seconds_over_plain", Distribution(over_plain)},
-                              {"plain_seconds", Distribution(plain_secs)},
-                              {"within_2x_plain", within_2x},
-                              {"sum_seconds_over_sum_plain", sum_plain > 0 ? sum_seconds / sum_plain : NAN},
-                              {"eq1_all_met", eq1_met},
-                              {"rms_over_eq1_where_met", Distribution(over_eq1)},
-                              {"worse_than_eq1_where_met", worse_than_eq1}};
-    summary["success"] = success;  // every junction met and the shape check passed
+                              {"within_1.1_single", t.shape_single},
+                              {"within_1.1_bound_where_single_impossible", t.shape_bound},
+                              {"failed", t.shape_fail},
+                              {"rms_over_single", Distribution(t.over_single)},
+                              {"rms_over_bound", Distribution(t.over_bound)},
+                              {"seconds_over_plain", Distribution(t.over_plain)},
+                              {"plain_seconds", Distribution(t.plain_secs)},
+                              {"within_2x_plain", t.within_2x},
+                              {"sum_seconds_over_sum_plain", SumOverPlain(t)},
+                              {"eq1_all_met", t.eq1_met},
+                              {"rms_over_eq1_where_met", Distribution(t.over_eq1)},
+                              {"worse_than_eq1_where_met", t.worse_than_eq1}};
+    summary["success"] = t.success;  // every junction met and the shape check passed
   }
+  return summary;
+}
 
+// one line of the table: a distribution's median, p90, p99 and max
+void PrintLine(const char* name, const std::vector<double>& v) {
+  std::printf("  %-20s median %.3e  p90 %.3e  p99 %.3e  max %.3e\n", name, Percentile(v, 0.5), Percentile(v, 0.9),
+              Percentile(v, 0.99), Percentile(v, 1));
+}
+
+// the --shape part of the table
+void PrintShape(const Totals& t, const StudyOptions& o) {
+  std::printf("  shape vs single (%d curves): rms <= 1.1 x single: %d; bound (best of %d starts) > 1.1 x single and rms <= 1.1 x bound: %d; neither: %d\n",
+              t.solved, t.shape_single, o.shape_starts, t.shape_bound, t.shape_fail);
+  PrintLine("rms / single rms", t.over_single);
+  PrintLine("rms / bound rms", t.over_bound);
+  PrintLine("plain scheme seconds", t.plain_secs);
+  PrintLine("time / plain time", t.over_plain);
+  std::printf("  time within 2 x plain: %d / %zu curves; sum of times / sum of plain times %.3f\n", t.within_2x,
+              t.over_plain.size(), SumOverPlain(t));
+  std::printf("  Eq. 1's junctions all met on %d curves; there the default is worse on %d\n", t.eq1_met, t.worse_than_eq1);
+  PrintLine("rms / Eq. 1's rms", t.over_eq1);
+  std::printf("  success (every junction met and the shape check passed): %d / %d = %.1f%%\n", t.success, o.curves,
+              100.0 * t.success / o.curves);
+}
+
+void PrintTable(const Totals& t, const StudySetup& st, const StudyOptions& o, double wall) {
+  const CurveGenerator& g = o.generator;
+  const SchemeParams& params = st.params;
   std::printf("study: %d random degree-%d Bezier curves, seed %llu, method %s, k %d, %s (%d joints, modules of %d), %d jobs, %d threads per solve\n",
               o.curves, g.degree, static_cast<unsigned long long>(o.seed), ToString(params.method), params.fit.k,
-              s.model.c_str(), p.chain.joints(), params.module_joints, jobs, params.threads);
+              st.problem.scenario.model.c_str(), st.problem.chain.joints(), params.module_joints, st.jobs, params.threads);
   std::printf("  curves: arc length %.3g..%.3g (robot %.3g), max curvature <= %.3g (%d walks rejected)\n",
-              Percentile(length, 0), Percentile(length, 1), L, g.max_curvature, rejected);
-  std::printf("  all junction constraints met (%.0e, %.0e rad): %d / %d = %.1f%%\n", kPosTol, kRotTol, met, o.curves,
-              100 * rate);
+              Percentile(t.length, 0), Percentile(t.length, 1), st.robot_length, g.max_curvature, t.rejected);
+  std::printf("  all junction constraints met (%.0e, %.0e rad): %d / %d = %.1f%%\n", kPosTol, kRotTol, t.met, o.curves,
+              100 * (static_cast<double>(t.met) / o.curves));
   std::printf("  failure modes:");
-  if (modes.empty()) std::printf(" none");
-  for (const auto& [mode, count] : modes) std::printf(" [%s: %d]", mode.c_str(), count);
+  if (t.modes.empty()) std::printf(" none");
+  for (const auto& [mode, count] : t.modes) std::printf(" [%s: %d]", mode.c_str(), count);
   std::printf("\n  module status:");
-  for (const auto& [st, count] : module_status) std::printf(" %s %d", st.c_str(), count);
-  std::printf("\n  non-finite results: %d, exceptions: %d\n", nonfinite, o.curves - solved);
-  auto line = [](const char* name, const std::vector<double>& v) {
-    std::printf("  %-20s median %.3e  p90 %.3e  p99 %.3e  max %.3e\n", name, Percentile(v, 0.5), Percentile(v, 0.9),
-                Percentile(v, 0.99), Percentile(v, 1));
-  };
-  line("tip error", tip);
-  line("tip angle (rad)", tip_angle);
-  line("junction pos error", jpos);
-  line("junction rot (rad)", jrot);
-  line("shape rms", rms);
-  line("solve seconds", secs);
-  line("  surveys and choice", survey_secs);
-  line("  module solves", solve_secs);
-  line("main cpu share", main_share);
-  line("largest module/mean", module_balance);
-  if (o.shape_starts > 0) {
-    std::printf("  shape vs single (%d curves): rms <= 1.1 x single: %d; bound (best of %d starts) > 1.1 x single and rms <= 1.1 x bound: %d; neither: %d\n",
-                solved, shape_single, o.shape_starts, shape_bound, shape_fail);
-    line("rms / single rms", over_single);
-    line("rms / bound rms", over_bound);
-    line("plain scheme seconds", plain_secs);
-    line("time / plain time", over_plain);
-    std::printf("  time within 2 x plain: %d / %zu curves; sum of times / sum of plain times %.3f\n", within_2x,
-                over_plain.size(), sum_plain > 0 ? sum_seconds / sum_plain : NAN);
-    std::printf("  Eq. 1's junctions all met on %d curves; there the default is worse on %d\n", eq1_met, worse_than_eq1);
-    line("rms / Eq. 1's rms", over_eq1);
-    std::printf("  success (every junction met and the shape check passed): %d / %d = %.1f%%\n", success, o.curves,
-                100.0 * success / o.curves);
-  }
+  for (const auto& [status, count] : t.module_status) std::printf(" %s %d", status.c_str(), count);
+  std::printf("\n  non-finite results: %d, exceptions: %d\n", t.nonfinite, o.curves - t.solved);
+  PrintLine("tip error", t.tip);
+  PrintLine("tip angle (rad)", t.tip_angle);
+  PrintLine("junction pos error", t.jpos);
+  PrintLine("junction rot (rad)", t.jrot);
+  PrintLine("shape rms", t.rms);
+  PrintLine("solve seconds", t.secs);
+  PrintLine("  surveys and choice", t.survey_secs);
+  PrintLine("  module solves", t.solve_secs);
+  PrintLine("main cpu share", t.main_share);
+  PrintLine("largest module/mean", t.module_balance);
+  if (o.shape_starts > 0) PrintShape(t, o);
   std::printf("  wall %.1f s (%.2f curves/s)\n", wall, o.curves / std::max(wall, 1e-9));
+}
 
-  if (!o.json.empty()) {
-    Json j;
-    j["settings"] = {{"scenario", o.scenario},
-                     {"model", s.model},
-                     {"curves", o.curves},
-                     {"seed", o.seed},
-                     {"method", ToString(params.method)},
-                     {"k", params.fit.k},
-                     {"module_joints", params.module_joints},
-                     {"epsilon", params.epsilon},
-                     {"spacing", s.curve.spacing},
-                     {"jobs", jobs},
-                     {"threads", params.threads},
-                     {"robot_length", L},
-                     {"generator",
-                      {{"degree", g.degree},
-                       {"min_length", g.min_length},
-                       {"max_length", g.max_length},
-                       {"max_turn_deg", g.max_turn_deg},
-                       {"step_spread", g.step_spread},
-                       {"max_curvature", g.max_curvature},
-                       {"planar", g.planar}}},
-                     {"tolerances", {{"position", kPosTol}, {"rotation_rad", kRotTol}}}};
-    j["summary"] = summary;
-    Json curves = Json::array();
-    auto num = [](double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); };
-    for (size_t i = 0; i < out.size(); ++i) {
-      const Outcome& r = out[i];
-      Json c;
-      c["index"] = static_cast<int>(i);
-      Json cp = Json::array();
-      for (const Eigen::Vector3d& q : r.curve.control) cp.push_back({q.x(), q.y(), q.z()});
-      c["control_points"] = cp;
-      c["length"] = r.curve.length;
-      c["max_curvature"] = r.curve.max_curvature;
-      c["all_met"] = r.all_met;
-      if (!r.mode.empty()) c["mode"] = r.mode;
-      if (!r.error.empty()) c["error"] = r.error;
-      c["status"] = r.status;
-      c["tip_error"] = num(r.tip_error);
-      c["max_junction_pos_error"] = num(r.max_junction_pos);
-      c["max_junction_rot_error"] = num(r.max_junction_rot);
-      c["shape_rms"] = num(r.shape_rms);
-      auto pose = [](const Pose& X) {
-        const Eigen::Quaterniond qb(X.R);
-        return Json{{"pos", {X.p.x(), X.p.y(), X.p.z()}}, {"quat", {qb.w(), qb.x(), qb.y(), qb.z()}}};
-      };
-      if (r.solved) {
-        c["q"] = r.q;
-        c["base"] = pose(r.base);
-        c["covered_length"] = num(r.covered);
-      }
-      if (o.shape_starts > 0 && r.shape_error.empty() && r.solved) {
-        c["single_q"] = r.single_q;
-        c["single_base"] = pose(r.single_base);
-        c["single_covered_length"] = num(r.single_covered);
-        c["bound_q"] = r.bound_q;
-      }
-      if (o.shape_starts > 0) {
-        c["single_shape_rms"] = num(r.single_rms);
-        c["plain_seconds"] = num(r.plain_seconds);
-        c["bound_shape_rms"] = num(r.bound_rms);
-        c["eq1_shape_rms"] = num(r.eq1_rms);
-        c["eq1_all_met"] = r.eq1_met;
-        c["shape_ok"] = r.shape_ok;
-        if (!r.shape_error.empty()) c["shape_error"] = r.shape_error;
-      }
-      c["seconds"] = r.seconds;
-      c["survey_seconds"] = r.survey_seconds;
-      c["solve_seconds"] = r.solve_seconds;
-      c["plan"] = r.plan;
-      c["tests"] = r.tests;
-      c["start_modules"] = r.start_modules;
-      c["main_cpu_seconds"] = r.main_cpu;
-      c["max_module_cpu_seconds"] = r.max_module_cpu;
-      c["mean_module_cpu_seconds"] = r.mean_module_cpu;
-      curves.push_back(c);
-    }
-    j["curves"] = curves;
-    WriteFileAtomic(o.json, j.dump(1) + "\n");
-    std::printf("  wrote %s\n", o.json.c_str());
+Json SettingsJson(const StudySetup& st, const StudyOptions& o) {
+  const CurveGenerator& g = o.generator;
+  const Scenario& s = st.problem.scenario;
+  return {{"scenario", o.scenario},
+          {"model", s.model},
+          {"curves", o.curves},
+          {"seed", o.seed},
+          {"method", ToString(st.params.method)},
+          {"k", st.params.fit.k},
+          {"module_joints", st.params.module_joints},
+          {"epsilon", st.params.epsilon},
+          {"spacing", s.curve.spacing},
+          {"jobs", st.jobs},
+          {"threads", st.params.threads},
+          {"robot_length", st.robot_length},
+          {"generator",
+           {{"degree", g.degree},
+            {"min_length", g.min_length},
+            {"max_length", g.max_length},
+            {"max_turn_deg", g.max_turn_deg},
+            {"step_spread", g.step_spread},
+            {"max_curvature", g.max_curvature},
+            {"planar", g.planar}}},
+          {"tolerances", {{"position", kPosTol}, {"rotation_rad", kRotTol}}}};
+}
+
+Json Finite(double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); }
+
+Json PoseJson(const Pose& X) {
+  const Eigen::Quaterniond qb(X.R);
+  return Json{{"pos", {X.p.x(), X.p.y(), X.p.z()}}, {"quat", {qb.w(), qb.x(), qb.y(), qb.z()}}};
+}
+
+// curve `i`'s entry of the JSON report
+Json CurveJson(const Outcome& r, size_t i, bool shape) {
+  Json c;
+  c["index"] = static_cast<int>(i);
+  Json cp = Json::array();
+  for (const Eigen::Vector3d& q : r.curve.control) cp.push_back({q.x(), q.y(), q.z()});
+  c["control_points"] = cp;
+  c["length"] = r.curve.length;
+  c["max_curvature"] = r.curve.max_curvature;
+  c["all_met"] = r.all_met;
+  if (!r.mode.empty()) c["mode"] = r.mode;
+  if (!r.error.empty()) c["error"] = r.error;
+  c["status"] = r.status;
+  c["tip_error"] = Finite(r.tip_error);
+  c["max_junction_pos_error"] = Finite(r.max_junction_pos);
+  c["max_junction_rot_error"] = Finite(r.max_junction_rot);
+  c["shape_rms"] = Finite(r.shape_rms);
+  if (r.solved) {
+    c["q"] = r.q;
+    c["base"] = PoseJson(r.base);
+    c["covered_length"] = Finite(r.covered);
   }
-  return nonfinite > 0 || solved < o.curves ? kExitFailed : kExitOk;
+  if (shape && r.shape_error.empty() && r.solved) {
+    c["single_q"] = r.single_q;
+    c["single_base"] = PoseJson(r.single_base);
+    c["single_covered_length"] = Finite(r.single_covered);
+    c["bound_q"] = r.bound_q;
+  }
+  if (shape) {
+    c["single_shape_rms"] = Finite(r.single_rms);
+    c["plain_seconds"] = Finite(r.plain_seconds);
+    c["bound_shape_rms"] = Finite(r.bound_rms);
+    c["eq1_shape_rms"] = Finite(r.eq1_rms);
+    c["eq1_all_met"] = r.eq1_met;
+    c["shape_ok"] = r.shape_ok;
+    if (!r.shape_error.empty()) c["shape_error"] = r.shape_error;
+  }
+  c["seconds"] = r.seconds;
+  c["survey_seconds"] = r.survey_seconds;
+  c["solve_seconds"] = r.solve_seconds;
+  c["plan"] = r.plan;
+  c["tests"] = r.tests;
+  c["start_modules"] = r.start_modules;
+  c["main_cpu_seconds"] = r.main_cpu;
+  c["max_module_cpu_seconds"] = r.max_module_cpu;
+  c["mean_module_cpu_seconds"] = r.mean_module_cpu;
+  return c;
+}
+
+void WriteStudyJson(const StudySetup& st, const StudyOptions& o, const Json& summary, const std::vector<Outcome>& out) {
+  Json j;
+  j["settings"] = SettingsJson(st, o);
+  j["summary"] = summary;
+  Json curves = Json::array();
+  for (size_t i = 0; i < out.size(); ++i) curves.push_back(CurveJson(out[i], i, o.shape_starts > 0));
+  j["curves"] = curves;
+  WriteFileAtomic(o.json, j.dump(1) + "\n");
+  std::printf("  wrote %s\n", o.json.c_str());
+}
+
+}  // namespace
+
+int StudyCommand(const StudyOptions& o) {
+  CheckStudyOptions(o);
+  const StudySetup st = SetUpStudy(o);
+  std::vector<Outcome> out = GenerateCurves(o, st.robot_length);
+  const double wall = SolveCurves(st, o, &out);
+  const Totals t = Aggregate(out, o.shape_starts > 0);
+  const Json summary = SummaryJson(t, o, wall);
+  PrintTable(t, st, o, wall);
+  if (!o.json.empty()) WriteStudyJson(st, o, summary, out);
+  return t.nonfinite > 0 || t.solved < o.curves ? kExitFailed : kExitOk;
 }
 
 }  // namespace hyperfit

@@ -36,7 +36,8 @@ struct RandomCurve {
 /// normal to it (in the x-y plane if planar) and has a length uniform in the spread around
 /// the mean; the polygon is then scaled about the origin so that the curve's arc length is
 /// uniform in [min_length, max_length] x robot_length (so every module has a full segment);
-/// a walk whose curve bends tighter than max_curvature is drawn again. Deterministic in `rng`.
+/// a walk whose curve bends tighter than max_curvature is drawn again (up to 100000 times, then
+/// the last walk is kept). Deterministic in `rng`.
 RandomCurve RandomReachableBezier(const CurveGenerator& g, double robot_length, std::mt19937_64& rng);
 
 /// Options of `hyperfit study`.
@@ -46,7 +47,7 @@ struct StudyOptions {
   std::uint64_t seed = 1;
   std::string method;      // empty: the scenario's
   int k = 0;               // 0: the scenario's
-  std::string junctions;   // paper | feasible | shared-roll; empty: the scenario's
+  std::string junctions;   // paper (Eq. 1's only) | candidates; empty: the scenario's
   int shifts = -1, rolls = 0;  // candidate overrides (-1, 0: the scenario's)
   int shape_starts = 0;    // > 0: also check the shape against the single method and the bound
                            // (best of this many random starts per module, same junctions)
