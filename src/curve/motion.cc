@@ -98,6 +98,17 @@ void BaseAtStart(const Backbone& curve, const Pose& base, const std::string& typ
                                 " starts the curve at the base (base.pos or align: model put it elsewhere)");
 }
 
+// morph's target curve; a CSV file's error keeps its own "<file>:<line>:" form
+Backbone MorphTarget(const CurveSpec& to) {
+  try {
+    return MakeCurve(to);
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    if (!to.file.empty() && what.rfind(to.file, 0) == 0) throw std::invalid_argument(what);
+    throw std::invalid_argument("curve.motion.to: " + what);
+  }
+}
+
 }  // namespace
 
 Backbone MakeCurve(const CurveSpec& c) {
@@ -130,109 +141,119 @@ Motion::Motion(const MotionSpec& spec, const Backbone& curve, const Pose& base, 
   spacing_ = spec.spacing > 0 ? spec.spacing : curve.length() / (curve.size() - 1);
   const std::string& type = spec.type;
   if (type.empty()) return;
-
   if (type == "follow_the_leader") {
-    kind_ = Kind::kFollowTheLeader;
-    Positive(spec.speed, "curve.motion.speed");
-    Positive(spec.travel, "curve.motion.travel");
-    if (spec.profile != "constant" && spec.profile != "minimum_jerk")
-      throw std::invalid_argument("curve.motion.profile: '" + spec.profile + "' is not one of: constant, minimum_jerk");
-    BaseAtStart(curve, base, type);
-    lead_dir_ = base.R.col(0).normalized();
-    const double kink = std::acos(std::clamp(lead_dir_.dot(curve.tangent(0)), -1.0, 1.0));
-    if (kink > kMaxLeadInKink)
-      throw std::invalid_argument("base.align: follow_the_leader's lead-in runs along the base x axis, " +
-                                  Num(kink * 180 / M_PI) + " deg off the curve's initial tangent (more than " +
-                                  Num(kMaxLeadInKink * 180 / M_PI) + "): use base.align: tangent");
-    // the base at insertion 0: BuildBase's pose for the lead-in (same orientation, at its start)
-    base_.p = curve.point(0) - spec.travel * lead_dir_;
-    Intervals(spec.travel + curve.length(), spacing_, "curve.motion.travel");
-    const int m = Intervals(spec.travel, spacing_, "curve.motion.travel");
-    std::vector<V3> pts, tangents;
-    pts.reserve(m + curve.size());
-    for (int i = 0; i < m; ++i) pts.push_back(base_.p + (spec.travel * i / m) * lead_dir_);
-    tangents.assign(m, lead_dir_);
-    pts.insert(pts.end(), curve.points().begin(), curve.points().end());
-    tangents.insert(tangents.end(), curve.tangents().begin(), curve.tangents().end());
-    path_ = Backbone::FromPoints(std::move(pts));
-    path_.SetTangents(std::move(tangents));
-    duration_ = spec.travel / spec.speed;
+    InitFollowTheLeader();
   } else if (type == "serpenoid") {
-    kind_ = Kind::kSerpenoid;
-    for (const auto& [v, key] : {std::pair{spec.amplitude, "curve.motion.amplitude"},
-                                 std::pair{spec.pitch_amplitude, "curve.motion.pitch_amplitude"}})
-      if (!(v >= 0) || !std::isfinite(v)) throw std::invalid_argument(std::string(key) + ": must be >= 0 and finite, got " + Num(v));
-    Positive(spec.wavelength, "curve.motion.wavelength");
-    Positive(spec.frequency_hz, "curve.motion.frequency_hz");
-    if (!std::isfinite(spec.pitch_phase)) throw std::invalid_argument("curve.motion.pitch_phase_deg: not finite");
-    Positive(robot_length, "robot length");
-    wave_length_ = robot_length * (1 + kSerpenoidLengthMargin);
-    const int n = Intervals(wave_length_, spacing_, "curve.motion");
-    wave_points_ = n + 1;
-    const double turn = std::hypot(spec.amplitude, spec.spatial ? spec.pitch_amplitude : 0.0) * wave_length_ / n;
-    if (turn > Motion::kMaxWaveTurn)
-      throw std::invalid_argument("curve.motion.amplitude: the wave turns by " + Num(turn) + " rad per point (more than " +
-                                  Num(Motion::kMaxWaveTurn) + "): lower the amplitude or curve.spacing");
-    duration_ = 1 / spec.frequency_hz;
+    InitSerpenoid(robot_length);
   } else if (type == "morph") {
-    kind_ = Kind::kMorph;
-    Positive(spec.duration, "curve.motion.duration");
-    BaseAtStart(curve, base, type);
-    Backbone to;
-    try {
-      to = MakeCurve(spec.to);
-    } catch (const std::exception& e) {
-      const std::string what = e.what();
-      if (!spec.to.file.empty() && what.rfind(spec.to.file, 0) == 0) throw std::invalid_argument(what);
-      throw std::invalid_argument("curve.motion.to: " + what);
-    }
-    if ((to.point(0) - curve.point(0)).norm() > kSameStart)
-      throw std::invalid_argument("curve.motion.to: starts at " + Vec(to.point(0)) + ", not at the curve's first point " +
-                                  Vec(curve.point(0)) + ": a morph keeps the start");
-    const double la = curve.length(), lb = to.length();
-    const int n = Intervals(std::max(la, lb), spacing_, "curve.motion.to");
-    from_.resize(n + 1);
-    to_.resize(n + 1);
-    from_du_.resize(n + 1);
-    to_du_.resize(n + 1);
-    for (int j = 0; j <= n; ++j) {
-      const double u = static_cast<double>(j) / n;
-      from_[j] = curve.PointAt(la * u);
-      to_[j] = to.PointAt(lb * u);
-      from_du_[j] = la * curve.TangentAt(la * u);
-      to_du_[j] = lb * to.TangentAt(lb * u);
-      const double angle = std::acos(std::clamp(from_du_[j].normalized().dot(to_du_[j].normalized()), -1.0, 1.0));
-      if (angle > kMaxMorphTangentAngle)
-        throw std::invalid_argument("curve.motion.to: at normalized arc length " + Num(u) + " the two curves run " +
-                                    Num(angle * 180 / M_PI) + " deg apart (more than " +
-                                    Num(kMaxMorphTangentAngle * 180 / M_PI) + "): the blend would fold");
-    }
-    from_.front() = to_.front() = base.p;
-    from_.back() = curve.points().back();
-    to_.back() = to.points().back();
-    duration_ = spec.duration;
-    // every blend a valid curve: checked at kMorphChecks weights, the rest lie between them
-    for (int i = 1; i < kMorphChecks; ++i) {
-      const double w = static_cast<double>(i) / kMorphChecks;
-      try {
-        Backbone::FromPoints(std::vector<V3>(Blend(w).curve.points()));
-      } catch (const std::invalid_argument& e) {
-        throw std::invalid_argument("curve.motion.to: the blend at weight " + Num(w) + " is not a valid curve: " + e.what());
-      }
-    }
+    InitMorph();
   } else if (type == "tip_path") {
-    kind_ = Kind::kTipPath;
-    Positive(spec.duration, "curve.motion.duration");
-    if (spec.control_points.size() < 2)
-      throw std::invalid_argument("curve.motion.control_points: a Bezier path needs at least 2 control points");
-    for (size_t i = 0; i < spec.control_points.size(); ++i)
-      if (!spec.control_points[i].allFinite())
-        throw std::invalid_argument("curve.motion.control_points[" + std::to_string(i) + "]: not finite");
-    BaseAtStart(curve, base, type);
-    duration_ = spec.duration;
+    InitTipPath();
   } else {
     throw std::invalid_argument("curve.motion.type: '" + type + "' is not one of: follow_the_leader, serpenoid, morph, tip_path");
   }
+}
+
+void Motion::InitFollowTheLeader() {
+  kind_ = Kind::kFollowTheLeader;
+  const MotionSpec& spec = spec_;
+  Positive(spec.speed, "curve.motion.speed");
+  Positive(spec.travel, "curve.motion.travel");
+  if (spec.profile != "constant" && spec.profile != "minimum_jerk")
+    throw std::invalid_argument("curve.motion.profile: '" + spec.profile + "' is not one of: constant, minimum_jerk");
+  BaseAtStart(curve_, base_, spec.type);
+  lead_dir_ = base_.R.col(0).normalized();
+  const double kink = std::acos(std::clamp(lead_dir_.dot(curve_.tangent(0)), -1.0, 1.0));
+  if (kink > kMaxLeadInKink)
+    throw std::invalid_argument("base.align: follow_the_leader's lead-in runs along the base x axis, " +
+                                Num(kink * 180 / M_PI) + " deg off the curve's initial tangent (more than " +
+                                Num(kMaxLeadInKink * 180 / M_PI) + "): use base.align: tangent");
+  // the base at insertion 0: BuildBase's pose for the lead-in (same orientation, at its start)
+  base_.p = curve_.point(0) - spec.travel * lead_dir_;
+  Intervals(spec.travel + curve_.length(), spacing_, "curve.motion.travel");
+  const int m = Intervals(spec.travel, spacing_, "curve.motion.travel");
+  std::vector<V3> pts, tangents;
+  pts.reserve(m + curve_.size());
+  for (int i = 0; i < m; ++i) pts.push_back(base_.p + (spec.travel * i / m) * lead_dir_);
+  tangents.assign(m, lead_dir_);
+  pts.insert(pts.end(), curve_.points().begin(), curve_.points().end());
+  tangents.insert(tangents.end(), curve_.tangents().begin(), curve_.tangents().end());
+  path_ = Backbone::FromPoints(std::move(pts));
+  path_.SetTangents(std::move(tangents));
+  duration_ = spec.travel / spec.speed;
+}
+
+void Motion::InitSerpenoid(double robot_length) {
+  kind_ = Kind::kSerpenoid;
+  const MotionSpec& spec = spec_;
+  for (const auto& [v, key] : {std::pair{spec.amplitude, "curve.motion.amplitude"},
+                               std::pair{spec.pitch_amplitude, "curve.motion.pitch_amplitude"}})
+    if (!(v >= 0) || !std::isfinite(v)) throw std::invalid_argument(std::string(key) + ": must be >= 0 and finite, got " + Num(v));
+  Positive(spec.wavelength, "curve.motion.wavelength");
+  Positive(spec.frequency_hz, "curve.motion.frequency_hz");
+  if (!std::isfinite(spec.pitch_phase)) throw std::invalid_argument("curve.motion.pitch_phase_deg: not finite");
+  Positive(robot_length, "robot length");
+  wave_length_ = robot_length * (1 + kSerpenoidLengthMargin);
+  const int n = Intervals(wave_length_, spacing_, "curve.motion");
+  wave_points_ = n + 1;
+  const double turn = std::hypot(spec.amplitude, spec.spatial ? spec.pitch_amplitude : 0.0) * wave_length_ / n;
+  if (turn > Motion::kMaxWaveTurn)
+    throw std::invalid_argument("curve.motion.amplitude: the wave turns by " + Num(turn) + " rad per point (more than " +
+                                Num(Motion::kMaxWaveTurn) + "): lower the amplitude or curve.spacing");
+  duration_ = 1 / spec.frequency_hz;
+}
+
+void Motion::InitMorph() {
+  kind_ = Kind::kMorph;
+  Positive(spec_.duration, "curve.motion.duration");
+  BaseAtStart(curve_, base_, spec_.type);
+  const Backbone to = MorphTarget(spec_.to);
+  if ((to.point(0) - curve_.point(0)).norm() > kSameStart)
+    throw std::invalid_argument("curve.motion.to: starts at " + Vec(to.point(0)) + ", not at the curve's first point " +
+                                Vec(curve_.point(0)) + ": a morph keeps the start");
+  const double la = curve_.length(), lb = to.length();
+  const int n = Intervals(std::max(la, lb), spacing_, "curve.motion.to");
+  from_.resize(n + 1);
+  to_.resize(n + 1);
+  from_du_.resize(n + 1);
+  to_du_.resize(n + 1);
+  for (int j = 0; j <= n; ++j) {
+    const double u = static_cast<double>(j) / n;
+    from_[j] = curve_.PointAt(la * u);
+    to_[j] = to.PointAt(lb * u);
+    from_du_[j] = la * curve_.TangentAt(la * u);
+    to_du_[j] = lb * to.TangentAt(lb * u);
+    const double angle = std::acos(std::clamp(from_du_[j].normalized().dot(to_du_[j].normalized()), -1.0, 1.0));
+    if (angle > kMaxMorphTangentAngle)
+      throw std::invalid_argument("curve.motion.to: at normalized arc length " + Num(u) + " the two curves run " +
+                                  Num(angle * 180 / M_PI) + " deg apart (more than " +
+                                  Num(kMaxMorphTangentAngle * 180 / M_PI) + "): the blend would fold");
+  }
+  from_.front() = to_.front() = base_.p;
+  from_.back() = curve_.points().back();
+  to_.back() = to.points().back();
+  duration_ = spec_.duration;
+  // every blend a valid curve: checked at kMorphChecks weights, the rest lie between them
+  for (int i = 1; i < kMorphChecks; ++i) {
+    const double w = static_cast<double>(i) / kMorphChecks;
+    try {
+      Backbone::FromPoints(std::vector<V3>(Blend(w).curve.points()));
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("curve.motion.to: the blend at weight " + Num(w) + " is not a valid curve: " + e.what());
+    }
+  }
+}
+
+void Motion::InitTipPath() {
+  kind_ = Kind::kTipPath;
+  Positive(spec_.duration, "curve.motion.duration");
+  if (spec_.control_points.size() < 2)
+    throw std::invalid_argument("curve.motion.control_points: a Bezier path needs at least 2 control points");
+  for (size_t i = 0; i < spec_.control_points.size(); ++i)
+    if (!spec_.control_points[i].allFinite())
+      throw std::invalid_argument("curve.motion.control_points[" + std::to_string(i) + "]: not finite");
+  BaseAtStart(curve_, base_, spec_.type);
+  duration_ = spec_.duration;
 }
 
 double Motion::Insertion(double t) const {

@@ -27,110 +27,135 @@ const char* JointTypeName(int type) {
   }
 }
 
-}  // namespace
+[[noreturn]] void Fail(const std::string& source, const std::string& what) {
+  throw std::runtime_error(source + ": " + what);
+}
 
-Chain Chain::FromModel(const mjModel* m, const std::string& source) {
-  auto fail = [&](const std::string& what) { throw std::runtime_error(source + ": " + what); };
-  if (m->njnt < 1) fail("model has no joints; hyperfit needs a serial chain of hinge joints");
+Eigen::Vector3d JointAxis(const mjModel* m, int j) {
+  return Eigen::Vector3d(m->jnt_axis[3 * j], m->jnt_axis[3 * j + 1], m->jnt_axis[3 * j + 2]).normalized();
+}
 
-  // the jointed bodies, in tree order; each must hold exactly one hinge, except one insertion
-  // carriage before the first hinge (checked below: an ancestor of it)
+// joint j must be limited, with a non-empty range
+void CheckRange(const mjModel* m, int j, const std::string& source) {
+  if (!m->jnt_limited[j])
+    Fail(source, std::string("joint '") + JointName(m, j) + "' has no limits (set limited=\"true\" and a range)");
+  if (!(m->jnt_range[2 * j] < m->jnt_range[2 * j + 1]))
+    Fail(source, std::string("joint '") + JointName(m, j) + "' has an empty range");
+}
+
+// the jointed bodies, in tree order; each must hold exactly one hinge, except one insertion
+// carriage before the first hinge (`carriage`: its body, or -1; checked by CarriageFrame: an
+// ancestor of the first hinge)
+std::vector<int> JointedBodies(const mjModel* m, const std::string& source, int* carriage) {
   std::vector<int> bodies;
-  int carriage = -1;
+  *carriage = -1;
   for (int b = 1; b < m->nbody; ++b) {
     if (m->body_jntnum[b] == 0) continue;
     if (m->body_jntnum[b] > 1)
-      fail(BodyName(m, b) + " has " + std::to_string(m->body_jntnum[b]) +
-           " joints; a serial chain needs one hinge per body");
+      Fail(source, BodyName(m, b) + " has " + std::to_string(m->body_jntnum[b]) +
+                       " joints; a serial chain needs one hinge per body");
     const int j = m->body_jntadr[b];
     if (m->jnt_type[j] == mjJNT_SLIDE && bodies.empty()) {
-      if (carriage >= 0)
-        fail(std::string("joints '") + JointName(m, m->body_jntadr[carriage]) + "' and '" + JointName(m, j) +
-             "' are both slide joints; at most one slide joint (the insertion) may carry the chain");
-      carriage = b;
+      if (*carriage >= 0)
+        Fail(source, std::string("joints '") + JointName(m, m->body_jntadr[*carriage]) + "' and '" + JointName(m, j) +
+                         "' are both slide joints; at most one slide joint (the insertion) may carry the chain");
+      *carriage = b;
       continue;
     }
     if (m->jnt_type[j] != mjJNT_HINGE)
-      fail(std::string("joint '") + JointName(m, j) + "' is a " + JointTypeName(m->jnt_type[j]) +
-           " joint; only hinge joints are supported" +
-           (m->jnt_type[j] == mjJNT_SLIDE
-                ? " (a slide joint only as the insertion: on a jointless ancestor of the first hinge's body)"
-                : ""));
+      Fail(source, std::string("joint '") + JointName(m, j) + "' is a " + JointTypeName(m->jnt_type[j]) +
+                       " joint; only hinge joints are supported" +
+                       (m->jnt_type[j] == mjJNT_SLIDE
+                            ? " (a slide joint only as the insertion: on a jointless ancestor of the first hinge's body)"
+                            : ""));
     bodies.push_back(b);
   }
   if (bodies.empty())  // a slide joint carrying no chain is just a slide joint
-    fail(std::string("joint '") + JointName(m, m->body_jntadr[carriage]) +
-         "' is a slide joint; only hinge joints are supported");
+    Fail(source, std::string("joint '") + JointName(m, m->body_jntadr[*carriage]) +
+                     "' is a slide joint; only hinge joints are supported");
+  return bodies;
+}
 
-  // nearest jointed ancestor of each jointed body must be the previous one (no branches)
-  auto jointed_ancestor = [&](int b, Pose* X_AB) {
-    Pose X = BodyPose(m, b);
-    int a = m->body_parentid[b];
-    while (a != 0 && m->body_jntnum[a] == 0) {
-      X = BodyPose(m, a) * X;
-      a = m->body_parentid[a];
-    }
-    *X_AB = X;
-    return a;  // 0: the world
-  };
-
-  // the carriage: the first hinge under it through jointless bodies (and it under the world the
-  // same way: any jointed body above it would come first in tree order, and was rejected above)
-  Pose X_WC;  // the carriage at insertion 0 (slide qpos 0: its body pose moved by -ref along the axis)
-  if (carriage >= 0) {
-    const int js = m->body_jntadr[carriage];
-    Pose X_AC;
-    jointed_ancestor(carriage, &X_AC);
-    Pose X_CR;
-    if (jointed_ancestor(bodies[0], &X_CR) != carriage)
-      fail(std::string("slide joint '") + JointName(m, js) + "' is not on an ancestor of the first hinge's body (" +
-           BodyName(m, bodies[0]) + "); a slide joint is accepted only as the insertion carrying the chain");
-    if (!m->jnt_limited[js])
-      fail(std::string("joint '") + JointName(m, js) + "' has no limits (set limited=\"true\" and a range)");
-    if (!(m->jnt_range[2 * js] < m->jnt_range[2 * js + 1]))
-      fail(std::string("joint '") + JointName(m, js) + "' has an empty range");
-    const Eigen::Vector3d u(m->jnt_axis[3 * js], m->jnt_axis[3 * js + 1], m->jnt_axis[3 * js + 2]);
-    X_WC = X_AC * Pose::Translation(-m->qpos0[m->jnt_qposadr[js]] * u.normalized());
+// the nearest jointed ancestor of body b (0: the world) and b's pose in it
+int JointedAncestor(const mjModel* m, int b, Pose* X_AB) {
+  Pose X = BodyPose(m, b);
+  int a = m->body_parentid[b];
+  while (a != 0 && m->body_jntnum[a] == 0) {
+    X = BodyPose(m, a) * X;
+    a = m->body_parentid[a];
   }
+  *X_AB = X;
+  return a;
+}
+
+// the carriage's world pose at insertion 0 (slide qpos 0: its body pose moved by -ref along the
+// axis); the first hinge must hang under it through jointless bodies (and it under the world the
+// same way: any jointed body above it would come first in tree order, and was rejected)
+Pose CarriageFrame(const mjModel* m, const std::string& source, int carriage, int first) {
+  const int js = m->body_jntadr[carriage];
+  Pose X_AC;
+  JointedAncestor(m, carriage, &X_AC);
+  Pose X_CR;
+  if (JointedAncestor(m, first, &X_CR) != carriage)
+    Fail(source, std::string("slide joint '") + JointName(m, js) + "' is not on an ancestor of the first hinge's body (" +
+                     BodyName(m, first) + "); a slide joint is accepted only as the insertion carrying the chain");
+  CheckRange(m, js, source);
+  return X_AC * Pose::Translation(-m->qpos0[m->jnt_qposadr[js]] * JointAxis(m, js));
+}
+
+// each jointed body's pose in the previous one (the first's: in the carriage or the world); the
+// nearest jointed ancestor of each must be the previous one (no branches)
+std::vector<Pose> ParentToBody(const mjModel* m, const std::string& source, const std::vector<int>& bodies,
+                               int carriage) {
+  std::vector<Pose> parent_to_body(bodies.size());
+  for (size_t i = 0; i < bodies.size(); ++i) {
+    const int expected = i == 0 ? (carriage >= 0 ? carriage : 0) : bodies[i - 1];
+    const int a = JointedAncestor(m, bodies[i], &parent_to_body[i]);
+    if (a != expected) {
+      Fail(source, i == 0 ? BodyName(m, bodies[i]) + " is under jointed " + BodyName(m, a) + " out of chain order"
+                          : "the chain branches: " + BodyName(m, bodies[i]) + " hangs from " +
+                                (a == 0 ? std::string("the world") : BodyName(m, a)) + ", not from " +
+                                BodyName(m, bodies[i - 1]));
+    }
+  }
+  return parent_to_body;
+}
+
+// the tip site (`tip`: its id) and its pose in the last jointed body: on that body or on a
+// jointless body fixed to it
+Pose TipPose(const mjModel* m, const std::string& source, int last, int* tip) {
+  *tip = mj_name2id(m, mjOBJ_SITE, "tip");
+  if (*tip < 0) Fail(source, "no site named 'tip' (the chain's distal end)");
+  Pose X_tip = Pose::FromPosQuat(m->site_pos + 3 * *tip, m->site_quat + 4 * *tip);
+  int b = m->site_bodyid[*tip];
+  while (b != 0 && b != last && m->body_jntnum[b] == 0) {
+    X_tip = BodyPose(m, b) * X_tip;
+    b = m->body_parentid[b];
+  }
+  if (b != last) Fail(source, "site 'tip' is not on the last link (" + BodyName(m, last) + ")");
+  return X_tip;
+}
+
+}  // namespace
+
+Chain Chain::FromModel(const mjModel* m, const std::string& source) {
+  if (m->njnt < 1) Fail(source, "model has no joints; hyperfit needs a serial chain of hinge joints");
+  int carriage = -1;
+  const std::vector<int> bodies = JointedBodies(m, source, &carriage);
+  const Pose X_WC = carriage >= 0 ? CarriageFrame(m, source, carriage, bodies[0]) : Pose();
+  const std::vector<Pose> parent_to_body = ParentToBody(m, source, bodies, carriage);
+  int tip = -1;
+  const Pose X_tip = TipPose(m, source, bodies.back(), &tip);
 
   Chain c;
   const int n = static_cast<int>(bodies.size());
-  std::vector<Pose> parent_to_body(n);
-  for (int i = 0; i < n; ++i) {
-    const int expected = i == 0 ? (carriage >= 0 ? carriage : 0) : bodies[i - 1];
-    const int a = jointed_ancestor(bodies[i], &parent_to_body[i]);
-    if (a != expected) {
-      fail(i == 0 ? BodyName(m, bodies[i]) + " is under jointed " + BodyName(m, a) +
-                        " out of chain order"
-                  : "the chain branches: " + BodyName(m, bodies[i]) + " hangs from " +
-                        (a == 0 ? std::string("the world") : BodyName(m, a)) + ", not from " +
-                        BodyName(m, bodies[i - 1]));
-    }
-  }
-
-  // the tip site: on the last jointed body or a jointless body fixed to it
-  const int tip = mj_name2id(m, mjOBJ_SITE, "tip");
-  if (tip < 0) fail("no site named 'tip' (the chain's distal end)");
-  Pose X_tip = Pose::FromPosQuat(m->site_pos + 3 * tip, m->site_quat + 4 * tip);
-  {
-    int b = m->site_bodyid[tip];
-    while (b != 0 && b != bodies.back() && m->body_jntnum[b] == 0) {
-      X_tip = BodyPose(m, b) * X_tip;
-      b = m->body_parentid[b];
-    }
-    if (b != bodies.back()) fail("site 'tip' is not on the last link (" + BodyName(m, bodies.back()) + ")");
-  }
-
   for (int i = 0; i < n; ++i) {
     const int j = m->body_jntadr[bodies[i]];
-    if (!m->jnt_limited[j]) fail(std::string("joint '") + JointName(m, j) + "' has no limits (set limited=\"true\" and a range)");
-    const double lo = m->jnt_range[2 * j], hi = m->jnt_range[2 * j + 1];
-    if (!(lo < hi)) fail(std::string("joint '") + JointName(m, j) + "' has an empty range");
-    Eigen::Vector3d u(m->jnt_axis[3 * j], m->jnt_axis[3 * j + 1], m->jnt_axis[3 * j + 2]);
-    c.axis_.push_back(u.normalized());
+    CheckRange(m, j, source);
+    c.axis_.push_back(JointAxis(m, j));
     c.anchor_.emplace_back(m->jnt_pos[3 * j], m->jnt_pos[3 * j + 1], m->jnt_pos[3 * j + 2]);
-    c.lower_.push_back(lo);
-    c.upper_.push_back(hi);
+    c.lower_.push_back(m->jnt_range[2 * j]);
+    c.upper_.push_back(m->jnt_range[2 * j + 1]);
     c.qpos_adr_.push_back(m->jnt_qposadr[j]);
     c.dof_adr_.push_back(m->jnt_dofadr[j]);
     c.body_.push_back(bodies[i]);
@@ -145,8 +170,7 @@ Chain Chain::FromModel(const mjModel* m, const std::string& source) {
     c.insertion_qpos_adr_ = m->jnt_qposadr[js];
     c.insertion_dof_adr_ = m->jnt_dofadr[js];
     c.insertion_body_ = carriage;
-    c.insertion_axis_ =
-        Eigen::Vector3d(m->jnt_axis[3 * js], m->jnt_axis[3 * js + 1], m->jnt_axis[3 * js + 2]).normalized();
+    c.insertion_axis_ = JointAxis(m, js);
     c.insertion_frame_ = X_WC;
     c.insertion_lower_ = m->jnt_range[2 * js];
     c.insertion_upper_ = m->jnt_range[2 * js + 1];

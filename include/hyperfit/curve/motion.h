@@ -88,8 +88,8 @@ class Motion {
   /// starting with the scenario key it concerns (e.g. "curve.motion.to: ..."), when the motion
   /// cannot be built for this curve and base: follow_the_leader, morph and tip_path need the base
   /// at the curve's first point; follow_the_leader also the base x axis along the curve's initial
-  /// tangent; morph's two curves start at the same point and never run opposite at equal
-  /// normalized arc length.
+  /// tangent; morph's two curves start at the same point, never run more than 150 degrees apart
+  /// at equal normalized arc length, and blend into valid curves.
   Motion(const MotionSpec& spec, const Backbone& curve, const Pose& base, double robot_length);
 
   /// False for a static scenario (no curve.motion): At gives the curve and the base at any time.
@@ -132,6 +132,11 @@ class Motion {
 
  private:
   enum class Kind { kStatic, kFollowTheLeader, kSerpenoid, kMorph, kTipPath };
+  // the constructor's part for each type: checks spec_ and sets what At needs
+  void InitFollowTheLeader();
+  void InitSerpenoid(double robot_length);
+  void InitMorph();
+  void InitTipPath();
   Sample FollowTheLeader(double t) const;
   Sample Serpenoid(double t) const;
   Sample Blend(double w) const;  // morph at blend weight w
