@@ -15,7 +15,8 @@
 
 namespace hyperfit {
 
-/// A bad scenario: the message is one line, "<file>:<line>: <key>: <what is wrong>".
+/// A bad scenario: the message is one line, "<file>[:<line>]: <key>: <what is wrong>" (a CSV
+/// curve file's own error names that file and its line).
 class ScenarioError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
