@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 packages=(build-essential cmake pkg-config libmujoco-dev libeigen3-dev libosmesa6-dev
           libgtest-dev libbenchmark-dev liborocos-kdl-dev nlohmann-json3-dev libyaml-cpp-dev
           liblodepng-dev libcli11-dev ffmpeg python3 libopenmpi-dev openmpi-bin
-          pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib
+          pybind11-dev python3-dev python3-numpy python3-scipy python3-pytest python3-matplotlib
           chromium)
 # clang and its sanitizer/libFuzzer runtimes only when fuzzing (scripts/fuzz.sh sets this)
 if [ "${HYPERFIT_FUZZ_PACKAGES:-0}" = 1 ]; then

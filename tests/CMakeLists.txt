@@ -157,3 +157,11 @@ if(HYPERFIT_TEST_PYTHON)
                    ${PROJECT_SOURCE_DIR}/renders ${CMAKE_CURRENT_BINARY_DIR}/gallery serpenoid)
   set_tests_properties(gallery_in_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
+
+# scripts/check_solution.py's --curve-json, --tip-on-curve and --optimality on synthetic answers,
+# with Debian's Python, numpy and scipy
+if(HYPERFIT_TEST_PYTHON)
+  add_test(NAME check_solution_script
+           COMMAND ${HYPERFIT_TEST_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/check_solution_test.py
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()
