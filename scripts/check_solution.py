@@ -28,10 +28,12 @@ is checked: a whole-body optimum need not put the last link along the curve tang
 With --optimality MAXGAIN (needs numpy and scipy), an independent whole-body polish: from the
 answer's q and base, scipy's least_squares (method 'trf', bounds the MJCF joint ranges) moves
 every joint to minimise the offsets of all link ends (the anchors after the first joint and the
-tip) from their nearest points on the polyline -- smooth within a segment's slab, C1 up to the
-polyline's tiny turn per sample elsewhere -- with the tip held where the answer put it by a
-residual of weight 1e4. The answer's RMS, the polished RMS (both the shape RMS above) and the
-gain 1 - polished / answer are printed on one line; the check fails when the gain exceeds MAXGAIN.
+tip) from their nearest points on the polyline (continuous, its squared length C1; it switches
+from a segment's projection to a vertex only in the thin wedge as wide as the polyline's turn per
+sample), with an analytic Jacobian, the tip held where the answer put it by a residual of weight
+1e4. The polish is local: it descends from the answer's q. The answer's RMS, the polished RMS
+(both the shape RMS above) and the gain 1 - polished / answer (0 for an answer within 1e-9 RMS of
+the curve) are printed on one line; the check fails when the gain exceeds MAXGAIN.
 
 usage: check_solution.py MODEL.xml SOLVE.json paper_2d|paper_3d|custom [--rms LIMIT]
        [--junctions TOL] [--single SINGLE.json] [--curve-json CURVE.json] [--tip-on-curve]
