@@ -53,6 +53,64 @@ void ScaleZ(double zc, double k, Eigen::Vector3d* p, Eigen::Matrix3d* R, Eigen::
   *R = FrameWithZ(a, R->col(0));
 }
 
+// How a figure view is seen: from a camera far away along -forward with a narrow field of
+// view, its near and far planes around the content and the layered markers' slabs in front.
+struct ViewCamera {
+  Eigen::Vector3d f, up, eye;  // unit viewing direction and up, the camera's position
+  double radius = 0;           // of the content's bounding box around the view's centre
+  double D = 0;                // the camera's distance from the centre
+  double slab = 0;             // the depth of one marker layer
+  double near = 0, far = 0;
+  double half_height = 0;      // the view's, world units
+};
+
+ViewCamera CameraOf(const FigureView& v, const std::vector<Marker>& markers) {
+  ViewCamera c;
+  c.f = v.forward.normalized();
+  c.up = v.up - v.up.dot(c.f) * c.f;
+  if (c.up.norm() < 1e-9) c.up = c.f.unitOrthogonal();
+  c.up.normalize();
+  const double half_width = v.half_height * v.width / v.height;
+  c.radius = std::sqrt(half_width * half_width + v.half_height * v.half_height + v.depth * v.depth);
+  // far enough that the perspective changes sizes by at most 1 % across the depth
+  c.D = 100 * c.radius;
+  // layered markers go in front of the content, one slab of depth per layer
+  int layers = 0;
+  for (const Marker& mk : markers) layers = std::max(layers, mk.layer);
+  for (const Marker& mk : v.markers) layers = std::max(layers, mk.layer);
+  c.slab = 0.2 * v.depth + 0.02 * c.radius;
+  c.near = c.D - v.depth - (layers + 1) * c.slab;
+  c.far = c.D + 1.2 * v.depth + c.slab;
+  c.eye = v.center - c.D * c.f;
+  c.half_height = v.half_height;
+  return c;
+}
+
+// A scene geom's placement scaled by k in world z about height zc (ScaleZ).
+void ScaleGeomZ(double zc, double k, mjvGeom* g) {
+  Eigen::Vector3d p(g->pos[0], g->pos[1], g->pos[2]), size(g->size[0], g->size[1], g->size[2]);
+  Eigen::Matrix3d R;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R(r, c) = g->mat[3 * r + c];
+  ScaleZ(zc, k, &p, &R, &size, g->type);
+  for (int r = 0; r < 3; ++r) {
+    g->pos[r] = static_cast<float>(p[r]);
+    g->size[r] = static_cast<float>(size[r]);
+    for (int c = 0; c < 3; ++c) g->mat[3 * r + c] = static_cast<float>(R(r, c));
+  }
+}
+
+// Throws unless view v fits a width x height image and its sizes are positive.
+void CheckView(const FigureView& v, int width, int height) {
+  if (v.width <= 0 || v.height <= 0 || v.left < 0 || v.top < 0 || v.left + v.width > width ||
+      v.top + v.height > height)
+    throw std::runtime_error("OffscreenRenderer: figure view " + std::to_string(v.width) + "x" +
+                             std::to_string(v.height) + "+" + std::to_string(v.left) + "+" + std::to_string(v.top) +
+                             " is not inside the " + std::to_string(width) + "x" + std::to_string(height) + " image");
+  if (!(v.half_height > 0) || !(v.depth > 0) || !(v.z_scale > 0) || v.forward.norm() < 1e-9)
+    throw std::runtime_error("OffscreenRenderer: figure view: half_height, depth, z_scale and forward must be positive");
+}
+
 }  // namespace
 
 struct OffscreenRenderer::Impl {
@@ -70,6 +128,13 @@ struct OffscreenRenderer::Impl {
   ~Impl() { mjv_freeScene(&scn); }
   Impl(const Impl&) = delete;
   Impl& operator=(const Impl&) = delete;
+
+  // The parts of a figure view (OffscreenRenderer::RenderFigure), in the order they are done.
+  void UpdateScene(const mjData* d, const FigureView& v, const ViewCamera& c);
+  void RestyleModelGeoms(const Figure& fig, const FigureView& v);
+  int AddMarkers(const FigureView& v, const ViewCamera& c, const std::vector<Marker>& markers);
+  void AddBackdrop(const FigureView& v, const ViewCamera& c, const std::array<float, 3>& bg);
+  void RenderView(const mjrRect& viewport, const ViewCamera& c);
 
   const mjModel* m;
   internal::GlContext gl;
@@ -95,6 +160,25 @@ Image ReadImage(internal::GlContext* gl, int width, int height) {
   img.height = height;
   img.rgb = gl->ReadTopDown();
   return img;
+}
+
+// a rectangle given with rows top-down as OpenGL's bottom-up one, in an image this high
+mjrRect GlRect(int image_height, int left, int top, int w, int h) { return mjrRect{left, image_height - top - h, w, h}; }
+
+// A figure's rectangles, then its texts, over what r has drawn.
+void DrawOverlays(const OffscreenRenderer& r, mjrContext* con, const Figure& fig) {
+  for (const FigureRect& rc : fig.rects) {
+    if (rc.width <= 0 || rc.height <= 0) continue;
+    mjr_rectangle(GlRect(r.height(), rc.left, rc.top, rc.width, rc.height), rc.rgba[0], rc.rgba[1], rc.rgba[2],
+                  rc.rgba[3]);
+  }
+  for (const FigureText& t : fig.texts) {
+    if (t.text.empty()) continue;
+    const int w = std::max(1, r.TextWidth(t.text, t.big)), h = std::max(1, r.TextHeight(t.big));
+    // mjr_text places text relative to the current viewport, which mjr_rectangle sets
+    mjr_rectangle(GlRect(r.height(), t.x, t.y, w, h), 0, 0, 0, 0);
+    mjr_text(t.big ? mjFONT_BIG : mjFONT_NORMAL, t.text.c_str(), con, 0, 0.25f, t.rgb[0], t.rgb[1], t.rgb[2]);
+  }
 }
 }  // namespace
 
@@ -159,134 +243,104 @@ int OffscreenRenderer::TextHeight(bool big) const {
   return big ? impl_->gl.con()->charHeightBig : impl_->gl.con()->charHeight;
 }
 
+void OffscreenRenderer::Impl::UpdateScene(const mjData* d, const FigureView& v, const ViewCamera& c) {
+  mjvCamera cam;  // the headlight follows this camera
+  mjv_defaultCamera(&cam);
+  cam.type = mjCAMERA_FREE;
+  for (int i = 0; i < 3; ++i) cam.lookat[i] = v.center[i];
+  cam.distance = c.D;
+  cam.azimuth = std::atan2(c.f.y(), c.f.x()) * 180 / mjPI;
+  cam.elevation = std::asin(std::max(-1.0, std::min(1.0, c.f.z()))) * 180 / mjPI;
+  mjv_updateScene(m, const_cast<mjData*>(d), &opt, nullptr, &cam, mjCAT_ALL, &scn);
+}
+
+void OffscreenRenderer::Impl::RestyleModelGeoms(const Figure& fig, const FigureView& v) {
+  // no floor: drop planes; colour overrides and the height scale on the model's geoms
+  int n = 0;
+  for (int i = 0; i < scn.ngeom; ++i) {
+    mjvGeom g = scn.geoms[i];
+    if (g.type == mjGEOM_PLANE) continue;
+    if (g.objtype == mjOBJ_GEOM && g.objid >= 0 && g.objid < m->ngeom) {
+      const int b = m->geom_bodyid[g.objid];
+      if (b >= 0 && b < static_cast<int>(fig.body_rgba.size()) && fig.body_rgba[b][3] >= 0)
+        for (int k = 0; k < 4; ++k) g.rgba[k] = fig.body_rgba[b][k];
+    }
+    if (v.z_scale != 1) ScaleGeomZ(v.center.z(), v.z_scale, &g);
+    scn.geoms[n++] = g;
+  }
+  scn.ngeom = n;
+}
+
+int OffscreenRenderer::Impl::AddMarkers(const FigureView& v, const ViewCamera& c, const std::vector<Marker>& markers) {
+  int dropped = 0;
+  for (const Marker& mk : markers) {
+    Eigen::Vector3d p = mk.pos, size = mk.size;
+    Eigen::Matrix3d R = mk.R;
+    if (v.z_scale != 1) ScaleZ(v.center.z(), v.z_scale, &p, &R, &size, mk.type);
+    if (mk.layer > 0) {
+      // along the ray from the eye to the near side of the content, in its layer's slab
+      const double dist = (p - c.eye).dot(c.f);
+      const double target = c.D - v.depth - mk.layer * c.slab;
+      if (dist > 1e-9) p = c.eye + (p - c.eye) * (target / dist);
+    }
+    if (!AddGeom(&scn, mk.type, p, R, size, mk.rgba)) ++dropped;
+  }
+  return dropped;
+}
+
+void OffscreenRenderer::Impl::AddBackdrop(const FigureView& v, const ViewCamera& c, const std::array<float, 3>& bg) {
+  // a flat, self-lit sheet behind the content
+  const std::array<float, 4> sheet{bg[0], bg[1], bg[2], 1};
+  AddGeom(&scn, mjGEOM_BOX, v.center + (1.1 * v.depth) * c.f, FrameWithZ(c.f, c.up),
+          Eigen::Vector3d(4 * c.radius, 4 * c.radius, 0.01 * v.depth), sheet, 1);
+}
+
+void OffscreenRenderer::Impl::RenderView(const mjrRect& viewport, const ViewCamera& c) {
+  for (int k = 0; k < 2; ++k) {
+    mjvGLCamera& gc = scn.camera[k];
+    for (int i = 0; i < 3; ++i) {
+      gc.pos[i] = static_cast<float>(c.eye[i]);
+      gc.forward[i] = static_cast<float>(c.f[i]);
+      gc.up[i] = static_cast<float>(c.up[i]);
+    }
+    gc.frustum_center = 0;
+    gc.frustum_near = static_cast<float>(c.near);
+    gc.frustum_far = static_cast<float>(c.far);
+    gc.frustum_top = static_cast<float>(c.half_height * c.near / c.D);
+    gc.frustum_bottom = -gc.frustum_top;
+  }
+  // no shadows, skybox or reflections in a figure
+  const mjtByte shadow = scn.flags[mjRND_SHADOW], sky = scn.flags[mjRND_SKYBOX],
+                reflection = scn.flags[mjRND_REFLECTION];
+  scn.flags[mjRND_SHADOW] = 0;
+  scn.flags[mjRND_SKYBOX] = 0;
+  scn.flags[mjRND_REFLECTION] = 0;
+  mjr_render(viewport, &scn, gl.con());
+  scn.flags[mjRND_SHADOW] = shadow;
+  scn.flags[mjRND_SKYBOX] = sky;
+  scn.flags[mjRND_REFLECTION] = reflection;
+}
+
 Image OffscreenRenderer::RenderFigure(const mjData* d, const Figure& fig, const std::vector<Marker>& markers) {
   if (!impl_) throw std::runtime_error("OffscreenRenderer: used after move");
   if (!d) throw std::runtime_error("OffscreenRenderer: null mjData");
   Impl& s = *impl_;
-  const mjModel* m = s.m;
-  for (const FigureView& v : fig.views) {
-    if (v.width <= 0 || v.height <= 0 || v.left < 0 || v.top < 0 || v.left + v.width > width_ ||
-        v.top + v.height > height_)
-      throw std::runtime_error("OffscreenRenderer: figure view " + std::to_string(v.width) + "x" +
-                               std::to_string(v.height) + "+" + std::to_string(v.left) + "+" + std::to_string(v.top) +
-                               " is not inside the " + std::to_string(width_) + "x" + std::to_string(height_) + " image");
-    if (!(v.half_height > 0) || !(v.depth > 0) || !(v.z_scale > 0) || v.forward.norm() < 1e-9)
-      throw std::runtime_error("OffscreenRenderer: figure view: half_height, depth, z_scale and forward must be positive");
-  }
-  // rows top-down -> OpenGL's bottom-up rectangles
-  auto gl_rect = [&](int left, int top, int w, int h) { return mjrRect{left, height_ - top - h, w, h}; };
-
+  for (const FigureView& v : fig.views) CheckView(v, width_, height_);
   s.gl.MakeCurrent();
   dropped_markers_ = 0;
   try {
     const std::array<float, 3>& bg = fig.background;
     mjr_rectangle(mjrRect{0, 0, width_, height_}, bg[0], bg[1], bg[2], 1);
     for (const FigureView& v : fig.views) {
-      const Eigen::Vector3d f = v.forward.normalized();
-      Eigen::Vector3d up = v.up - v.up.dot(f) * f;
-      if (up.norm() < 1e-9) up = f.unitOrthogonal();
-      up.normalize();
-      const double half_width = v.half_height * v.width / v.height;
-      const double radius = std::sqrt(half_width * half_width + v.half_height * v.half_height + v.depth * v.depth);
-      // far enough that the perspective changes sizes by at most 1 % across the depth
-      const double D = 100 * radius;
-      // layered markers go in front of the content, one slab of depth per layer
-      int layers = 0;
-      for (const Marker& mk : markers) layers = std::max(layers, mk.layer);
-      for (const Marker& mk : v.markers) layers = std::max(layers, mk.layer);
-      const double slab = 0.2 * v.depth + 0.02 * radius;
-      const double near = D - v.depth - (layers + 1) * slab, far = D + 1.2 * v.depth + slab;
-
-      mjvCamera cam;  // the headlight follows this camera
-      mjv_defaultCamera(&cam);
-      cam.type = mjCAMERA_FREE;
-      for (int i = 0; i < 3; ++i) cam.lookat[i] = v.center[i];
-      cam.distance = D;
-      cam.azimuth = std::atan2(f.y(), f.x()) * 180 / mjPI;
-      cam.elevation = std::asin(std::max(-1.0, std::min(1.0, f.z()))) * 180 / mjPI;
-      mjv_updateScene(m, const_cast<mjData*>(d), &s.opt, nullptr, &cam, mjCAT_ALL, &s.scn);
-
-      // no floor: drop planes; colour overrides and the height scale on the model's geoms
-      int n = 0;
-      for (int i = 0; i < s.scn.ngeom; ++i) {
-        mjvGeom g = s.scn.geoms[i];
-        if (g.type == mjGEOM_PLANE) continue;
-        if (g.objtype == mjOBJ_GEOM && g.objid >= 0 && g.objid < m->ngeom) {
-          const int b = m->geom_bodyid[g.objid];
-          if (b >= 0 && b < static_cast<int>(fig.body_rgba.size()) && fig.body_rgba[b][3] >= 0)
-            for (int k = 0; k < 4; ++k) g.rgba[k] = fig.body_rgba[b][k];
-        }
-        if (v.z_scale != 1) {
-          Eigen::Vector3d p(g.pos[0], g.pos[1], g.pos[2]), size(g.size[0], g.size[1], g.size[2]);
-          Eigen::Matrix3d R;
-          for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) R(r, c) = g.mat[3 * r + c];
-          ScaleZ(v.center.z(), v.z_scale, &p, &R, &size, g.type);
-          for (int r = 0; r < 3; ++r) {
-            g.pos[r] = static_cast<float>(p[r]);
-            g.size[r] = static_cast<float>(size[r]);
-            for (int c = 0; c < 3; ++c) g.mat[3 * r + c] = static_cast<float>(R(r, c));
-          }
-        }
-        s.scn.geoms[n++] = g;
-      }
-      s.scn.ngeom = n;
-
-      const Eigen::Vector3d eye = v.center - D * f;
-      auto add = [&](const Marker& mk) {
-        Eigen::Vector3d p = mk.pos, size = mk.size;
-        Eigen::Matrix3d R = mk.R;
-        if (v.z_scale != 1) ScaleZ(v.center.z(), v.z_scale, &p, &R, &size, mk.type);
-        if (mk.layer > 0) {
-          // along the ray from the eye to the near side of the content, in its layer's slab
-          const double dist = (p - eye).dot(f);
-          const double target = D - v.depth - mk.layer * slab;
-          if (dist > 1e-9) p = eye + (p - eye) * (target / dist);
-        }
-        if (!AddGeom(&s.scn, mk.type, p, R, size, mk.rgba)) ++dropped_markers_;
-      };
-      for (const Marker& mk : markers) add(mk);
-      for (const Marker& mk : v.markers) add(mk);
-      // the background: a flat, self-lit sheet behind the content
-      const std::array<float, 4> sheet{bg[0], bg[1], bg[2], 1};
-      AddGeom(&s.scn, mjGEOM_BOX, v.center + (1.1 * v.depth) * f, FrameWithZ(f, up),
-              Eigen::Vector3d(4 * radius, 4 * radius, 0.01 * v.depth), sheet, 1);
-
-      for (int c = 0; c < 2; ++c) {
-        mjvGLCamera& gc = s.scn.camera[c];
-        for (int i = 0; i < 3; ++i) {
-          gc.pos[i] = static_cast<float>(eye[i]);
-          gc.forward[i] = static_cast<float>(f[i]);
-          gc.up[i] = static_cast<float>(up[i]);
-        }
-        gc.frustum_center = 0;
-        gc.frustum_near = static_cast<float>(near);
-        gc.frustum_far = static_cast<float>(far);
-        gc.frustum_top = static_cast<float>(v.half_height * near / D);
-        gc.frustum_bottom = -gc.frustum_top;
-      }
-      const mjtByte shadow = s.scn.flags[mjRND_SHADOW], sky = s.scn.flags[mjRND_SKYBOX],
-                    reflection = s.scn.flags[mjRND_REFLECTION];
-      s.scn.flags[mjRND_SHADOW] = 0;
-      s.scn.flags[mjRND_SKYBOX] = 0;
-      s.scn.flags[mjRND_REFLECTION] = 0;
-      mjr_render(gl_rect(v.left, v.top, v.width, v.height), &s.scn, s.gl.con());
-      s.scn.flags[mjRND_SHADOW] = shadow;
-      s.scn.flags[mjRND_SKYBOX] = sky;
-      s.scn.flags[mjRND_REFLECTION] = reflection;
+      const ViewCamera c = CameraOf(v, markers);
+      s.UpdateScene(d, v, c);
+      s.RestyleModelGeoms(fig, v);
+      dropped_markers_ += s.AddMarkers(v, c, markers);
+      dropped_markers_ += s.AddMarkers(v, c, v.markers);
+      s.AddBackdrop(v, c, bg);
+      s.RenderView(GlRect(height_, v.left, v.top, v.width, v.height), c);
     }
-    for (const FigureRect& r : fig.rects) {
-      if (r.width <= 0 || r.height <= 0) continue;
-      mjr_rectangle(gl_rect(r.left, r.top, r.width, r.height), r.rgba[0], r.rgba[1], r.rgba[2], r.rgba[3]);
-    }
-    for (const FigureText& t : fig.texts) {
-      if (t.text.empty()) continue;
-      const int w = std::max(1, TextWidth(t.text, t.big)), h = std::max(1, TextHeight(t.big));
-      // mjr_text places text relative to the current viewport, which mjr_rectangle sets
-      mjr_rectangle(gl_rect(t.x, t.y, w, h), 0, 0, 0, 0);
-      mjr_text(t.big ? mjFONT_BIG : mjFONT_NORMAL, t.text.c_str(), s.gl.con(), 0, 0.25f, t.rgb[0], t.rgb[1],
-               t.rgb[2]);
-    }
+    DrawOverlays(*this, s.gl.con(), fig);
   } catch (const std::exception& e) {
     throw std::runtime_error(std::string("OffscreenRenderer: ") + e.what());
   }

@@ -1,9 +1,11 @@
 # hyperfit_sim: MuJoCo simulation of a solved scheme, tracking logs, summaries, renders and
 # the comparison of two runs.
 add_library(hyperfit_sim
+  robot_state.cc
   simulation.cc
   control_loop.cc
   run.cc
+  still.cc
   compare.cc
   plot_script.cc
 )

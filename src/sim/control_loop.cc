@@ -14,31 +14,9 @@ double Since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-int BadStateWarnings(const mjData* d) {
-  return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQACC].number;
-}
-
 std::string JointName(const mjModel* m, int j) {
   const char* n = mj_id2name(m, mjOBJ_JOINT, j);
   return n && *n ? n : "joint" + std::to_string(j);
-}
-
-// How far a simulated or kinematic robot is from a curve: the link ends' distances to it.
-struct Distances {
-  double rms = 0, max = 0;
-};
-
-template <class LinkEnd>
-Distances ToCurve(const Backbone& curve, double covered, int links, LinkEnd end) {
-  const int last = std::max(1, std::min(curve.size() - 1, curve.IndexAtArc(covered + 1e-12)));
-  Distances d;
-  for (int c = 0; c < links; ++c) {
-    const double e = curve.Nearest(end(c), 0, last).distance;
-    d.rms += e * e;
-    d.max = std::max(d.max, e);
-  }
-  d.rms = links > 0 ? std::sqrt(d.rms / links) : 0.0;
-  return d;
 }
 
 }  // namespace
@@ -56,40 +34,29 @@ ControlLoop::ControlLoop(const mjModel* model, const Chain& chain, const Motion&
     throw std::invalid_argument("ControlLoop: the first solution does not match the chain");
   if (!(sim_.duration > 0) || !(control_.rate_hz > 0))
     throw std::invalid_argument("ControlLoop: duration and control rate must be positive");
-  model_.reset(mj_copyModel(nullptr, model));
-  if (!model_) throw std::runtime_error("ControlLoop: cannot copy the model");
-  mjModel* m = model_.get();
-  const double steps = 1 / (control_.rate_hz * m->opt.timestep);
+  const double steps = 1 / (control_.rate_hz * model->opt.timestep);
   if (steps < 1 - 1e-9 || std::abs(steps - std::round(steps)) > 1e-6)
     throw std::invalid_argument("control.rate_hz: " + std::to_string(control_.rate_hz) +
                                 " Hz is not a whole number of the model's steps (timestep " +
-                                std::to_string(m->opt.timestep) + " s)");
-  FindServos(m, chain_, &joint_id_, &actuator_);
-  if (chain_.insertion_joint() >= 0) {
-    const int ij = chain_.insertion_joint();
-    insertion_qpos_ = m->jnt_qposadr[ij];
-    insertion_dof_ = m->jnt_dofadr[ij];
-    for (int a = 0; a < m->nu && insertion_actuator_ < 0; ++a)
-      if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == ij) insertion_actuator_ = a;
-    if (insertion_actuator_ < 0) throw std::invalid_argument("ControlLoop: the insertion axis has no actuator");
-  }
+                                std::to_string(model->opt.timestep) + " s)");
   sample_ = motion_.At(0);
-  if (sample_.insertion != 0 && insertion_qpos_ < 0)
+  if (sample_.insertion != 0 && chain_.insertion_joint() < 0)
     throw std::invalid_argument("ControlLoop: the motion inserts the robot, but the model has no insertion axis");
-  m->opt.gravity[0] = m->opt.gravity[1] = 0;
-  m->opt.gravity[2] = sim_.gravity ? -9.81 : 0.0;
   base0_ = first.base;
   insertion0_ = sample_.insertion;
-  PlaceBase(m, chain_, base0_);
-  data_.reset(mj_makeData(m));
+  model_ = SimulationModel(model, chain_, base0_, sim_.gravity, "ControlLoop");
+  data_.reset(mj_makeData(model_.get()));
   if (!data_) throw std::runtime_error("ControlLoop: cannot allocate mjData");
+  state_ = RobotState(model_.get(), data_.get(), chain_, nm_);
+  if (chain_.insertion_joint() >= 0 && !state_.has_insertion())
+    throw std::invalid_argument("ControlLoop: the insertion axis has no actuator");
   // at rest on the first solution
   result_ = first;
   q_ = first.q;
   covered0_ = first.segmentation.covered_length;
-  for (int i = 0; i < n; ++i) data_->qpos[chain_.qpos_adr(i)] = q_[i];
-  if (insertion_qpos_ >= 0) data_->qpos[insertion_qpos_] = insertion0_;
-  mj_forward(m, data_.get());
+  for (int i = 0; i < n; ++i) state_.set_qpos(i, q_[i]);
+  if (state_.has_insertion()) state_.set_insertion(insertion0_);
+  mj_forward(model_.get(), data_.get());
 }
 
 Pose ControlLoop::BaseAt(const Motion::Sample& s) const {
@@ -99,25 +66,6 @@ Pose ControlLoop::BaseAt(const Motion::Sample& s) const {
   return X;
 }
 
-Eigen::Vector3d ControlLoop::TipPosition() const {
-  const double* p = data_->site_xpos + 3 * chain_.tip_site();
-  return Eigen::Vector3d(p[0], p[1], p[2]);
-}
-
-Eigen::Vector3d ControlLoop::JointAnchor(int i) const {
-  const double* p = data_->xanchor + 3 * joint_id_[i];
-  return Eigen::Vector3d(p[0], p[1], p[2]);
-}
-
-Eigen::Vector3d ControlLoop::JointAxis(int i) const {
-  const double* p = data_->xaxis + 3 * joint_id_[i];
-  return Eigen::Vector3d(p[0], p[1], p[2]);
-}
-
-Eigen::Vector3d ControlLoop::JunctionPosition(int j) const {
-  return j >= modules_ ? TipPosition() : JointAnchor(j * nm_);
-}
-
 std::vector<std::string> ControlLoop::Columns() const {
   std::vector<std::string> c{"time",        "solve_seconds", "overrun",       "warm",      "rechosen",
                              "all_met",     "kin_tip_error", "kin_shape_rms", "kin_shape_max", "tip_error",
@@ -125,7 +73,7 @@ std::vector<std::string> ControlLoop::Columns() const {
   for (int j = 1; j <= modules_; ++j) c.push_back("junction" + std::to_string(j) + "_error");
   std::vector<std::string> names;
   for (int i = 0; i < chain_.joints(); ++i) names.push_back(chain_.joint_name(i));
-  if (insertion_qpos_ >= 0) names.push_back(JointName(model_.get(), chain_.insertion_joint()));
+  if (state_.has_insertion()) names.push_back(JointName(model_.get(), chain_.insertion_joint()));
   for (const char* what : {"target_", "qpos_", "force_"})
     for (const std::string& name : names) c.push_back(what + name);
   c.insert(c.end(), extra_columns_.begin(), extra_columns_.end());
@@ -140,7 +88,10 @@ void ControlLoop::AddColumns(std::vector<std::string> names, std::function<std::
 
 void ControlLoop::Tick(double t) {
   sample_ = motion_.At(t);
-  const Pose base = BaseAt(sample_);
+  SetTargets(Solve(BaseAt(sample_)));
+}
+
+std::vector<double> ControlLoop::Solve(const Pose& base) {
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<double> q;
   if (sample_.has_tip) {
@@ -158,17 +109,20 @@ void ControlLoop::Tick(double t) {
   overrun_ = solve_seconds_ > 1 / control_.rate_hz;
   overruns_ += overrun_;
   rechosen_ += result_.rechosen && !sample_.has_tip;
+  return q;
+}
+
+void ControlLoop::SetTargets(std::vector<double> q) {
   // never command a non-finite target: keep the previous one
   if (std::all_of(q.begin(), q.end(), [](double v) { return std::isfinite(v); })) q_ = std::move(q);
-  for (int i = 0; i < chain_.joints(); ++i) data_->ctrl[actuator_[i]] = q_[i];
-  if (insertion_actuator_ >= 0) data_->ctrl[insertion_actuator_] = sample_.insertion;
+  for (int i = 0; i < chain_.joints(); ++i) state_.set_command(i, q_[i]);
+  if (state_.has_insertion()) state_.set_insertion_command(sample_.insertion);
 }
 
 std::vector<double> ControlLoop::Row() const {
-  const mjData* d = data_.get();
   const int n = chain_.joints();
   std::vector<double> r;
-  r.push_back(std::round(d->time * 1e9) * 1e-9);
+  r.push_back(state_.LogTime());
   r.push_back(solve_seconds_);
   r.push_back(overrun_);
   r.push_back(!sample_.has_tip && result_.warm);
@@ -180,7 +134,7 @@ std::vector<double> ControlLoop::Row() const {
   const Backbone& curve = sample_.curve;
   const int links = sample_.has_tip ? n : std::min(n, result_.segmentation.controlled() * nm_);
   const double covered = sample_.has_tip ? covered0_ : result_.segmentation.covered_length;
-  const Distances k = ToCurve(curve, covered, links, [&](int c) { return kin.frames[c + 1].p; });
+  const CurveDistances k = DistancesToCurve(curve, covered, links, [&](int c) { return kin.frames[c + 1].p; });
   if (sample_.has_tip) {
     const double e = (kin.frames[n].p - sample_.tip).norm();
     r.push_back(e <= 1e-6);
@@ -193,29 +147,46 @@ std::vector<double> ControlLoop::Row() const {
   r.push_back(k.max);
   // the simulated robot against its kinematic solution and against the curve
   r.push_back((TipPosition() - kin.frames[n].p).norm());
-  const Distances s = ToCurve(curve, covered, links, [&](int c) { return c + 1 < n ? JointAnchor(c + 1) : TipPosition(); });
+  const CurveDistances s = DistancesToCurve(curve, covered, links, [&](int c) { return state_.LinkEnd(c); });
   r.push_back(s.rms);
   r.push_back(s.max);
   for (int j = 0; j < modules_; ++j)
     r.push_back(sample_.has_tip || j >= static_cast<int>(result_.modules.size()) ? 0.0
                                                                                 : result_.modules[j].junction_pos_error);
   // every joint's target, position and force (the servo's and the fed-forward one)
+  const bool ins = state_.has_insertion();
   for (int i = 0; i < n; ++i) r.push_back(q_[i]);
-  if (insertion_qpos_ >= 0) r.push_back(d->ctrl[insertion_actuator_]);
-  for (int i = 0; i < n; ++i) r.push_back(d->qpos[chain_.qpos_adr(i)]);
-  if (insertion_qpos_ >= 0) r.push_back(d->qpos[insertion_qpos_]);
-  for (int i = 0; i < n; ++i) r.push_back(d->actuator_force[actuator_[i]] + d->qfrc_applied[chain_.dof_adr(i)]);
-  if (insertion_qpos_ >= 0) r.push_back(d->actuator_force[insertion_actuator_] + d->qfrc_applied[insertion_dof_]);
+  if (ins) r.push_back(state_.insertion_command());
+  for (int i = 0; i < n; ++i) r.push_back(state_.qpos(i));
+  if (ins) r.push_back(state_.insertion());
+  for (int i = 0; i < n; ++i) r.push_back(state_.force(i) + state_.applied_force(i));
+  if (ins) r.push_back(state_.insertion_force());
   r.insert(r.end(), extra_.begin(), extra_.end());
   return r;
+}
+
+bool ControlLoop::StepTick(int steps, double t, SimLog* log) {
+  const double dt = model_->opt.timestep;
+  for (int k = 0; k < steps; ++k) {
+    const StepHealth health = state_.Step(sim_.gravity_compensation);
+    ++log->steps;
+    if (health == StepHealth::kOk) continue;
+    char buf[120];
+    std::snprintf(buf, sizeof buf, "%s at t = %.6g s (step %ld)",
+                  health == StepHealth::kNonFinite ? "non-finite state" : "MuJoCo warning BADQPOS/BADQVEL/BADQACC",
+                  t + (k + 1) * dt, log->steps);
+    log->diverged = true;
+    log->divergence = buf;
+    log->sim_time = t + (k + 1) * dt;
+    return false;
+  }
+  return true;
 }
 
 SimLog ControlLoop::Run(const FrameCallback& on_frame, double frame_dt) {
   if (ran_) throw std::logic_error("ControlLoop::Run: may be called once");
   ran_ = true;
-  mjModel* m = model_.get();
-  mjData* d = data_.get();
-  const double dt = m->opt.timestep;
+  const double dt = model_->opt.timestep;
   const int steps = std::max(1, static_cast<int>(std::lround(1 / (control_.rate_hz * dt))));
   SimLog log;
   log.columns = Columns();
@@ -229,14 +200,14 @@ SimLog ControlLoop::Run(const FrameCallback& on_frame, double frame_dt) {
       Tick(t);
     } catch (const ModuleControllerLost& e) {
       log.stopped = e.what();  // the ticks so far stay in the log
-      log.sim_time = d->time;
+      log.sim_time = data_->time;
       break;
     }
     if (tick == 0) {  // at rest on the first tick's solution
-      for (int i = 0; i < chain_.joints(); ++i) d->qpos[chain_.qpos_adr(i)] = q_[i];
-      if (insertion_qpos_ >= 0) d->qpos[insertion_qpos_] = sample_.insertion;
+      for (int i = 0; i < chain_.joints(); ++i) state_.set_qpos(i, q_[i]);
+      if (state_.has_insertion()) state_.set_insertion(sample_.insertion);
     }
-    mj_forward(m, d);
+    mj_forward(model_.get(), data_.get());
     log.rows.push_back(Row());
     if (on_frame && frame_dt > 0 && t >= frame * frame_dt - 0.5 * dt) {
       const auto a = std::chrono::steady_clock::now();
@@ -244,33 +215,11 @@ SimLog ControlLoop::Run(const FrameCallback& on_frame, double frame_dt) {
       callback_seconds += Since(a);
       ++frame;
     }
-    if (t + 0.5 * dt >= sim_.duration) break;
-    bool bad = false;
-    for (int k = 0; k < steps && !bad; ++k) {
-      const int before = BadStateWarnings(d);
-      mj_step1(m, d);
-      if (sim_.gravity_compensation) mju_copy(d->qfrc_applied, d->qfrc_bias, m->nv);
-      mj_step2(m, d);
-      ++log.steps;
-      bool finite = std::isfinite(d->time);
-      for (int i = 0; i < m->nq && finite; ++i) finite = std::isfinite(d->qpos[i]);
-      for (int i = 0; i < m->nv && finite; ++i) finite = std::isfinite(d->qvel[i]);
-      if (!finite || BadStateWarnings(d) > before) {
-        char buf[120];
-        std::snprintf(buf, sizeof buf, "%s at t = %.6g s (step %ld)",
-                      finite ? "MuJoCo warning BADQPOS/BADQVEL/BADQACC" : "non-finite state", t + (k + 1) * dt,
-                      log.steps);
-        log.diverged = true;
-        log.divergence = buf;
-        log.sim_time = t + (k + 1) * dt;
-        bad = true;
-      }
-    }
-    if (bad) break;
+    if (t + 0.5 * dt >= sim_.duration || !StepTick(steps, t, &log)) break;
   }
   log.step_seconds = Since(start) - callback_seconds;
-  if (!log.diverged) log.sim_time = d->time;
-  for (int w = 0; w < mjNWARNING; ++w) log.warnings[w] = d->warning[w].number;
+  if (!log.diverged) log.sim_time = data_->time;
+  state_.WarningCounts(log.warnings);
   return log;
 }
 

@@ -14,10 +14,13 @@
 #include "hyperfit/model/chain.h"
 #include "hyperfit/model/mujoco_util.h"
 #include "hyperfit/scheme/scheme.h"
+#include "hyperfit/sim/robot_state.h"
 #include "hyperfit/sim/simulation.h"
 
 namespace hyperfit {
 
+/// A moving scenario simulated tick by tick: sample the curve, solve, set the servos' targets,
+/// log, then step the model to the next tick.
 class ControlLoop {
  public:
   /// `first` is the cold solve of motion.At(0) with `scheme` (its base is where the robot is
@@ -53,10 +56,14 @@ class ControlLoop {
   const Backbone& curve() const { return sample_.curve; }
   const SchemeResult& result() const { return result_; }
   const Eigen::Vector3d* tip_target() const { return sample_.has_tip ? &sample_.tip : nullptr; }
-  Eigen::Vector3d JointAnchor(int i) const;
-  Eigen::Vector3d JointAxis(int i) const;
-  Eigen::Vector3d TipPosition() const;
-  Eigen::Vector3d JunctionPosition(int j) const;  // 1-based; j = modules: the tip
+  /// The simulated robot (positions as of the last mj_forward).
+  const RobotState& state() const { return state_; }
+  /// World position and axis of joint i, of the tip, of the end of module j (1-based;
+  /// j = modules: the tip) in the simulation.
+  Eigen::Vector3d JointAnchor(int i) const { return state_.JointAnchor(i); }
+  Eigen::Vector3d JointAxis(int i) const { return state_.JointAxis(i); }
+  Eigen::Vector3d TipPosition() const { return state_.TipPosition(); }
+  Eigen::Vector3d JunctionPosition(int j) const { return state_.JunctionPosition(j); }
   /// Ticks whose solve took longer than the control period, and ticks that chose the junctions
   /// again, so far.
   int overruns() const { return overruns_; }
@@ -64,6 +71,9 @@ class ControlLoop {
 
  private:
   void Tick(double t);           // samples the curve, solves, sets the targets
+  std::vector<double> Solve(const Pose& base);   // this tick's joint targets, timed
+  void SetTargets(std::vector<double> q);        // the servos' targets (finite ones only)
+  bool StepTick(int steps, double t, SimLog* log);  // false if the state diverged
   std::vector<double> Row() const;
   Pose BaseAt(const Motion::Sample& s) const;
 
@@ -75,8 +85,7 @@ class ControlLoop {
   SimSpec sim_;
   ControlSpec control_;
   int nm_, modules_;
-  std::vector<int> joint_id_, actuator_;
-  int insertion_actuator_ = -1, insertion_qpos_ = -1, insertion_dof_ = -1;
+  RobotState state_;
   double insertion0_ = 0;          // the insertion of the first solve
   Pose base0_;                      // the first solve's base (at insertion0_)
   double covered0_ = 0;             // a tip path: the length of curve the first solve covers

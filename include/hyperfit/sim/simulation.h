@@ -17,6 +17,7 @@
 #include "hyperfit/model/chain.h"
 #include "hyperfit/model/mujoco_util.h"
 #include "hyperfit/scheme/scheme.h"
+#include "hyperfit/sim/robot_state.h"
 
 namespace hyperfit {
 
@@ -71,15 +72,6 @@ struct SimLog {
 /// MuJoCo's warning names (mjtWarning without the mjWARN_ prefix), index = mjtWarning.
 const char* WarningName(int w);
 
-/// The MuJoCo joint of each chain joint and the actuator driving it (found through
-/// actuator_trnid, in any order). Throws std::invalid_argument for a joint without an actuator.
-void FindServos(const mjModel* m, const Chain& chain, std::vector<int>* joint_id, std::vector<int>* actuator);
-
-/// Puts the chain's root body at X_WB (world) in `m`: the root body itself, or the carriage of
-/// its insertion axis so that the root is at X_WB at insertion 0 (the slide then moves the base
-/// along the carriage's x).
-void PlaceBase(mjModel* m, const Chain& chain, const Pose& X_WB);
-
 /// Simulates one solved scheme. Works on its own copy of the model (root body moved to the
 /// solved base, gravity as the scenario says); the caller's model is not changed.
 class Simulation {
@@ -121,13 +113,15 @@ class Simulation {
   const std::vector<double>& final_targets() const { return q_final_; }
   /// The active tip target (after the first tip move), else null.
   const Eigen::Vector3d* tip_target() const { return has_tip_target_ ? &tip_target_ : nullptr; }
+  /// The simulated robot (positions as of the last mj_forward).
+  const RobotState& state() const { return state_; }
   /// World position of the simulated end of module j (1-based; j = modules: the tip).
-  Eigen::Vector3d JunctionPosition(int j) const;
+  Eigen::Vector3d JunctionPosition(int j) const { return state_.JunctionPosition(j); }
   /// World position and axis of joint i in the simulation.
-  Eigen::Vector3d JointAnchor(int i) const;
-  Eigen::Vector3d JointAxis(int i) const;
+  Eigen::Vector3d JointAnchor(int i) const { return state_.JointAnchor(i); }
+  Eigen::Vector3d JointAxis(int i) const { return state_.JointAxis(i); }
   /// World position of the tip site.
-  Eigen::Vector3d TipPosition() const;
+  Eigen::Vector3d TipPosition() const { return state_.TipPosition(); }
   /// Index (0-based) of the last module with a full segment (-1 if none).
   int last_full_module() const { return last_full_; }
   /// Number of link ends measured by the shape metrics.
@@ -138,6 +132,8 @@ class Simulation {
     double t0 = 0, duration = 1;
     std::vector<double> q0, q1;
   };
+  void CheckInputs() const;
+  void SetUpMeasures();
   void SetKinematicTargets(const std::vector<double>& q);
   std::vector<double> Command(double t) const;
   std::vector<double> Row() const;
@@ -145,6 +141,9 @@ class Simulation {
   void TrackTipMove();
   std::vector<Eigen::Vector3d> BodyPoints() const;
   void ApplyFault(size_t k);
+  void StartDueEvents();
+  void SetCommands();
+  bool StepSoundly(SimLog* log);
 
   MjModelPtr model_;
   MjDataPtr data_;
@@ -154,7 +153,7 @@ class Simulation {
   SimSpec sim_;
   Scheme* scheme_;
   int nm_, modules_;
-  std::vector<int> joint_id_, actuator_;  // per chain joint: MuJoCo joint id, actuator id
+  RobotState state_;
   std::vector<double> q_final_;
   std::vector<Eigen::Vector3d> kin_junction_;  // kinematic solution: end of module j (1..m)
   Eigen::Vector3d goal_point_ = Eigen::Vector3d::Zero();
@@ -167,7 +166,8 @@ class Simulation {
   std::vector<char> failed_;              // per module: its target is a kept previous one
   int nan_ctrl_module_ = -1;              // 0-based module whose commands are NaN this step
   int nan_state_module_ = -1;             // 0-based module whose velocities are NaN this step
-  int last_full_ = -1, links_ = 0, shape_last_ = 1;
+  size_t next_tip_ = 0, next_fault_ = 0;  // the next tip move and fault to start
+  int last_full_ = -1, links_ = 0;
   bool ran_ = false;
 };
 
