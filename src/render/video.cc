@@ -33,6 +33,48 @@ std::string FindOnPath(const std::string& name) {
   return "";
 }
 
+// Runs argv (argv[0] a full path) with stdin from /dev/null, waits for it and returns its
+// wait status; `output` gets the start of what it wrote to stdout and stderr. Throws
+// std::runtime_error (naming out_path) when it cannot be started.
+int RunCapturingOutput(const std::vector<char*>& argv, const std::string& out_path, std::string* output) {
+  int err_pipe[2];
+  if (pipe(err_pipe) != 0) {
+    throw std::runtime_error(out_path + ": pipe failed: " + std::strerror(errno));
+  }
+  const pid_t pid = fork();
+  if (pid < 0) {
+    const int e = errno;
+    close(err_pipe[0]);
+    close(err_pipe[1]);
+    throw std::runtime_error(out_path + ": fork failed: " + std::strerror(e));
+  }
+  if (pid == 0) {  // child: only async-signal-safe calls
+    dup2(err_pipe[1], STDERR_FILENO);
+    dup2(err_pipe[1], STDOUT_FILENO);
+    close(err_pipe[0]);
+    close(err_pipe[1]);
+    const int devnull = open("/dev/null", O_RDONLY);
+    if (devnull >= 0) dup2(devnull, STDIN_FILENO);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  close(err_pipe[1]);
+  char buf[4096];
+  for (;;) {
+    const ssize_t n = read(err_pipe[0], buf, sizeof(buf));
+    if (n > 0) {
+      if (output->size() < 8192) output->append(buf, static_cast<size_t>(n));
+    } else if (n == 0 || errno != EINTR) {
+      break;
+    }
+  }
+  close(err_pipe[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return status;
+}
+
 }  // namespace
 
 bool FfmpegAvailable() { return !FindOnPath("ffmpeg").empty(); }
@@ -56,42 +98,8 @@ bool EncodeMp4(const std::string& frame_pattern, double fps, const std::string& 
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
 
-  int err_pipe[2];
-  if (pipe(err_pipe) != 0) {
-    throw std::runtime_error(out_path + ": pipe failed: " + std::strerror(errno));
-  }
-  const pid_t pid = fork();
-  if (pid < 0) {
-    const int e = errno;
-    close(err_pipe[0]);
-    close(err_pipe[1]);
-    throw std::runtime_error(out_path + ": fork failed: " + std::strerror(e));
-  }
-  if (pid == 0) {  // child: only async-signal-safe calls
-    dup2(err_pipe[1], STDERR_FILENO);
-    dup2(err_pipe[1], STDOUT_FILENO);
-    close(err_pipe[0]);
-    close(err_pipe[1]);
-    const int devnull = open("/dev/null", O_RDONLY);
-    if (devnull >= 0) dup2(devnull, STDIN_FILENO);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  close(err_pipe[1]);
   std::string output;
-  char buf[4096];
-  for (;;) {
-    const ssize_t n = read(err_pipe[0], buf, sizeof(buf));
-    if (n > 0) {
-      if (output.size() < 8192) output.append(buf, static_cast<size_t>(n));
-    } else if (n == 0 || errno != EINTR) {
-      break;
-    }
-  }
-  close(err_pipe[0]);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
+  const int status = RunCapturingOutput(argv, out_path, &output);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::remove(tmp.c_str());
     while (!output.empty() && (output.back() == '\n' || output.back() == '\r')) output.pop_back();

@@ -324,6 +324,9 @@ class RunFiles {
       if (s_.render.video && out_.frames > 0) video_note = EncodeVideo(staging_, s_.render.fps);
       render_seconds_ += Seconds(a, Clock::now());
       out_.rendered = true;
+      // done drawing: the renderers go before the model they draw
+      frames_.reset();
+      stills_.reset();
     }
 #else
     (void)chain, (void)robot, (void)c, (void)t;
@@ -347,7 +350,7 @@ class RunFiles {
     names.push_back("timing.json");
     names.push_back("summary.json");
     staging_.Commit(names);
-    return out_;
+    return std::move(out_);
   }
 
  private:

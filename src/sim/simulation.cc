@@ -365,13 +365,17 @@ SimLog Simulation::Run(const FrameCallback& on_frame, double frame_dt, const Row
     emit_row();
   }
   log.step_seconds = Seconds(start, Clock::now()) - callback_seconds;
-  if (!log.diverged) log.sim_time = d->time;
-  state_.WarningCounts(log.warnings);
-  log.tip_moves = tip_moves_;
-  log.faults = faults_;
-  for (int j = 0; j < modules_; ++j)
-    if (failed_[j]) log.failed_modules.push_back(j + 1);
+  CloseLog(&log);
   return log;
+}
+
+void Simulation::CloseLog(SimLog* log) const {
+  if (!log->diverged) log->sim_time = data_->time;
+  state_.WarningCounts(log->warnings);
+  log->tip_moves = tip_moves_;
+  log->faults = faults_;
+  for (int j = 0; j < modules_; ++j)
+    if (failed_[j]) log->failed_modules.push_back(j + 1);
 }
 
 }  // namespace hyperfit

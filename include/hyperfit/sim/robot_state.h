@@ -43,13 +43,16 @@ MjModelPtr SimulationModel(const mjModel* model, const Chain& chain, const Pose&
 /// addresses only, so that its owner may be moved).
 class RobotState {
  public:
+  /// No robot yet: assign a constructed one before use.
   RobotState() = default;
   /// `m` must be the model `chain` was read from, tiled by modules of `module_joints` joints.
   /// Throws std::invalid_argument (FindServos) for a joint without an actuator.
   RobotState(const mjModel* m, mjData* d, const Chain& chain, int module_joints);
 
+  /// The model and the data it reads and drives.
   const mjModel* model() const { return m_; }
   const mjData* data() const { return d_; }
+  /// The chain's joints and modules.
   int joints() const { return static_cast<int>(joint_id_.size()); }
   int modules() const { return modules_; }
 

@@ -132,8 +132,8 @@ class Simulation {
     double t0 = 0, duration = 1;
     std::vector<double> q0, q1;
   };
-  void CheckInputs() const;
-  void SetUpMeasures();
+  void CheckInputs() const;    // throws for a chain, result or settings that do not fit
+  void SetUpMeasures();        // what the log measures against
   void SetKinematicTargets(const std::vector<double>& q);
   std::vector<double> Command(double t) const;
   std::vector<double> Row() const;
@@ -141,9 +141,10 @@ class Simulation {
   void TrackTipMove();
   std::vector<Eigen::Vector3d> BodyPoints() const;
   void ApplyFault(size_t k);
-  void StartDueEvents();
-  void SetCommands();
-  bool StepSoundly(SimLog* log);
+  void StartDueEvents();       // the tip moves and faults due now
+  void SetCommands();          // this step's servo commands, with any injected fault
+  bool StepSoundly(SimLog* log);  // one step; false (the log says why) if the state diverged
+  void CloseLog(SimLog* log) const;  // the end state, tip moves, faults and failed modules
 
   MjModelPtr model_;
   MjDataPtr data_;
