@@ -157,3 +157,14 @@ if(HYPERFIT_TEST_PYTHON)
                    ${PROJECT_SOURCE_DIR}/renders ${CMAKE_CURRENT_BINARY_DIR}/gallery serpenoid)
   set_tests_properties(gallery_in_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endif()
+
+# robot-made curves: the generating configuration on its own curve
+hyperfit_test(robot_made_test hyperfit)
+# hyperfit study --reachable: deterministic whatever the job count, the generator's curves made
+# by their configurations (checked by an independent forward kinematics)
+if(TARGET hyperfit_app AND PYTHON3)
+  add_test(NAME study_reachable
+           COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/reachable_check.py $<TARGET_FILE:hyperfit_app>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(study_reachable PROPERTIES TIMEOUT 600)
+endif()

@@ -1,5 +1,5 @@
 find_package(CLI11 REQUIRED)
-set(HYPERFIT_APP_SOURCES main.cc commands.cc study.cc mpi_app.cc)
+set(HYPERFIT_APP_SOURCES main.cc commands.cc study.cc study_reachable.cc mpi_app.cc)
 if(TARGET hyperfit_sim)
   list(APPEND HYPERFIT_APP_SOURCES run_command.cc)
 endif()

@@ -132,6 +132,12 @@ CLI::App* AddStudy(CLI::App& app, Options* op) {
   study->add_option("--max-turn", st.generator.max_turn_deg, "largest turn of the control polygon per point (deg)")->capture_default_str();
   study->add_flag("--planar", st.generator.planar, "curves in the x-y plane");
   study->add_flag("--progress", st.progress, "a progress line on stderr");
+  study->add_flag("--reachable", st.reachable,
+                  "robot-made curves instead: splines through the link ends of random joint vectors within "
+                  "+-amplitude, solved by every comparison method (the optimum: shape RMS 0)");
+  study->add_option("--amplitudes", st.amplitudes_deg, "--reachable: joint amplitudes, deg, in (0, 90]")
+      ->delimiter(',')
+      ->capture_default_str();
   study->add_flag("--mpi", op->use_mpi, "every curve's module controllers in the other MPI ranks (under mpirun -n N, N >= 2)");
   study->add_option("--mpi-deadline", op->mpi_deadline, "--mpi: seconds a module call may take")->capture_default_str();
   return study;

@@ -15,6 +15,7 @@
 
 #include "app/commands.h"
 #include "app/mpi_app.h"
+#include "app/study_common.h"
 #include "hyperfit/io/report.h"
 #include "hyperfit/scheme/bound.h"
 
@@ -49,24 +50,6 @@ void Measure(const std::vector<Eigen::Vector3d>& c, double* length, double* max_
   }
   *length = len;
   *max_curvature = kmax;
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return NAN;
-  std::sort(v.begin(), v.end());
-  const double x = p * (v.size() - 1);
-  const size_t i = static_cast<size_t>(std::floor(x));
-  const size_t j = std::min(i + 1, v.size() - 1);
-  return v[i] + (x - i) * (v[j] - v[i]);
-}
-
-Json Distribution(const std::vector<double>& v) {
-  double mean = 0;
-  for (double x : v) mean += x;
-  mean = v.empty() ? NAN : mean / v.size();
-  auto num = [](double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); };
-  return {{"mean", num(mean)},           {"p10", num(Percentile(v, 0.1))}, {"median", num(Percentile(v, 0.5))},
-          {"p90", num(Percentile(v, 0.9))}, {"p99", num(Percentile(v, 0.99))}, {"max", num(Percentile(v, 1.0))}};
 }
 
 // what one curve gave
@@ -143,31 +126,29 @@ RandomCurve RandomReachableBezier(const CurveGenerator& g, double robot_length, 
   }
 }
 
-namespace {
-
-// fails before the work, not after it (and leaves nothing behind)
-void CheckStudyOptions(const StudyOptions& o) {
-  if (o.curves < 1 || o.curves > 1000000) throw BadInput("--curves: " + std::to_string(o.curves) + " out of range [1, 1000000]");
-  if (o.jobs < 0 || o.jobs > 256) throw BadInput("--jobs: " + std::to_string(o.jobs) + " out of range [0, 256]");
-  const CurveGenerator& g = o.generator;
-  if (g.degree < 2 || g.degree > 20) throw BadInput("--degree: " + std::to_string(g.degree) + " out of range [2, 20]");
-  if (!(g.max_curvature > 0) || !std::isfinite(g.max_curvature))
-    throw BadInput("--max-curvature: must be a positive number");
-  if (!o.json.empty()) {
-    const std::filesystem::path parent = std::filesystem::absolute(o.json).parent_path();
-    if (std::filesystem::is_directory(o.json)) throw BadInput("--json: " + o.json + ": is a folder");
-    if (!std::filesystem::is_directory(parent)) throw BadInput("--json: " + o.json + ": folder " + parent.string() + " does not exist");
-    CheckOutputFolder("--json", parent.string());
-  }
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const double x = p * (v.size() - 1);
+  const size_t i = static_cast<size_t>(std::floor(x));
+  const size_t j = std::min(i + 1, v.size() - 1);
+  return v[i] + (x - i) * (v[j] - v[i]);
 }
 
-// the robot, the settings and how the work is shared
-struct StudySetup {
-  Problem problem;
-  SchemeParams params;  // the scenario's, with the options' overrides and threads
-  int jobs = 1;         // curves solved at the same time
-  double robot_length = 0;
-};
+Json Finite(double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); }
+
+Json Distribution(const std::vector<double>& v) {
+  double mean = 0;
+  for (double x : v) mean += x;
+  mean = v.empty() ? NAN : mean / v.size();
+  return {{"mean", Finite(mean)},           {"p10", Finite(Percentile(v, 0.1))}, {"median", Finite(Percentile(v, 0.5))},
+          {"p90", Finite(Percentile(v, 0.9))}, {"p99", Finite(Percentile(v, 0.99))}, {"max", Finite(Percentile(v, 1.0))}};
+}
+
+Json PoseJson(const Pose& X) {
+  const Eigen::Quaterniond qb(X.R);
+  return Json{{"pos", {X.p.x(), X.p.y(), X.p.z()}}, {"quat", {qb.w(), qb.x(), qb.y(), qb.z()}}};
+}
 
 StudySetup SetUpStudy(const StudyOptions& o) {
   Overrides ov;
@@ -186,6 +167,28 @@ StudySetup SetUpStudy(const StudyOptions& o) {
   st.jobs = o.jobs > 0 ? o.jobs : cores;
   st.robot_length = st.problem.chain.length();
   return st;
+}
+
+void CheckJsonOption(const std::string& json) {
+  if (json.empty()) return;
+  const std::filesystem::path parent = std::filesystem::absolute(json).parent_path();
+  if (std::filesystem::is_directory(json)) throw BadInput("--json: " + json + ": is a folder");
+  if (!std::filesystem::is_directory(parent)) throw BadInput("--json: " + json + ": folder " + parent.string() + " does not exist");
+  CheckOutputFolder("--json", parent.string());
+}
+
+namespace {
+
+// fails before the work, not after it (and leaves nothing behind)
+void CheckStudyOptions(const StudyOptions& o) {
+  if (o.curves < 1 || o.curves > 1000000) throw BadInput("--curves: " + std::to_string(o.curves) + " out of range [1, 1000000]");
+  if (o.jobs < 0 || o.jobs > 256) throw BadInput("--jobs: " + std::to_string(o.jobs) + " out of range [0, 256]");
+  const CurveGenerator& g = o.generator;
+  if (g.degree < 2 || g.degree > 20) throw BadInput("--degree: " + std::to_string(g.degree) + " out of range [2, 20]");
+  if (!(g.max_curvature > 0) || !std::isfinite(g.max_curvature))
+    throw BadInput("--max-curvature: must be a positive number");
+  CheckJsonOption(o.json);
+  if (o.reachable) CheckReachableOptions(o);
 }
 
 // the curves, before any solve (one generator per curve: independent of the job count)
@@ -335,30 +338,11 @@ void SolveCurve(Solvers& sv, const StudySetup& st, const StudyOptions& o, int i,
 
 // every curve, on st.jobs threads; returns the wall time (s)
 double SolveCurves(const StudySetup& st, const StudyOptions& o, std::vector<Outcome>* out) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::atomic<int> next{0}, done{0};
-  std::mutex progress_mutex;
   // --mpi: every curve's module calls go to the module ranks (the curves stay on these jobs)
   const std::shared_ptr<ModuleExecutor> mpi = MpiExecutorFor(st.problem.chain.joints() / st.params.module_joints);
-  auto worker = [&] {
-    Solvers sv(st.problem.chain, st.params, o.shape_starts > 0, mpi);
-    for (int i = next++; i < o.curves; i = next++) {
-      SolveCurve(sv, st, o, i, &(*out)[i]);
-      const int d = ++done;
-      if (o.progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        std::fprintf(stderr, "\rstudy: %d / %d curves", d, o.curves);
-        std::fflush(stderr);
-      }
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 1; t < st.jobs; ++t) threads.emplace_back(worker);
-  worker();
-  for (std::thread& t : threads) t.join();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (o.progress) std::fprintf(stderr, "\n");
-  return wall;
+  return ForEachOnJobs(
+      o.curves, st.jobs, o.progress, [&] { return Solvers(st.problem.chain, st.params, o.shape_starts > 0, mpi); },
+      [&](Solvers& sv, int i) { SolveCurve(sv, st, o, i, &(*out)[i]); });
 }
 
 // the study's totals over every curve
@@ -550,13 +534,6 @@ Json SettingsJson(const StudySetup& st, const StudyOptions& o) {
           {"tolerances", {{"position", kPosTol}, {"rotation_rad", kRotTol}}}};
 }
 
-Json Finite(double x) { return std::isfinite(x) ? Json(x) : Json(nullptr); }
-
-Json PoseJson(const Pose& X) {
-  const Eigen::Quaterniond qb(X.R);
-  return Json{{"pos", {X.p.x(), X.p.y(), X.p.z()}}, {"quat", {qb.w(), qb.x(), qb.y(), qb.z()}}};
-}
-
 // curve `i`'s entry of the JSON report
 Json CurveJson(const Outcome& r, size_t i, bool shape) {
   Json c;
@@ -621,6 +598,7 @@ void WriteStudyJson(const StudySetup& st, const StudyOptions& o, const Json& sum
 
 int StudyCommand(const StudyOptions& o) {
   CheckStudyOptions(o);
+  if (o.reachable) return ReachableStudy(o);
   const StudySetup st = SetUpStudy(o);
   std::vector<Outcome> out = GenerateCurves(o, st.robot_length);
   const double wall = SolveCurves(st, o, &out);

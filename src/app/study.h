@@ -1,5 +1,6 @@
 // `hyperfit study`: the scheme on many random reachable Bézier curves (success rate, failure
-// modes, tip errors, shape, time).
+// modes, tip errors, shape, time), or with --reachable on curves robot configurations make
+// (every comparison method; the optimum known: shape RMS 0).
 #pragma once
 
 #include <cstdint>
@@ -58,9 +59,12 @@ struct StudyOptions {
   std::string json;        // write the full report (every curve) here
   CurveGenerator generator;
   bool progress = false;
+  bool reachable = false;                      // robot-made curves (RobotMadeBackbone), every method
+  std::vector<double> amplitudes_deg{10, 25, 45};  // --reachable: joint amplitudes (deg), (0, 90]
 };
 
-/// Runs the study; prints a summary on stdout. Returns the exit code.
+/// Runs the study; prints a summary on stdout (with `reachable`: a Markdown table per amplitude
+/// and method). Returns the exit code.
 int StudyCommand(const StudyOptions& o);
 
 }  // namespace hyperfit
