@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes docs/results.md from real `hyperfit solve` runs on the paper's curves.
+"""Writes docs/results.md's paper table (the sections after it stay) from real `hyperfit solve` runs on the paper's curves.
 
 usage: scripts/results.py [BUILD_DIR]   (default build/; run from the project root)
 Every row is one command (its options are in the table). Times are wall and CPU times of one
@@ -52,5 +52,11 @@ for curve, opts in ROWS:
     out.append(f"| {curve} | `{opts.replace(' --bound 50', '')}` | {d['shape']['rms']:.4f} | {d['shape']['max']:.3f} "
                f"| {jp:.1e} / {jr:.1e} | {'yes' if d['all_constraints_met'] else 'no'} | {bound} "
                f"| {d['junctions']['tests']} | {share:.3f} | {balance:.2f} | {evals} | {d['time']['total'] * 1e3:.1f} |")
-open("docs/results.md", "w").write("\n".join(out) + "\n")
+# keep the sections after the paper table (other scripts own them)
+try:
+    old = open("docs/results.md").read()
+    rest = old[old.index("\n## "):] if "\n## " in old else ""
+except FileNotFoundError:
+    rest = ""
+open("docs/results.md", "w").write("\n".join(out) + "\n" + rest)
 print("wrote docs/results.md")

@@ -165,3 +165,14 @@ if(HYPERFIT_TEST_PYTHON)
            COMMAND ${HYPERFIT_TEST_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/check_solution_test.py
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endif()
+
+# robot-made curves: the generating configuration on its own curve
+hyperfit_test(robot_made_test hyperfit)
+# hyperfit study --reachable: deterministic whatever the job count, the generator's curves made
+# by their configurations (checked by an independent forward kinematics)
+if(TARGET hyperfit_app AND HYPERFIT_TEST_PYTHON)
+  add_test(NAME study_reachable
+           COMMAND ${HYPERFIT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/reachable_check.py $<TARGET_FILE:hyperfit_app>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(study_reachable PROPERTIES TIMEOUT 600)
+endif()
