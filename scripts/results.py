@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Writes docs/results.md's paper table (the sections after it stay) from real `hyperfit solve` runs on the paper's curves.
+"""Writes docs/results.md's paper table from real `hyperfit solve` runs on the paper's curves;
+the sections after the table (written by other scripts) stay.
 
 usage: scripts/results.py [BUILD_DIR]   (default build/; run from the project root)
 Every row is one command (its options are in the table). Times are wall and CPU times of one
