@@ -4,6 +4,16 @@
 #include <cmath>
 
 namespace hyperfit {
+namespace {
+
+// Junction candidates move along the curve in steps of this many mean links (0.15 on the
+// paper's robot, three times Eq. 1's epsilon) ...
+constexpr double kShiftLinks = 0.1;
+// ... on up to this many steps each side of Eq. 1's point when its rolls reach no path (the
+// shifts that were needed on 1000 random curves stay within 0.3).
+constexpr int kMaxWiden = 2;
+
+}  // namespace
 
 std::vector<LayerSpec> FirstCandidates(const Segmentation& seg, int rolls, const std::vector<int>& widen, int step,
                                        bool base_roll, bool full_turn) {
@@ -142,6 +152,71 @@ std::vector<Choice> ChooseJunctions(const Layers& layers, const std::vector<Surv
 
 Choice ChooseJunctions(const Layers& layers, const std::vector<Survey>& surveys, bool partial) {
   return ChooseJunctions(layers, surveys, partial, 1)[0];
+}
+
+int ShiftStep(const Chain& chain, const Backbone& curve) {
+  const double spacing = curve.size() > 1 ? curve.arc(1) - curve.arc(0) : 1.0;
+  return std::max(1, static_cast<int>(std::lround(kShiftLinks * chain.length() / chain.joints() / spacing)));
+}
+
+FirstRounds::FirstRounds(const Segmentation& seg, int rolls, int step, bool base_roll, bool full_turn)
+    : seg_(seg), first_rolls_(rolls), rolls_(rolls), step_(step), base_roll_(base_roll), full_turn_(full_turn),
+      widen_(seg.full + 1, 0) {}
+
+std::vector<LayerSpec> FirstRounds::Candidates() const {
+  if (!halved_) return FirstCandidates(seg_, rolls_, widen_, step_, base_roll_, full_turn_);
+  // a nearly straight segment leaves its module no room to bend: its junctions must move back
+  // by less than a step, and the ones after it with them
+  std::vector<int> twice(seg_.full + 1, 2 * kMaxWiden);
+  twice[0] = widen_[0];
+  return FirstCandidates(seg_, rolls_, twice, std::max(1, step_ / 2), base_roll_, full_turn_);
+}
+
+bool FirstRounds::Escalate(int deepest, bool* reuse) {
+  bool wider = false;  // module `deepest` joins layer deepest to layer deepest + 1
+  for (int j : {deepest, deepest + 1})
+    if (j <= seg_.full && widen_[j] < kMaxWiden) {
+      ++widen_[j];
+      wider = true;
+    }
+  if (!wider) {
+    if (halved_) return false;
+    if (rolls_ > first_rolls_) {
+      halved_ = true;
+      rolls_ = first_rolls_;
+    } else {
+      rolls_ *= 2;
+    }
+  }
+  *reuse = wider && !halved_;
+  return true;
+}
+
+bool FartherOrCheaper(const SurveyedPath& q, const SurveyedPath& p) {
+  const int tip = p.layers.back()[p.choice.node.back()].index;
+  const int tip_q = q.choice.complete ? q.layers.back()[q.choice.node.back()].index : -1;
+  return tip_q > tip || (tip_q == tip && q.choice.cost < p.choice.cost);
+}
+
+std::vector<ModuleTask> NarrowedTasks(const std::vector<SurveyedPath>& paths, const Segmentation& seg) {
+  const int m = static_cast<int>(seg.kinds.size());
+  std::vector<ModuleTask> solve;
+  for (const SurveyedPath& p : paths)
+    for (int j = 0; j < m; ++j) {
+      if (j >= seg.controlled()) {
+        solve.push_back(p.tasks[j]);
+        continue;
+      }
+      const int a = p.choice.node[j];
+      const int b = j < seg.full ? p.choice.node[j + 1] : -1;
+      ModuleVector q_fit, q_seed;
+      if (!p.surveys.empty()) {
+        q_fit = p.surveys[j].fits[a];
+        q_seed = p.surveys[j].edges[p.choice.edge[j]].q;
+      }
+      solve.push_back(Narrow(p.tasks[j], a, b, q_fit, q_seed));
+    }
+  return solve;
 }
 
 }  // namespace hyperfit

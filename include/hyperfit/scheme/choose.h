@@ -47,4 +47,48 @@ Choice ChooseJunctions(const Layers& layers, const std::vector<Survey>& surveys,
 /// Without a path, one incomplete Choice.
 std::vector<Choice> ChooseJunctions(const Layers& layers, const std::vector<Survey>& surveys, bool partial, int k);
 
+/// One path through one set of candidates (a survey round's): the layers, the module tasks
+/// that carry them, the surveys' answers and the choice.
+struct SurveyedPath {
+  bool fixed = false;  // Eq. 1's junctions: six constraints at each, never a free end roll
+  Layers layers;
+  std::vector<ModuleTask> tasks;
+  std::vector<Survey> surveys;  // none: no survey (Eq. 1's junctions)
+  Choice choice;
+};
+
+/// The step a junction candidate moves along `curve`, in curve points: a tenth of the chain's
+/// mean link (at least one point).
+int ShiftStep(const Chain& chain, const Backbone& curve);
+
+/// The first survey rounds' candidates (FirstCandidates), escalated while no path reaches every
+/// module: the layers on either side of the module the paths stop at widen along the curve,
+/// then every layer takes twice the rolls; the last resort is every junction over the widest
+/// span in half steps.
+class FirstRounds {
+ public:
+  FirstRounds(const Segmentation& seg, int rolls, int step, bool base_roll, bool full_turn);
+  /// This round's candidates.
+  std::vector<LayerSpec> Candidates() const;
+  /// The next round after one whose paths stop at module `deepest` (Choice::deepest); false
+  /// when nothing is left to offer. `*reuse`: whether the modules whose layers stayed keep the
+  /// round's answers.
+  bool Escalate(int deepest, bool* reuse);
+  int rolls() const { return rolls_; }  // the rolls per junction now
+
+ private:
+  const Segmentation& seg_;
+  int first_rolls_, rolls_, step_;  // the rolls per junction at first and now, the shift step
+  bool base_roll_, full_turn_;
+  std::vector<int> widen_;  // steps each side of Eq. 1's point, per layer
+  bool halved_ = false;     // the last resort
+};
+
+/// Whether `q`'s chosen path beats `p`'s: its tip as far along the curve, then cheaper.
+bool FartherOrCheaper(const SurveyedPath& q, const SurveyedPath& p);
+
+/// Each module's task narrowed to its pair on each path, from the survey's fit and test (path
+/// by path, one task per module of `seg`).
+std::vector<ModuleTask> NarrowedTasks(const std::vector<SurveyedPath>& paths, const Segmentation& seg);
+
 }  // namespace hyperfit

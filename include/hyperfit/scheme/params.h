@@ -57,9 +57,10 @@ struct RefineParams {
 /// The junction candidates the main controller offers the module controllers.
 struct CandidateParams {
   int shifts = 1;  // positions on each side of Eq. 1's junction (2 shifts + 1 positions)
-  int rolls = 8;   // rolls of each frame about the tangent, evenly over 180 degrees (a half turn
-                   // of a module's base is the same module with every angle negated, for
-                   // symmetric limits)
+  int rolls = 8;   // rolls of each frame about the tangent, evenly over 360 degrees at a free
+                   // junction (the rolls a free end roll may reach), over 180 at the base and
+                   // with fixed rolls (a half turn of a module's base is the same module with
+                   // every angle negated, for symmetric limits)
   bool survey = true;  // offer candidates at all (false: Eq. 1's junctions only, no survey)
   void Check() const;
 };

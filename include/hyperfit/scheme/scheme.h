@@ -2,6 +2,7 @@
 // configurations of it.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <vector>
 
@@ -83,14 +84,27 @@ struct TipMoveResult {
 /// a control tick's runs build their modules' tasks, the main controller's work, on theirs).
 class MainClock {
  public:
+  /// The time goes to `load`.
   explicit MainClock(Load* load) : load_(load) {}
+  /// A stage of the main controller starts on this thread ...
   void Start() { t0_ = ThreadCpuSeconds(); }
+  /// ... and ends: its CPU time is added.
   void Stop() { load_->cpu_seconds += ThreadCpuSeconds() - t0_; }
 
  private:
   Load* load_;
   double t0_ = 0;
 };
+
+/// How one solve attempt runs: the choices Scheme::Solve makes between its attempts, passed
+/// down its stages (not settings of the scheme).
+struct SolveMode {
+  bool free_roll = false;  // each module picks its own end roll (position and tangent at the
+                           // junctions), solved in order from the frame reached before it
+  bool base_roll = false;  // the base's roll about the tangent is among the candidates
+};
+
+struct TickState;  // a control tick's runs' shared state (src/scheme/path_solve.h)
 
 /// Runs the scheme; owns the thread pool and one module-controller workspace per thread.
 class Scheme {
@@ -130,64 +144,69 @@ class Scheme {
   TipMoveResult MoveTip(const std::vector<double>& q, const Pose& X_WB, const Eigen::Vector3d& tip_W,
                         const Eigen::Vector3d* approach_W = nullptr);
 
-  /// The module controllers' settings for this scheme's method.
-  ModuleSettings Settings() const;
+  /// The module controllers' settings for this scheme's method in a solve attempt's `mode`
+  /// (the default: the candidates' rolls fixed).
+  ModuleSettings Settings(SolveMode mode = {}) const;
 
   /// Where the module controllers run from now on (null: on this scheme's threads, the
   /// default). The executor must outlive the scheme's calls.
   void UseExecutor(std::shared_ptr<ModuleExecutor> executor);
 
  private:
-  using MainClockRef = MainClock*;
-  // one path through one set of candidates: the layers, the tasks that carry them, the
-  // surveys' answers and the choice
-  struct Path {
-    bool fixed = false;  // Eq. 1's junctions: six constraints at each, never a free end roll
-    Layers layers;
-    std::vector<ModuleTask> tasks;
-    std::vector<Survey> surveys;
-    Choice choice;
-  };
-  // the survey rounds: the chosen path of the first candidates that reach every module, of the
-  // finer rounds around it, and Eq. 1's own junctions (none: no path reaches every module)
-  std::vector<Path> SurveyPaths(const Backbone& curve, int inject_fault_module, SchemeResult* r, MainClockRef main);
-  // whether the first survey reached every module's Eq. 1 end from its Eq. 1 start
-  bool EquationOneReached(const Backbone& curve, const Segmentation& seg, const Path& p) const;
-  // a grid fit a module controller reported: from this start, as far as curve point `far`
-  struct KnownFit {
-    EndFrame start;
-    int far = -1;
-    ModuleVector q;
-  };
-  // module j's task gets the known fits of its starts; a survey's fits are kept
-  void GiveKnownFits(const Layers& layers, int j, const std::vector<KnownFit>& known, ModuleTask* task) const;
-  void KeepFits(const Layers& layers, int j, const ModuleTask& task, const Survey& survey,
-                std::vector<KnownFit>* known) const;
-  int FitEnd(const Layers& layers, int j) const;  // the farthest end candidate of module j (-1: partial)
-  // Eq. 1's junctions, one candidate each, no survey
-  Path EquationOnePath(const Backbone& curve, const Segmentation& seg, int inject_fault_module) const;
-  // every path's segments solved by the module controllers (in parallel); assembles the best
-  // path (all modules met, least shape cost) into r; returns whether its modules all met their ends
-  bool SolvePaths(const Backbone& curve, const std::vector<Path>& paths, const std::vector<double>* previous,
-                  SchemeResult* r, MainClockRef main);
-  // one warm tick's shared state (Track)
-  struct Tick;
-  // a warm tick's modules [first, last), base to tip from junction `first`'s frame, each from
-  // the frame its predecessor reached; the last ends on junction `last`'s whole frame when
-  // `fixed_end`. False when a module misses its end.
-  bool TrackRun(Tick& tick, int first, int last, bool fixed_end, int worker, Load* main_load) const;
-  // a module's next try replaces its answer, and adds to its load
-  static void Keep(ModuleSolution* kept, ModuleSolution next);
-  // the robot assembled from one solution per module along `r->junctions`: base, q, modules
-  void Compose(const Backbone& curve, const ModuleSolution* sols, SchemeResult* r) const;
+  // --- the one-off solve (src/scheme/solve.cc) ---
   // Solve, with or without the base's roll among the candidates
   SchemeResult SolveFrom(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
                          int inject_fault_module, bool base_roll);
-  // the junctions' shifts and rolls from Eq. 1's, and how well the modules met them
-  void ReportJunctions(const Backbone& curve, SchemeResult* r) const;
-  // the module tasks of `layers`, one per module
+  // one attempt in `mode` on the segmented `r`: the survey rounds, then every chosen path
+  // solved and the best assembled into r; returns whether its modules all met their ends
+  bool Attempt(const Backbone& curve, SolveMode mode, const std::vector<double>* previous, int inject_fault_module,
+               SchemeResult* r, MainClock* main);
+  // every path's segments solved by the module controllers (in parallel); assembles the best
+  // path (all modules met, least shape cost) into r; returns whether its modules all met their ends
+  bool SolvePaths(const Backbone& curve, const std::vector<SurveyedPath>& paths, SolveMode mode,
+                  const std::vector<double>* previous, SchemeResult* r, MainClock* main);
+  // free end rolls: each path's modules base to tip, each from the frame its predecessor
+  // reached (the paths side by side); `solve`: every path's narrowed tasks, path by path
+  std::vector<ModuleSolution> SolveEachPath(const std::vector<SurveyedPath>& paths, const std::vector<ModuleTask>& solve,
+                                            const Segmentation& seg, const std::vector<double>* previous);
+  // re-solves each module whose base was not reached from the frame it actually reached
+  void Repair(SchemeResult* r);
+
+  // --- the survey rounds (src/scheme/survey.cc) ---
+  // the rounds' shared state: the solve's inputs and the fits the controllers reported so far
+  struct Rounds;
+  // the chosen path of the first candidates that reach every module, of the finer rounds
+  // around it, and Eq. 1's own junctions (none: no path reaches every module)
+  std::vector<SurveyedPath> SurveyPaths(const Backbone& curve, SolveMode mode, int inject_fault_module, SchemeResult* r,
+                                        MainClock* main);
+  // one round: a survey of the candidates of `spec` and the choice; modules whose layers are
+  // `reuse`'s keep its answers
+  SurveyedPath SurveyRound(Rounds& rounds, const std::vector<LayerSpec>& spec, const SurveyedPath* reuse);
+  // the finer rounds around `p`'s path: the rolls, then the positions, each at half the step
+  // of the round before; the best path found
+  SurveyedPath FinerRounds(Rounds& rounds, SurveyedPath p, int rolls);
+  // Eq. 1's junctions, one candidate each, no survey
+  SurveyedPath EquationOnePath(const Backbone& curve, const Segmentation& seg, int inject_fault_module) const;
+
+  // --- the control tick (src/scheme/track.cc) ---
+  // the runs side by side; when one misses, the tick again as one run; false when that misses
+  bool SolveRuns(TickState& tick, const std::vector<int>& firsts, Load* main_load);
+  // a warm tick's modules [first, last), base to tip from junction `first`'s frame, each from
+  // the frame its predecessor reached; the last ends on junction `last`'s whole frame when
+  // `fixed_end`. False when a module misses its end.
+  bool TrackRun(TickState& tick, int first, int last, bool fixed_end, int worker, Load* main_load) const;
+  // the junctions chosen again by Solve, the base held (the tick's work so far counts)
+  SchemeResult ChooseAgain(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous, const Load& main_load,
+                           std::chrono::steady_clock::time_point t0);
+
+  // --- the single controller (src/scheme/single.cc) ---
+  // one grid fit of every joint along the curve
+  SchemeResult SolveSingle(const Backbone& curve, const Pose& X_WB);
+
+  // --- the module controllers' calls and the reports (src/scheme/scheme.cc) ---
+  // the module tasks of `layers`, one per module, in `mode`
   std::vector<ModuleTask> Tasks(const Backbone& curve, const Segmentation& seg, const Layers& layers,
-                                int inject_fault_module) const;
+                                int inject_fault_module, SolveMode mode) const;
   // the module controllers' surveys, in parallel (a failed one reaches nothing), but for the
   // modules `skip` marks
   std::vector<Survey> SurveyAll(const std::vector<ModuleTask>& tasks, SchemeResult* r, const std::vector<char>& skip);
@@ -198,16 +217,12 @@ class Scheme {
   ModuleSolution Failed(const ModuleTask& task, const std::string& why, const std::vector<double>* previous) const;
   // the module controllers' solves, in parallel (a failed one keeps `previous`)
   std::vector<ModuleSolution> SolveAll(const std::vector<ModuleTask>& tasks, const std::vector<double>* previous);
-  // re-solves each module whose base was not reached from the frame it actually reached
-  void Repair(SchemeResult* r);
-  // the single controller: one grid fit of every joint along the curve
-  SchemeResult SolveSingle(const Backbone& curve, const Pose& X_WB);
+  // the junctions' shifts and rolls from Eq. 1's, and how well the modules met them
+  void ReportJunctions(const Backbone& curve, SchemeResult* r) const;
 
   Chain chain_;
   SchemeParams params_;
   Pipeline pipeline_;
-  bool free_roll_ = false;  // the solve being run lets each module pick its end roll
-  bool base_roll_ = false;  // ... offers the base's roll about the tangent as a candidate
   std::unique_ptr<ThreadPool> pool_;
   std::shared_ptr<ModuleExecutor> executor_;
 };
