@@ -65,15 +65,26 @@ std::vector<LayerSpec> CandidatesAround(const Backbone& curve, const Segmentatio
   return spec;
 }
 
-std::vector<Choice> ChooseJunctions(const Layers& layers, const std::vector<Survey>& surveys, bool partial, int k) {
+namespace {
+
+// the k cheapest paths from the base to each candidate: labels (cost, last edge, its label at
+// the edge's start), cheapest first, per layer and candidate
+struct Label {
+  double cost;
+  int edge, parent;
+};
+using Labels = std::vector<std::vector<std::vector<Label>>>;
+
+// a path's last node: (partial module edge or -1, node, label) and its cost
+struct End {
+  int partial_edge, node, label;
+  double cost;
+};
+
+// the labels layer by layer, as deep as any path reaches (`*deepest`: that layer)
+Labels CheapestLabels(const Layers& layers, const std::vector<Survey>& surveys, int k, int* deepest) {
   const int full = static_cast<int>(layers.size()) - 1;
-  // the k cheapest paths from the base to each candidate: labels (cost, last edge, its label at
-  // the edge's start), cheapest first
-  struct Label {
-    double cost;
-    int edge, parent;
-  };
-  std::vector<std::vector<std::vector<Label>>> labels(full + 1);
+  Labels labels(full + 1);
   for (int j = 0; j <= full; ++j) labels[j].resize(layers[j].size());
   for (auto& l : labels[0]) l.push_back({0.0, -1, -1});
   auto insert = [k](std::vector<Label>* v, Label x) {
@@ -83,7 +94,7 @@ std::vector<Choice> ChooseJunctions(const Layers& layers, const std::vector<Surv
     v->insert(it, x);
     if (static_cast<int>(v->size()) > k) v->pop_back();
   };
-  int deepest = 0;
+  *deepest = 0;
   for (int j = 0; j < full; ++j) {
     const std::vector<Edge>& edges = surveys[j].edges;
     for (int e = 0; e < static_cast<int>(edges.size()); ++e) {
@@ -94,13 +105,15 @@ std::vector<Choice> ChooseJunctions(const Layers& layers, const std::vector<Surv
     bool any = false;
     for (const auto& l : labels[j + 1]) any = any || !l.empty();
     if (!any) break;
-    deepest = j + 1;
+    *deepest = j + 1;
   }
-  // the paths' last nodes: (partial module edge or -1, node, label), best first
-  struct End {
-    int partial_edge, node, label;
-    double cost;
-  };
+  return labels;
+}
+
+// the paths' last nodes, best first: a partial module's edges from the last layer, else the
+// tip as far along the curve as any path reaches, then the cheapest
+std::vector<End> PathEnds(const Layers& layers, const std::vector<Survey>& surveys, const Labels& labels, bool partial) {
+  const int full = static_cast<int>(layers.size()) - 1;
   std::vector<End> ends;
   if (partial) {
     const std::vector<Edge>& edges = surveys[full].edges;
@@ -109,38 +122,52 @@ std::vector<Choice> ChooseJunctions(const Layers& layers, const std::vector<Surv
       for (int l = 0; l < static_cast<int>(from.size()); ++l) ends.push_back({e, edges[e].start, l, from[l].cost + edges[e].cost});
     }
     std::stable_sort(ends.begin(), ends.end(), [](const End& a, const End& b) { return a.cost < b.cost; });
-  } else {
-    for (int a = 0; a < static_cast<int>(layers[full].size()); ++a)
-      for (int l = 0; l < static_cast<int>(labels[full][a].size()); ++l) ends.push_back({-1, a, l, labels[full][a][l].cost});
-    // the tip as far along the curve as any path reaches, then the cheapest
-    std::stable_sort(ends.begin(), ends.end(), [&](const End& a, const End& b) {
-      const int ia = layers[full][a.node].index, ib = layers[full][b.node].index;
-      return ia != ib ? ia > ib : a.cost < b.cost;
-    });
-    if (!ends.empty()) {
-      const int tip = layers[full][ends[0].node].index;
-      ends.erase(std::remove_if(ends.begin(), ends.end(), [&](const End& x) { return layers[full][x.node].index != tip; }),
-                 ends.end());
-    }
+    return ends;
   }
+  for (int a = 0; a < static_cast<int>(layers[full].size()); ++a)
+    for (int l = 0; l < static_cast<int>(labels[full][a].size()); ++l) ends.push_back({-1, a, l, labels[full][a][l].cost});
+  std::stable_sort(ends.begin(), ends.end(), [&](const End& a, const End& b) {
+    const int ia = layers[full][a.node].index, ib = layers[full][b.node].index;
+    return ia != ib ? ia > ib : a.cost < b.cost;
+  });
+  if (!ends.empty()) {
+    const int tip = layers[full][ends[0].node].index;
+    ends.erase(std::remove_if(ends.begin(), ends.end(), [&](const End& x) { return layers[full][x.node].index != tip; }),
+               ends.end());
+  }
+  return ends;
+}
+
+// the path that ends at `end`, followed back through the labels
+Choice PathTo(const End& end, const std::vector<Survey>& surveys, const Labels& labels, bool partial) {
+  const int full = static_cast<int>(labels.size()) - 1;
+  Choice c;
+  c.complete = true;
+  c.cost = end.cost;
+  c.node.assign(full + 1, 0);
+  c.edge.assign(full + (partial ? 1 : 0), -1);
+  if (partial) c.edge[full] = end.partial_edge;
+  c.node[full] = end.node;
+  int l = end.label;
+  for (int j = full; j > 0; --j) {
+    const Label& x = labels[j][c.node[j]][l];
+    c.edge[j - 1] = x.edge;
+    c.node[j - 1] = surveys[j - 1].edges[x.edge].start;
+    l = x.parent;
+  }
+  return c;
+}
+
+}  // namespace
+
+std::vector<Choice> ChooseJunctions(const Layers& layers, const std::vector<Survey>& surveys, bool partial, int k) {
+  int deepest = 0;
+  const Labels labels = CheapestLabels(layers, surveys, k, &deepest);
+  const std::vector<End> ends = PathEnds(layers, surveys, labels, partial);
   std::vector<Choice> out;
   for (int i = 0; i < static_cast<int>(ends.size()) && i < k; ++i) {
-    Choice c;
-    c.complete = true;
-    c.deepest = deepest;
-    c.cost = ends[i].cost;
-    c.node.assign(full + 1, 0);
-    c.edge.assign(full + (partial ? 1 : 0), -1);
-    if (partial) c.edge[full] = ends[i].partial_edge;
-    c.node[full] = ends[i].node;
-    int l = ends[i].label;
-    for (int j = full; j > 0; --j) {
-      const Label& x = labels[j][c.node[j]][l];
-      c.edge[j - 1] = x.edge;
-      c.node[j - 1] = surveys[j - 1].edges[x.edge].start;
-      l = x.parent;
-    }
-    out.push_back(c);
+    out.push_back(PathTo(ends[i], surveys, labels, partial));
+    out.back().deepest = deepest;
   }
   if (out.empty()) {
     Choice c;

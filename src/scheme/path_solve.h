@@ -79,20 +79,35 @@ class SurveyedPlan : public PathPlan {
   ModuleTask tried_;  // the last first try from the frame reached
 };
 
-/// What the runs of one control tick share: each run writes its modules' tasks and answers, and the
-/// junctions after its first.
+/// What the runs of one control tick share: each run writes its modules' tasks and answers, and
+/// the junctions after its first.
 struct TickState {
+  /// `junctions`: the tick's result's, the kept junction choice.
+  TickState(const Chain& chain, int module_joints, const Backbone& curve, const Segmentation& seg,
+            const SchemeResult& previous, const ModuleSettings& settings, const RefineParams& cold,
+            std::vector<EndFrame>* junctions)
+      : chain(chain),
+        module_joints(module_joints),
+        curve(curve),
+        seg(seg),
+        previous(previous),
+        settings(settings),
+        cold(cold),
+        junctions(*junctions),
+        tasks(seg.kinds.size()),
+        sols(seg.kinds.size()),
+        q(chain.joints(), 0.0) {}
   const Chain& chain;
   int module_joints;
   const Backbone& curve;
   const Segmentation& seg;
   const SchemeResult& previous;
-  const ModuleSettings& settings;  // the tick's (from the previous answers)
-  const RefineParams& cold;        // a cold solve's refinement and extra starts
+  ModuleSettings settings;  // the tick's (from the previous answers)
+  RefineParams cold;        // a cold solve's refinement and extra starts
   std::vector<EndFrame>& junctions;
-  std::vector<ModuleTask>& tasks;
-  std::vector<ModuleSolution>& sols;
-  std::vector<double>& q;
+  std::vector<ModuleTask> tasks;     // per module, its last task
+  std::vector<ModuleSolution> sols;  // per module, its answer (the work of every try)
+  std::vector<double> q;             // all joints
 };
 
 /// A control tick's run (Scheme::Track) over modules [first, last): each module's task from the

@@ -35,20 +35,9 @@ SchemeResult Scheme::SolveFrom(const Backbone& curve, const Pose& X_WB, const st
   main.Stop();
   r.segment_seconds = Since(t0);
 
-  // 2.-3. the attempts: first with each module picking its own end roll; if no path's modules
-  // all meet their ends that way, again with the candidates' rolls fixed
-  const SchemeResult segmented = r;
-  for (const bool free : {pipeline_.free_roll, false}) {
-    SchemeResult attempt = segmented;
-    attempt.load = r.load;  // the work of every attempt counts, whichever is kept
-    const bool met = Attempt(curve, SolveMode{free, base_roll}, previous, inject_fault_module, &attempt, &main);
-    if (free == pipeline_.free_roll || met) {
-      r = std::move(attempt);
-    } else {
-      r.load = attempt.load;
-    }
-    if (met || !free) break;
-  }
+  // 2.-3. survey and choose, solve the chosen paths: first with each module picking its own
+  // end roll; if no path's modules all meet their ends that way, again with the rolls fixed
+  r = Attempts(curve, r, base_roll, previous, inject_fault_module, &main);
 
   // 4. modules whose base was not reached are re-solved from the frame they reached
   if (pipeline_.repair && !r.free_roll) {
@@ -63,6 +52,23 @@ SchemeResult Scheme::SolveFrom(const Backbone& curve, const Pose& X_WB, const st
   ReportJunctions(curve, &r);
   Measure(curve, &r);
   r.reference_rms = ModuleShapeRms(r);
+  return r;
+}
+
+SchemeResult Scheme::Attempts(const Backbone& curve, const SchemeResult& segmented, bool base_roll,
+                              const std::vector<double>* previous, int inject_fault_module, MainClock* main) {
+  SchemeResult r = segmented;
+  for (const bool free : {pipeline_.free_roll, false}) {
+    SchemeResult attempt = segmented;
+    attempt.load = r.load;  // the work of every attempt counts, whichever is kept
+    const bool met = Attempt(curve, SolveMode{free, base_roll}, previous, inject_fault_module, &attempt, main);
+    if (free == pipeline_.free_roll || met) {
+      r = std::move(attempt);
+    } else {
+      r.load = attempt.load;
+    }
+    if (met || !free) break;
+  }
   return r;
 }
 

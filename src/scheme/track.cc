@@ -83,38 +83,33 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   // 1. the main controller segments the curve (Eq. 1); other modules: the junctions anew
   main.Start();
   r.segmentation = Segment(chain_, curve, X_WB, params_);
-  const Segmentation& seg = r.segmentation;
-  const int m = static_cast<int>(seg.kinds.size());
   main.Stop();
-  if (pipeline_.single || !KeepsJunctions(seg, previous, chain_.joints()))
+  if (pipeline_.single || !KeepsJunctions(r.segmentation, previous, chain_.joints()))
     return ChooseAgain(curve, X_WB, previous, main_load, t0);
 
-  // 2. the previous junction choice on this curve, the module controllers' settings (from
-  // their previous answers, their own end rolls) and the runs
+  // 2. the previous junction choice on this curve, the runs, and the module controllers'
+  // settings: from their previous answers, their own end rolls
   main.Start();
   r.segment_seconds = Since(t0);
   r.warm = true;
-  r.junctions = KeptJunctions(curve, seg, previous, X_WB * chain_.root_offset());
-  const ModuleSettings settings = TickSettings(Settings(SolveMode{true, false}));
-  std::vector<ModuleTask> tasks(m);
-  std::vector<ModuleSolution> sols(m);
-  std::vector<double> q(chain_.joints(), 0.0);
-  r.load.modules.assign(m, Load());
   r.tick = previous.tick + 1;
-  const std::vector<int> firsts = TickRuns(seg, r.tick);
+  r.junctions = KeptJunctions(curve, r.segmentation, previous, X_WB * chain_.root_offset());
+  r.load.modules.assign(r.segmentation.kinds.size(), Load());
+  const std::vector<int> firsts = TickRuns(r.segmentation, r.tick);
+  TickState tick(chain_, params_.module_joints, curve, r.segmentation, previous,
+                 TickSettings(Settings(SolveMode{true, false})), params_.refine, &r.junctions);
   main.Stop();
 
   // 3. the module controllers solve the runs; when they miss, the junctions are chosen again
   const auto ts = std::chrono::steady_clock::now();
-  TickState tick{chain_, params_.module_joints, curve, seg, previous, settings, params_.refine, r.junctions, tasks, sols, q};
   if (!SolveRuns(tick, firsts, &main_load)) return ChooseAgain(curve, X_WB, previous, main_load, t0);
   r.solve_seconds = Since(ts);
 
   // 4. the robot assembled from the answers, the tip frame with the roll the last module took
   main.Start();
   r.free_roll = true;
-  AssembleAnswers(chain_, params_.module_joints, curve, sols, 0, seg.full, &r);
-  r.solve_tasks = std::move(tasks);
+  AssembleAnswers(chain_, params_.module_joints, curve, tick.sols, 0, r.segmentation.full, &r);
+  r.solve_tasks = std::move(tick.tasks);
   main.Stop();
   r.seconds = Since(t0);
   r.load.main = main_load;

@@ -157,6 +157,10 @@ class Scheme {
   // Solve, with or without the base's roll among the candidates
   SchemeResult SolveFrom(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
                          int inject_fault_module, bool base_roll);
+  // the attempts on the segmented result: free end rolls (when the method lets the modules
+  // pick them), then fixed; the first whose modules all meet their ends, else the first
+  SchemeResult Attempts(const Backbone& curve, const SchemeResult& segmented, bool base_roll,
+                        const std::vector<double>* previous, int inject_fault_module, MainClock* main);
   // one attempt in `mode` on the segmented `r`: the survey rounds, then every chosen path
   // solved and the best assembled into r; returns whether its modules all met their ends
   bool Attempt(const Backbone& curve, SolveMode mode, const std::vector<double>* previous, int inject_fault_module,

@@ -39,6 +39,113 @@ void Throw(const ModuleTask& task) {
   throw std::runtime_error("injected fault in module " + std::to_string(task.index + 1));
 }
 
+// a module without end constraints to meet (a partial one, or no WLN stage): its fit as it is
+void Unconstrained(const ModuleTask& task, const Pose& target, bool partial, ChainData* data, ModuleSolution* sol) {
+  const ModuleSettings& set = task.settings;
+  const int n = task.chain.joints();
+  sol->shape_cost = sol->shape_cost_fit;
+  ForwardKinematics(task.chain, Pose(), sol->q.data(), data);
+  sol->pos_error = partial ? 0 : (data->frames[n].p - target.p).norm();
+  sol->rot_error = partial ? 0 : EndAngle(target, data->frames[n], set.free_end_roll);
+  sol->status = !partial && sol->pos_error <= set.wln.tol_pos && sol->rot_error <= set.wln.tol_rot
+                    ? SolveStatus::kConverged
+                    : SolveStatus::kNotRun;
+  if (partial) sol->message = "curve ends inside the module: fitted, end unconstrained";
+}
+
+// weighted least norm from the fitted angles, or from the survey's test (Eqs. 4-8)
+WlnResult MeetEnd(const ModuleTask& task, const Pose& target, TaskMode mode, WlnSolver* wln, ModuleSolution* sol) {
+  const ModuleSettings& set = task.settings;
+  WlnResult r = wln->Solve(task.chain, target, set.wln, sol->q_fit.data(), sol->q.data(), mode);
+  sol->load.evaluations += r.evaluations;
+  if (r.status != SolveStatus::kConverged && task.q_seed.size() == task.chain.joints()) {
+    ModuleVector q = sol->q_fit;  // the test's start did not converge: try from the fit
+    const WlnResult f = wln->Solve(task.chain, target, set.wln, sol->q_fit.data(), q.data(), mode);
+    sol->load.evaluations += f.evaluations;
+    if (f.status == SolveStatus::kConverged) {
+      r = f;
+      sol->q = q;
+    }
+  }
+  sol->wln_iterations = r.iterations;
+  return r;
+}
+
+// shape refinement in the null space of the end constraints (an end missed: its position kept,
+// its orientation weighed); the end constraints' status after it
+SolveStatus RefineShape(const ModuleTask& task, const SegmentView& segment, const Pose& target, TaskMode mode,
+                        SolveStatus status, WlnSolver* wln, Refiner* refiner, ChainData* data, ModuleSolution* sol) {
+  const ModuleSettings& set = task.settings;
+  const Chain& chain = task.chain;
+  const int n = chain.joints();
+  if (!set.refine_stage || set.refine.iterations <= 0 || n <= 6) return status;
+  const bool position_only = status != SolveStatus::kConverged;
+  const TaskMode kept = position_only ? TaskMode::kPosition : mode;
+  sol->refine_iterations = refiner->Run(chain, segment, target, set.wln, kept, sol->q.data(), set.refine.iterations);
+  sol->load.evaluations += refiner->evaluations();
+  const WlnResult f = wln->Solve(chain, target, set.wln, sol->q.data(), sol->q.data(), kept);
+  sol->load.evaluations += f.evaluations;
+  sol->wln_iterations += f.iterations;
+  if (!position_only || f.status != SolveStatus::kConverged) return f.status;
+  // the position is met; the orientation stays as the refinement left it
+  ForwardKinematics(chain, Pose(), sol->q.data(), data);
+  return EndAngle(target, data->frames[n], set.free_end_roll) <= set.wln.tol_rot ? SolveStatus::kConverged
+                                                                                 : SolveStatus::kUnreachable;
+}
+
+// the end errors, and why when not converged
+void ReportEnd(const ModuleTask& task, const Pose& target, ChainData* data, ModuleSolution* sol) {
+  const int n = task.chain.joints();
+  ForwardKinematics(task.chain, Pose(), sol->q.data(), data);
+  sol->pos_error = (data->frames[n].p - target.p).norm();
+  sol->rot_error = EndAngle(target, data->frames[n], task.settings.free_end_roll);
+  if (sol->status != SolveStatus::kConverged)
+    sol->message = std::string("end constraints ") + ToString(sol->status) + ": position error " +
+                   std::to_string(sol->pos_error) + ", orientation error " + std::to_string(sol->rot_error) + " rad";
+}
+
+// a survey's reachability tests from start `a` and its fit towards each end candidate (Eqs.
+// 4-8); with a free end roll one test per end point, the edge going to the candidate of the
+// roll reached there
+void TestEnds(const ModuleTask& task, int a, const ModuleVector& q_fit, WlnSolver* wln, ChainData* data, Survey* s) {
+  const Chain& chain = task.chain;
+  const Backbone& curve = task.stretch;
+  const int n = chain.joints();
+  const EndFrame& start = task.starts[a];
+  const WlnParams wp = TestWln(task.settings.wln);
+  const Pose X_base = start.frame.Inverse();
+  const bool free_roll = task.settings.free_end_roll;
+  const TaskMode mode = free_roll ? TaskMode::kPositionAxis : TaskMode::kPose;
+  for (int b = 0; b < static_cast<int>(task.ends.size()); ++b) {
+    const EndFrame& end = task.ends[b];
+    if (end.index <= start.index + 1) continue;
+    if (free_roll && b > 0 && task.ends[b - 1].index == end.index) continue;  // point tested
+    const Pose target = X_base * end.frame;
+    if (target.p.norm() >= chain.length() || !WristWithinReach(chain, target)) continue;
+    ++s->tests;
+    ModuleVector q = q_fit;
+    const WlnResult w = wln->Solve(chain, target, wp, q_fit.data(), q.data(), mode);
+    s->load.evaluations += w.evaluations;
+    if (!(w.pos_error <= kTestTol && w.rot_error <= kTestTol)) continue;
+    int to = b;
+    Pose reached = end.frame;
+    if (free_roll) {
+      ForwardKinematics(chain, start.frame, q.data(), data);
+      reached = data->frames[n];
+      double nearest = INFINITY;
+      for (int c = b; c < static_cast<int>(task.ends.size()) && task.ends[c].index == end.index; ++c) {
+        const double d = RotationAngle(data->frames[n].R, task.ends[c].frame.R);
+        if (d < nearest) {
+          nearest = d;
+          to = c;
+        }
+      }
+    }
+    s->edges.push_back({a, to, ShapeCost(chain, start.frame, curve, start.index, end.index, q.data(), data), q, reached});
+    s->load.evaluations += n;
+  }
+}
+
 }  // namespace
 
 bool WristWithinReach(const Chain& chain, const Pose& target) {
@@ -64,7 +171,6 @@ Survey ModuleController::Answer(const ModuleTask& task) {
   s.index = task.index;
   ChainData data(chain);
   WlnSolver wln(chain);
-  const WlnParams wp = TestWln(task.settings.wln);
   // every fit runs as far as the farthest end candidate (a partial module: the curve's end)
   int far = curve.size() - 1;
   if (!partial) {
@@ -88,38 +194,8 @@ Survey ModuleController::Answer(const ModuleTask& task) {
       s.load.evaluations += n;
       continue;
     }
-    // 2. a reachability test towards each end candidate (Eqs. 4-8), from the fit; with a free
-    // end roll one test per end point, the edge going to the candidate of the roll reached there
-    const Pose X_base = start.frame.Inverse();
-    const TaskMode mode = task.settings.free_end_roll ? TaskMode::kPositionAxis : TaskMode::kPose;
-    for (int b = 0; b < static_cast<int>(task.ends.size()); ++b) {
-      const EndFrame& end = task.ends[b];
-      if (end.index <= start.index + 1) continue;
-      if (task.settings.free_end_roll && b > 0 && task.ends[b - 1].index == end.index) continue;  // point tested
-      const Pose target = X_base * end.frame;
-      if (target.p.norm() >= chain.length() || !WristWithinReach(chain, target)) continue;
-      ++s.tests;
-      ModuleVector q = q_fit;
-      const WlnResult w = wln.Solve(chain, target, wp, q_fit.data(), q.data(), mode);
-      s.load.evaluations += w.evaluations;
-      if (!(w.pos_error <= kTestTol && w.rot_error <= kTestTol)) continue;
-      int to = b;
-      Pose reached = end.frame;
-      if (task.settings.free_end_roll) {
-        ForwardKinematics(chain, start.frame, q.data(), &data);
-        reached = data.frames[n];
-        double nearest = INFINITY;
-        for (int c = b; c < static_cast<int>(task.ends.size()) && task.ends[c].index == end.index; ++c) {
-          const double d = RotationAngle(data.frames[n].R, task.ends[c].frame.R);
-          if (d < nearest) {
-            nearest = d;
-            to = c;
-          }
-        }
-      }
-      s.edges.push_back({a, to, ShapeCost(chain, start.frame, curve, start.index, end.index, q.data(), &data), q, reached});
-      s.load.evaluations += n;
-    }
+    // 2. a reachability test towards each end candidate
+    TestEnds(task, a, q_fit, &wln, &data, &s);
   }
   s.load.cpu_seconds = ThreadCpuSeconds() - cpu0;
   return s;
@@ -151,88 +227,53 @@ ModuleSolution ModuleController::Solve(const ModuleTask& task) {
   WlnSolver wln(chain);
 
   // 1. bracketing and grid fit (Eqs. 2-3), or the survey's fit from this start
-  if (task.q_fit.size() == n) {
-    sol.q_fit = task.q_fit;
-  } else if (set.fit_stage) {
-    // a partial segment: fit the links it covers, the rest stay straight
-    const int fitted = partial ? chain.JointsCovering(task.stretch.arc(last) - task.stretch.arc(start.index)) : n;
-    const FitStats fs = fitter_.Fit(chain, task.stretch, start.index, last, start.frame, set.fit, sol.q_fit.data(), fitted);
-    sol.fit_cost = fs.cost;
-    sol.load.evaluations += fs.evaluations;
-  }
-  sol.q = task.q_seed.size() == n ? task.q_seed : sol.q_fit;
-  // the fit's shape: reported as the fit's cost, and what extra starts stop against (a control
-  // tick, seeded by its previous answer and without extra starts, needs none)
-  const bool seeded = task.q_fit.size() == n && task.q_seed.size() == n;
-  if (partial || !set.wln_stage || !seeded || (set.refine_stage && set.refine.starts > 0)) {
-    sol.shape_cost_fit = segment.Cost(chain, sol.q_fit.data(), &data, partial);
-    if (task.q_fit.size() == n) sol.fit_cost = sol.shape_cost_fit;
-  }
-
+  Fit(task, segment, partial, &data, &sol);
   if (partial || !set.wln_stage) {
-    sol.shape_cost = sol.shape_cost_fit;
-    ForwardKinematics(chain, Pose(), sol.q.data(), &data);
-    sol.pos_error = partial ? 0 : (data.frames[n].p - target.p).norm();
-    sol.rot_error = partial ? 0 : EndAngle(target, data.frames[n], set.free_end_roll);
-    sol.status = !partial && sol.pos_error <= set.wln.tol_pos && sol.rot_error <= set.wln.tol_rot
-                     ? SolveStatus::kConverged
-                     : SolveStatus::kNotRun;
-    if (partial) sol.message = "curve ends inside the module: fitted, end unconstrained";
+    Unconstrained(task, target, partial, &data, &sol);
     sol.load.cpu_seconds = ThreadCpuSeconds() - cpu0;
     return sol;
   }
-
   // 2. weighted least norm from the fitted angles, or from the survey's test (Eqs. 4-8)
   const TaskMode mode = set.free_end_roll ? TaskMode::kPositionAxis : TaskMode::kPose;
-  WlnResult r = wln.Solve(chain, target, set.wln, sol.q_fit.data(), sol.q.data(), mode);
-  sol.load.evaluations += r.evaluations;
-  if (r.status != SolveStatus::kConverged && task.q_seed.size() == n) {
-    ModuleVector q = sol.q_fit;  // the test's start did not converge: try from the fit
-    const WlnResult f = wln.Solve(chain, target, set.wln, sol.q_fit.data(), q.data(), mode);
-    sol.load.evaluations += f.evaluations;
-    if (f.status == SolveStatus::kConverged) {
-      r = f;
-      sol.q = q;
-    }
-  }
-  sol.wln_iterations = r.iterations;
-
+  const WlnResult r = MeetEnd(task, target, mode, &wln, &sol);
   // 3. shape refinement in the null space of the end constraints (near the nearest points the
-  // task names, when it names them)
+  // task names, when it names them), and the extra starts
   Refiner refiner(chain);
   const bool near = task.near_arcs.size() == n - 1;
   if (near) refiner.SearchNear(segment, task.near_arcs);
-  if (set.refine_stage && set.refine.iterations > 0 && n > 6) {
-    const bool position_only = r.status != SolveStatus::kConverged;
-    const TaskMode kept = position_only ? TaskMode::kPosition : mode;
-    sol.refine_iterations = refiner.Run(chain, segment, target, set.wln, kept, sol.q.data(), set.refine.iterations);
-    sol.load.evaluations += refiner.evaluations();
-    const WlnResult f = wln.Solve(chain, target, set.wln, sol.q.data(), sol.q.data(), kept);
-    sol.load.evaluations += f.evaluations;
-    sol.wln_iterations += f.iterations;
-    r.status = f.status;
-    if (position_only && f.status == SolveStatus::kConverged) {
-      // the position is met; the orientation stays as the refinement left it
-      ForwardKinematics(chain, Pose(), sol.q.data(), &data);
-      r.status = EndAngle(target, data.frames[n], set.free_end_roll) <= set.wln.tol_rot ? SolveStatus::kConverged
-                                                                                       : SolveStatus::kUnreachable;
-    }
-  }
-  sol.status = r.status;
+  sol.status = RefineShape(task, segment, target, mode, r.status, &wln, &refiner, &data, &sol);
   sol.shape_cost = near ? refiner.Cost(chain, segment, sol.q.data()) : segment.Cost(chain, sol.q.data(), &data);
   if (set.refine_stage) ExtraStarts(chain, segment, target, task, &sol);
   if (sol.starts > 0) refiner.Locate(chain, segment, sol.q.data());  // q may be another start's
   sol.near_arcs = refiner.NearArcs(segment);
-
-  // the end errors and why, when not converged
-  ForwardKinematics(chain, Pose(), sol.q.data(), &data);
-  sol.pos_error = (data.frames[n].p - target.p).norm();
-  sol.rot_error = EndAngle(target, data.frames[n], set.free_end_roll);
-  if (sol.status != SolveStatus::kConverged)
-    sol.message = std::string("end constraints ") + ToString(sol.status) + ": position error " +
-                  std::to_string(sol.pos_error) + ", orientation error " + std::to_string(sol.rot_error) + " rad";
+  ReportEnd(task, target, &data, &sol);
   sol.load.cpu_seconds = ThreadCpuSeconds() - cpu0;
   return sol;
+}
+
+void ModuleController::Fit(const ModuleTask& task, const SegmentView& segment, bool partial, ChainData* data,
+                           ModuleSolution* sol) {
+  const Chain& chain = task.chain;
+  const ModuleSettings& set = task.settings;
+  const int n = chain.joints();
+  if (task.q_fit.size() == n) {
+    sol->q_fit = task.q_fit;
+  } else if (set.fit_stage) {
+    // a partial segment: fit the links it covers, the rest stay straight
+    const int first = segment.first, last = segment.last;
+    const int fitted = partial ? chain.JointsCovering(task.stretch.arc(last) - task.stretch.arc(first)) : n;
+    const FitStats fs = fitter_.Fit(chain, task.stretch, first, last, segment.base, set.fit, sol->q_fit.data(), fitted);
+    sol->fit_cost = fs.cost;
+    sol->load.evaluations += fs.evaluations;
+  }
+  sol->q = task.q_seed.size() == n ? task.q_seed : sol->q_fit;
+  // the fit's shape: reported as the fit's cost, and what extra starts stop against (a control
+  // tick, seeded by its previous answer and without extra starts, needs none)
+  const bool seeded = task.q_fit.size() == n && task.q_seed.size() == n;
+  if (partial || !set.wln_stage || !seeded || (set.refine_stage && set.refine.starts > 0)) {
+    sol->shape_cost_fit = segment.Cost(chain, sol->q_fit.data(), data, partial);
+    if (task.q_fit.size() == n) sol->fit_cost = sol->shape_cost_fit;
+  }
 }
 
 void ModuleController::ExtraStarts(const Chain& chain, const SegmentView& segment, const Pose& target,

@@ -155,6 +155,71 @@ double GridFitter::GreedyCost(const Eigen::Matrix3d& R0, const Eigen::Vector3d& 
   return cost;
 }
 
+double GridFitter::WindowTables(const Chain& chain, const FitParams& params, int i, int kk) {
+  // grid candidates per window joint: A = Rot(u, v) * L for each grid value v
+  // (indices first: adding a table may move the others; a workspace, not a registry, so a
+  // fitter that has seen many different joints starts over)
+  double l_k = 0.0;
+  if (tables_.size() + kk > kMaxTables) tables_.clear();
+  int index[kMaxModuleJoints];
+  for (int d = 0; d < kk; ++d) {
+    l_k += chain.link_length(i + d);
+    index[d] = TableIndex(chain, i + d, params);
+  }
+  for (int d = 0; d < kk; ++d) table_[d] = &tables_[index[d]].candidates;
+  return l_k;
+}
+
+int GridFitter::Bracket(const Backbone& curve, const Eigen::Vector3d& p, double l_k, int start, int last) {
+  // bracketing (Eq. 2): from the point nearest the window base until arc >= l_k
+  const NearestPoint np = curve.Nearest(p, start, last);
+  start = np.segment;
+  const double s_end = np.arc + l_k;
+  int end = std::min(last, curve.IndexAtArc(s_end) + 1);
+  end = std::max(end, std::min(start + 1, last));
+  bracket_.assign(curve.points().begin() + start, curve.points().begin() + end + 1);
+  seg_dir_.resize(bracket_.size() - 1);
+  seg_len2_.resize(bracket_.size() - 1);
+  for (size_t s = 0; s + 1 < bracket_.size(); ++s) {
+    seg_dir_[s] = bracket_[s + 1] - bracket_[s];
+    seg_len2_[s] = std::max(seg_dir_[s].squaredNorm(), 1e-300);
+  }
+  Chunks();
+  return start;
+}
+
+void GridFitter::Incumbent(const Chain& chain, const FitParams& params, int i, int kk, const double* q, const Pose& F) {
+  // an incumbent before the search, a hair above its cost: branch-and-bound prunes from the
+  // first node, and the search still returns the first candidate (in its order) of the least
+  // cost, as from an infinite bound. The incumbent: each joint at the angle of the previous
+  // joint about the same axis, snapped to the grid (a smooth curve bends evenly). Measured:
+  // the paper's 2-D curve 1416 instead of 5568 evaluations, every fit identical
+  for (int d = 0; d < kk; ++d) {
+    const int j = i + d;
+    double v = 0;  // no such joint yet: straight
+    for (int b = j - 1; b >= 0; --b)
+      if (chain.axis(b).dot(chain.axis(j)) > 1 - 1e-9) {
+        v = b < i ? q[b] : (*table_[b - i])[best_choice_[b - i]].value;
+        break;
+      }
+    const std::vector<Candidate>& t = *table_[d];
+    const int s = static_cast<int>(std::lround((v - t.front().value) / params.step));
+    best_choice_[d] = std::clamp(s, 0, static_cast<int>(t.size()) - 1);
+  }
+  double c = WindowCost(F.R, F.p, best_choice_);
+  // ... or, when it costs less, each joint in turn at the value that puts its link end
+  // nearest the curve (the pose a tight bend needs, where the first one overshoots it;
+  // measured on the 3-D paper curve's last module: half the evaluations). One joint: that
+  // is the search itself
+  int greedy[kMaxModuleJoints];
+  const double g = kk > 1 ? GreedyCost(F.R, F.p, greedy) : std::numeric_limits<double>::infinity();
+  if (g < c) {
+    c = g;
+    std::copy(greedy, greedy + kk, best_choice_);
+  }
+  best_ = c + 1e-9 * std::max(c, 1e-12);
+}
+
 FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, int last, const Pose& base,
                          const FitParams& params, double* q, int joints_to_fit) {
   const int n = chain.joints();
@@ -171,67 +236,14 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
   int i = 0;
   while (i < joints_to_fit) {
     const int kk = std::min(k, joints_to_fit - i);
-    // grid candidates per window joint: A = Rot(u, v) * L for each grid value v
-    // (indices first: adding a table may move the others; a workspace, not a registry, so a
-    // fitter that has seen many different joints starts over)
-    double l_k = 0.0;
-    if (tables_.size() + kk > kMaxTables) tables_.clear();
-    int index[kMaxModuleJoints];
-    for (int d = 0; d < kk; ++d) {
-      l_k += chain.link_length(i + d);
-      index[d] = TableIndex(chain, i + d, params);
-    }
-    for (int d = 0; d < kk; ++d) table_[d] = &tables_[index[d]].candidates;
-    // bracketing (Eq. 2): from the point nearest the window base until arc >= l_k
-    const NearestPoint np = curve.Nearest(F.p, start, last);
-    start = np.segment;
-    const double s_end = np.arc + l_k;
-    int end = std::min(last, curve.IndexAtArc(s_end) + 1);
-    end = std::max(end, std::min(start + 1, last));
-    bracket_.assign(curve.points().begin() + start, curve.points().begin() + end + 1);
-    seg_dir_.resize(bracket_.size() - 1);
-    seg_len2_.resize(bracket_.size() - 1);
-    for (size_t s = 0; s + 1 < bracket_.size(); ++s) {
-      seg_dir_[s] = bracket_[s + 1] - bracket_[s];
-      seg_len2_[s] = std::max(seg_dir_[s].squaredNorm(), 1e-300);
-    }
-    Chunks();
+    const double l_k = WindowTables(chain, params, i, kk);
+    start = Bracket(curve, F.p, l_k, start, last);
     // grid search (Eq. 3), depth first with pruning
     depth_ = kk;
     best_ = std::numeric_limits<double>::infinity();
     evaluations_ = distance_tests_ = bound_tests_ = 0;
     std::fill(best_choice_, best_choice_ + kk, 0);
-    if (prune_) {
-      // an incumbent before the search, a hair above its cost: branch-and-bound prunes from the
-      // first node, and the search still returns the first candidate (in its order) of the least
-      // cost, as from an infinite bound. The incumbent: each joint at the angle of the previous
-      // joint about the same axis, snapped to the grid (a smooth curve bends evenly). Measured:
-      // the paper's 2-D curve 1416 instead of 5568 evaluations, every fit identical
-      for (int d = 0; d < kk; ++d) {
-        const int j = i + d;
-        double v = 0;  // no such joint yet: straight
-        for (int b = j - 1; b >= 0; --b)
-          if (chain.axis(b).dot(chain.axis(j)) > 1 - 1e-9) {
-            v = b < i ? q[b] : (*table_[b - i])[best_choice_[b - i]].value;
-            break;
-          }
-        const std::vector<Candidate>& t = *table_[d];
-        const int s = static_cast<int>(std::lround((v - t.front().value) / params.step));
-        best_choice_[d] = std::clamp(s, 0, static_cast<int>(t.size()) - 1);
-      }
-      double c = WindowCost(F.R, F.p, best_choice_);
-      // ... or, when it costs less, each joint in turn at the value that puts its link end
-      // nearest the curve (the pose a tight bend needs, where the first one overshoots it;
-      // measured on the 3-D paper curve's last module: half the evaluations). One joint: that
-      // is the search itself
-      int greedy[kMaxModuleJoints];
-      const double g = kk > 1 ? GreedyCost(F.R, F.p, greedy) : std::numeric_limits<double>::infinity();
-      if (g < c) {
-        c = g;
-        std::copy(greedy, greedy + kk, best_choice_);
-      }
-      best_ = c + 1e-9 * std::max(c, 1e-12);
-    }
+    if (prune_) Incumbent(chain, params, i, kk, q, F);
     Search(0, F.R, F.p, 0.0);
     stats.evaluations += evaluations_;
     stats.distance_tests += distance_tests_;

@@ -115,7 +115,6 @@ WlnResult WlnSolver::Bounded(const Chain& chain, const Pose& target, const WlnPa
   double f = e_.squaredNorm();
   double lambda2 = kLambda0;
   int stall = 0;
-  bool free_joint[kMaxModuleJoints];
   const double tol_rot = rot_weight < 1.0 ? INFINITY : params.tol_rot;  // position-first pass
   for (res.iterations = 0; res.iterations < params.max_iterations; ++res.iterations) {
     if (pos_err_ <= params.tol_pos && rot_err_ <= tol_rot) {
@@ -129,61 +128,8 @@ WlnResult WlnSolver::Bounded(const Chain& chain, const Pose& target, const WlnPa
       break;
     }
     Weights(chain, params, q_fit, q);
-    // active set: joints that would cross a limit go onto it and leave the step
-    std::fill(free_joint, free_joint + n, true);
-    dq_.setZero(n);
-    const int rows = static_cast<int>(e_.size());
-    for (int pass = 0; pass <= n; ++pass) {
-      TaskVector rhs = e_;
-      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> M(rows, rows);
-      M.setIdentity();
-      M *= lambda2;
-      for (int i = 0; i < n; ++i) {
-        if (free_joint[i]) {
-          M.noalias() += winv_(i) * J_.col(i) * J_.col(i).transpose();
-        } else {
-          rhs.noalias() -= J_.col(i) * dq_(i);
-        }
-      }
-      Eigen::LDLT<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>> ldlt(M);
-      const TaskVector y = ldlt.solve(rhs);
-      if (!y.allFinite()) {
-        res.singular = true;
-        break;
-      }
-      bool changed = false;
-      for (int i = 0; i < n; ++i) {
-        if (!free_joint[i]) continue;
-        dq_(i) = winv_(i) * J_.col(i).dot(y);
-        const double next = q[i] + dq_(i);
-        if (next > chain.upper(i) || next < chain.lower(i)) {
-          free_joint[i] = false;
-          dq_(i) = std::clamp(next, chain.lower(i), chain.upper(i)) - q[i];
-          changed = true;
-        }
-      }
-      if (!changed) break;
-    }
-    for (int i = 0; i < n; ++i) qc_(i) = std::clamp(q[i] + dq_(i), chain.lower(i), chain.upper(i));
-    // accept only an improving step (Levenberg-Marquardt)
-    const double pos_before = pos_err_, rot_before = rot_err_;
-    const TaskVector e_before = e_;  // J_ is kept: a rejected step restores both for free
-    Evaluate(chain, target, mode, rot_weight, qc_.data(), false);
-    const double f_new = e_.squaredNorm();
-    if (f_new < f) {
-      const double gain = (f - f_new) / std::max(f, 1e-300);
-      std::copy(qc_.data(), qc_.data() + n, q);
-      f = f_new;
-      lambda2 = std::max(lambda2 * 0.1, 1e-14);
-      stall = gain < 1e-9 ? stall + 1 : 0;
-      Jacobian(chain, target, mode, rot_weight);  // data_ holds the kinematics of q = qc_
-    } else {
-      lambda2 *= 10.0;
-      ++stall;
-      pos_err_ = pos_before;
-      rot_err_ = rot_before;
-      e_ = e_before;
-    }
+    if (!ActiveSetStep(chain, q, lambda2)) res.singular = true;
+    Accept(chain, target, mode, rot_weight, q, &f, &lambda2, &stall);
     if (stall >= 12 || lambda2 > 1e10) {
       res.status = SolveStatus::kUnreachable;
       ++res.iterations;
@@ -199,6 +145,69 @@ WlnResult WlnSolver::Bounded(const Chain& chain, const Pose& target, const WlnPa
   res.pos_error = pos_err_;
   res.rot_error = rot_err_;
   return res;
+}
+
+bool WlnSolver::ActiveSetStep(const Chain& chain, const double* q, double lambda2) {
+  const int n = chain.joints();
+  bool free_joint[kMaxModuleJoints];
+  // active set: joints that would cross a limit go onto it and leave the step
+  std::fill(free_joint, free_joint + n, true);
+  dq_.setZero(n);
+  const int rows = static_cast<int>(e_.size());
+  for (int pass = 0; pass <= n; ++pass) {
+    TaskVector rhs = e_;
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> M(rows, rows);
+    M.setIdentity();
+    M *= lambda2;
+    for (int i = 0; i < n; ++i) {
+      if (free_joint[i]) {
+        M.noalias() += winv_(i) * J_.col(i) * J_.col(i).transpose();
+      } else {
+        rhs.noalias() -= J_.col(i) * dq_(i);
+      }
+    }
+    Eigen::LDLT<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>> ldlt(M);
+    const TaskVector y = ldlt.solve(rhs);
+    if (!y.allFinite()) return false;
+    bool changed = false;
+    for (int i = 0; i < n; ++i) {
+      if (!free_joint[i]) continue;
+      dq_(i) = winv_(i) * J_.col(i).dot(y);
+      const double next = q[i] + dq_(i);
+      if (next > chain.upper(i) || next < chain.lower(i)) {
+        free_joint[i] = false;
+        dq_(i) = std::clamp(next, chain.lower(i), chain.upper(i)) - q[i];
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  return true;
+}
+
+void WlnSolver::Accept(const Chain& chain, const Pose& target, TaskMode mode, double rot_weight, double* q, double* f,
+                       double* lambda2, int* stall) {
+  const int n = chain.joints();
+  for (int i = 0; i < n; ++i) qc_(i) = std::clamp(q[i] + dq_(i), chain.lower(i), chain.upper(i));
+  // accept only an improving step (Levenberg-Marquardt)
+  const double pos_before = pos_err_, rot_before = rot_err_;
+  const TaskVector e_before = e_;  // J_ is kept: a rejected step restores both for free
+  Evaluate(chain, target, mode, rot_weight, qc_.data(), false);
+  const double f_new = e_.squaredNorm();
+  if (f_new < *f) {
+    const double gain = (*f - f_new) / std::max(*f, 1e-300);
+    std::copy(qc_.data(), qc_.data() + n, q);
+    *f = f_new;
+    *lambda2 = std::max(*lambda2 * 0.1, 1e-14);
+    *stall = gain < 1e-9 ? *stall + 1 : 0;
+    Jacobian(chain, target, mode, rot_weight);  // data_ holds the kinematics of q = qc_
+  } else {
+    *lambda2 *= 10.0;
+    ++*stall;
+    pos_err_ = pos_before;
+    rot_err_ = rot_before;
+    e_ = e_before;
+  }
 }
 
 WlnResult WlnSolver::Literal(const Chain& chain, const Pose& target, const WlnParams& params, const double* q_fit,

@@ -36,6 +36,9 @@ class ModuleController {
   // and refined, the best shape kept
   void ExtraStarts(const Chain& chain, const SegmentView& segment, const Pose& target, const ModuleTask& task,
                    ModuleSolution* sol);
+  // the solve's grid fit (Eqs. 2-3), or the survey's from its start, its start q and the fit's
+  // shape
+  void Fit(const ModuleTask& task, const SegmentView& segment, bool partial, ChainData* data, ModuleSolution* sol);
   GridFitter fitter_;
 };
 

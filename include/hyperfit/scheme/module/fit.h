@@ -54,6 +54,14 @@ class GridFitter {
   // proven to be >= bound (the caller discards such a candidate)
   double Dist2(const Eigen::Vector3d& p, double bound);
   void Chunks();  // bounding spheres of runs of kChunk bracket segments
+  // the grid tables of window joints i .. i + kk - 1; returns the length of their links
+  double WindowTables(const Chain& chain, const FitParams& params, int i, int kk);
+  // the bracket (Eq. 2) of a window based at p with links l_k long, from curve point `start`
+  // on; returns its first point, where the next window's bracket starts
+  int Bracket(const Backbone& curve, const Eigen::Vector3d& p, double l_k, int start, int last);
+  // the branch-and-bound incumbent of the window at joint i (the committed joints q, the
+  // window's base frame F): best_choice_ and a bound a hair above its cost
+  void Incumbent(const Chain& chain, const FitParams& params, int i, int kk, const double* q, const Pose& F);
 
   static constexpr int kChunk = 8;
   // the grid candidates of a joint (its axis, link and grid), kept across windows and fits:

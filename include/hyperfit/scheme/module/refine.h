@@ -61,6 +61,7 @@ class Refiner {
   int hint_[kMaxModuleJoints] = {};  // nearest segment per link end, searched near
   int hints_ = 0;                    // how many of hint_ are set
   bool walk_ = false;                // hints given (a control tick): walk from them
+  struct Problem;                    // one Run's constraints, residuals and Jacobians
 };
 
 }  // namespace hyperfit

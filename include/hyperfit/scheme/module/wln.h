@@ -52,6 +52,13 @@ class WlnSolver {
   WlnResult Literal(const Chain& chain, const Pose& target, const WlnParams& params, const double* q_fit, double* q,
                     TaskMode mode);
   void Weights(const Chain& chain, const WlnParams& params, const double* q_fit, const double* q);
+  // the bounded step dq_ from q (damping lambda2): joints that would cross a limit go onto it
+  // and leave the step; false when the damped system gave no finite step
+  bool ActiveSetStep(const Chain& chain, const double* q, double lambda2);
+  // q + dq_ kept only if it lowers the error f (Levenberg-Marquardt: the damping and the stall
+  // count follow)
+  void Accept(const Chain& chain, const Pose& target, TaskMode mode, double rot_weight, double* q, double* f,
+              double* lambda2, int* stall);
 
   ChainData data_;
   ModuleJacobian J6_;
