@@ -176,3 +176,6 @@ if(TARGET hyperfit_app AND HYPERFIT_TEST_PYTHON)
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(study_reachable PROPERTIES TIMEOUT 600)
 endif()
+
+# the whole-body shape solver: multiple shooting over the modules
+hyperfit_test(wholebody_test hyperfit hyperfit_io)

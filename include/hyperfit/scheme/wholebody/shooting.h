@@ -1,0 +1,109 @@
+// The whole robot's best shape by multiple shooting: the modules are the shooting intervals,
+// the junction frames the nodes. Each module controller linearises its own interval (its link
+// ends' distances to the curve, its end frame against the next node) and condenses it into a
+// few hundred doubles; the main controller joins them by a backward Riccati recursion over the
+// junctions and a forward pass that closes the gaps.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "hyperfit/curve/backbone.h"
+#include "hyperfit/model/chain.h"
+#include "hyperfit/model/pose.h"
+
+namespace hyperfit::wholebody {
+
+/// Variables of one module's condensed model: the right-perturbation of its start node (6),
+/// then its joints.
+constexpr int kMaxModuleVars = 6 + kMaxModuleJoints;
+using NodeVector = Eigen::Matrix<double, 6, 1>;
+using NodeMatrix = Eigen::Matrix<double, 6, 6>;
+using CondensedMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxModuleVars, kMaxModuleVars>;
+using CondensedVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxModuleVars, 1>;
+
+/// A node (junction frame) perturbed on the right, SO(3) x R^3: X (+) xi = (R Exp(w), p + R v)
+/// for xi = (v, w) in X's own axes.
+Pose Retract(const Pose& X, const NodeVector& xi);
+/// The perturbation taking X to Y: Retract(X, Difference(X, Y)) = Y (rotation angles below pi).
+NodeVector Difference(const Pose& X, const Pose& Y);
+
+/// What a module controller is given once per solve: its chain and its place in the robot.
+struct ShootingTask {
+  int index = 0;     // module number
+  Chain chain;       // its joints, based at its start node
+  int active = 0;    // joints it moves (a partial module: those its stretch covers; the rest 0)
+  bool last = false;  // the last moving module: it carries the tip constraint, has no end node
+  double tip_scale = 1e3;  // the tip residual's weight (its square multiplies the tip's cost)
+};
+
+/// A module's variables and where its link ends' nearest points were (segments of the curve).
+struct ShootingState {
+  Pose start;       // its start node X_{j-1} (world; the first module's: the robot base, fixed)
+  Pose end;         // its end node X_j (unused by the last module)
+  ModuleVector q;   // its joints
+  ModuleVector q_prev;   // the proximal term's centre (warm ticks)
+  double proximal = 0;   // the proximal weight w: + w/2 |q - q_prev|^2 (0: none)
+  int near[kMaxModuleJoints] = {};  // per link end: the curve segment nearest it
+};
+
+/// One module's condensed Gauss-Newton model at its state: what it sends the main controller.
+/// Variables z = (xi, dq): xi perturbs the start node, dq the joints. Its cost is
+/// 1/2 |r + [A B] z|^2 ~ cost + b'z + 1/2 z'Hz; its end frame moves to E (+) (F xi + G dq), and
+/// the next node must follow: xi_next = gap + F xi + G dq (the linearised junction).
+struct ModuleModel {
+  double cost = 0;          // 1/2 the squared residuals (with the tip's weight and the proximal term)
+  double shape = 0;         // the squared link-end distances alone
+  CondensedMatrix H;        // [A B]'[A B] (+ the proximal weight on the joints)
+  CondensedVector b;        // [A B]' r
+  NodeMatrix F = NodeMatrix::Zero();
+  ModuleJacobian G;
+  NodeVector gap = NodeVector::Zero();  // Difference(end node, module end)
+  double tip_distance = 0;  // last module: its tip to the tip's nearest curve point
+};
+
+/// A module controller: its task and workspace (one per module, so that answers do not depend
+/// on which thread runs it).
+class ShootingModule {
+ public:
+  explicit ShootingModule(ShootingTask task);
+  const ShootingTask& task() const { return task_; }
+  /// Finds the link ends' nearest segments from scratch, walking forward from curve point
+  /// `from` (each link end searched within reach of the one before it).
+  void InitNear(const Backbone& curve, int from, ShootingState* s);
+  /// The condensed model at `s` (its near segments updated by walking from the previous ones).
+  void Linearise(const Backbone& curve, ShootingState* s, ModuleModel* m);
+  /// Cost and gap only (a line search's trial), near segments updated.
+  void Evaluate(const Backbone& curve, ShootingState* s, ModuleModel* m);
+  /// The module's end frame at `s` (world).
+  Pose End(const ShootingState& s);
+
+ private:
+  void Residuals(const Backbone& curve, ShootingState* s, ModuleModel* m, bool jacobians);
+  ShootingTask task_;
+  ChainData data_;
+  Eigen::MatrixXd J_;  // 6 x joints, the end frame's geometric Jacobian
+  Eigen::MatrixXd Jp_;  // 3 x joints, a link end's
+};
+
+/// The main controller's step from the modules' models: the backward Riccati recursion over the
+/// nodes and the forward pass of the linearised junctions.
+struct RiccatiStep {
+  using Gain = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxModuleJoints, 6>;
+  std::vector<Gain> K;            // per module: dq = k + K dx (its start node's step)
+  std::vector<ModuleVector> k;
+  std::vector<NodeMatrix> Vxx;    // per module: the value function at its start node,
+  std::vector<NodeVector> vx;     // 1/2 dx'Vxx dx + vx'dx
+  std::vector<ModuleVector> dq;   // per module
+  std::vector<NodeVector> dx;     // per module: its start node's step (dx[0] = 0: the base)
+  std::vector<NodeVector> lambda;  // per module: the start node's multiplier estimate
+  double predicted = 0;            // the model's predicted cost change
+};
+
+/// Solves the linearised problem with Levenberg-Marquardt damping `mu` on the joints. Joints at
+/// a bound whose step would push them out are frozen (active set, per module).
+void Riccati(const std::vector<ModuleModel>& models, const std::vector<ShootingState>& states,
+             const std::vector<ShootingTask>& tasks, double mu, RiccatiStep* step);
+
+}  // namespace hyperfit::wholebody

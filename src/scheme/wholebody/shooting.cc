@@ -1,0 +1,223 @@
+#include "hyperfit/scheme/wholebody/shooting.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hyperfit::wholebody {
+namespace {
+
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+
+constexpr double kBoundTolerance = 1e-12;  // a joint this near a limit is at it (rad)
+
+}  // namespace
+
+Pose Retract(const Pose& X, const NodeVector& xi) {
+  const Eigen::Vector3d w = xi.tail<3>();
+  const double angle = w.norm();
+  Pose Y;
+  Y.R = angle > 0 ? Eigen::Matrix3d(X.R * AxisRotation(w / angle, angle)) : X.R;
+  Y.p = X.p + X.R * xi.head<3>();
+  return Y;
+}
+
+NodeVector Difference(const Pose& X, const Pose& Y) {
+  NodeVector d;
+  d.head<3>() = X.R.transpose() * (Y.p - X.p);
+  const Eigen::AngleAxisd aa(Eigen::Matrix3d(X.R.transpose() * Y.R));
+  d.tail<3>() = aa.angle() * aa.axis();
+  return d;
+}
+
+ShootingModule::ShootingModule(ShootingTask task)
+    : task_(std::move(task)), data_(task_.chain), J_(6, task_.chain.joints()), Jp_(3, task_.chain.joints()) {}
+
+Pose ShootingModule::End(const ShootingState& s) {
+  ForwardKinematics(task_.chain, s.start, s.q.data(), &data_);
+  return data_.frames.back();
+}
+
+void ShootingModule::InitNear(const Backbone& curve, int from, ShootingState* s) {
+  ForwardKinematics(task_.chain, s->start, s->q.data(), &data_);
+  int prev = std::clamp(from, 0, curve.size() - 2);
+  for (int i = 0; i < task_.active; ++i) {
+    // a link end lies within twice its length (along the curve) of the one before it
+    const double reach = 2 * task_.chain.link_length(i) + curve.max_spacing();
+    const int hi = std::min(curve.size() - 1, curve.IndexAtArc(curve.arc(prev) + reach) + 1);
+    prev = curve.Nearest(data_.frames[i + 1].p, prev, hi).segment;
+    s->near[i] = prev;
+  }
+}
+
+void ShootingModule::Residuals(const Backbone& curve, ShootingState* s, ModuleModel* m, bool jacobians) {
+  const int a = task_.active, nv = 6 + a;
+  ForwardKinematics(task_.chain, s->start, s->q.data(), &data_);
+  m->cost = m->shape = 0;
+  if (jacobians) {
+    m->H.setZero(nv, nv);
+    m->b.setZero(nv);
+  }
+  const int last = curve.size() - 1;
+  Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxModuleVars> row(3, nv);
+  for (int i = 0; i < a; ++i) {
+    const Eigen::Vector3d& p = data_.frames[i + 1].p;
+    const NearestPoint np = curve.NearestFrom(p, s->near[i], 0, last);
+    s->near[i] = np.segment;
+    // the distance across the curve; at its ends, to the end point itself
+    const Eigen::Vector3d d = p - np.point;
+    Eigen::Matrix3d N = Eigen::Matrix3d::Identity();
+    if (np.arc > 0 && np.arc < curve.length()) {
+      const Eigen::Vector3d t = (curve.point(np.segment + 1) - curve.point(np.segment)).normalized();
+      N -= t * t.transpose();
+    }
+    const bool tip = task_.last && i == a - 1;
+    const double w = tip ? task_.tip_scale : 1.0;
+    const Eigen::Vector3d r = w * (N * d);
+    m->shape += d.squaredNorm();
+    m->cost += 0.5 * r.squaredNorm();
+    if (tip) m->tip_distance = d.norm();
+    if (!jacobians) continue;
+    // d p / d(start perturbation) = [R, -R [p_local]x]; d p / dq: the point Jacobian
+    PointJacobian(task_.chain, data_, i, Jp_);
+    const Eigen::Vector3d p_local = s->start.R.transpose() * (p - s->start.p);
+    row.leftCols<3>() = w * N * s->start.R;
+    row.middleCols<3>(3) = -w * N * s->start.R * Skew(p_local);
+    row.rightCols(a) = w * N * Jp_.leftCols(a);
+    m->H.selfadjointView<Eigen::Upper>().rankUpdate(row.transpose());
+    m->b.noalias() += row.transpose() * r;
+  }
+  if (jacobians) m->H.triangularView<Eigen::StrictlyLower>() = m->H.transpose();
+  if (s->proximal > 0) {
+    const ModuleVector dq = s->q.head(a) - s->q_prev.head(a);
+    m->cost += 0.5 * s->proximal * dq.squaredNorm();
+    if (jacobians) {
+      m->H.bottomRightCorner(a, a).diagonal().array() += s->proximal;
+      m->b.tail(a) += s->proximal * dq;
+    }
+  }
+}
+
+void ShootingModule::Evaluate(const Backbone& curve, ShootingState* s, ModuleModel* m) {
+  Residuals(curve, s, m, false);
+  if (!task_.last) m->gap = Difference(s->end, data_.frames.back());
+}
+
+void ShootingModule::Linearise(const Backbone& curve, ShootingState* s, ModuleModel* m) {
+  Residuals(curve, s, m, true);
+  if (task_.last) return;
+  const int n = task_.chain.joints(), a = task_.active;
+  const Pose& E = data_.frames.back();
+  m->gap = Difference(s->end, E);
+  // the end's own perturbation: from the start's (through the module) and from the joints
+  const Pose local = s->start.Inverse() * E;
+  NodeMatrix F = NodeMatrix::Zero();
+  F.topLeftCorner<3, 3>() = local.R.transpose();
+  F.topRightCorner<3, 3>() = -local.R.transpose() * Skew(local.p);
+  F.bottomRightCorner<3, 3>() = local.R.transpose();
+  FrameJacobian(task_.chain, data_, n - 1, J_);
+  ModuleJacobian G(6, a);
+  G.topRows<3>() = E.R.transpose() * J_.topLeftCorner(3, a);
+  G.bottomRows<3>() = E.R.transpose() * J_.bottomLeftCorner(3, a);
+  // ... seen from the end node: xi_next = gap + D (end's perturbation), D = X_next' E
+  const Eigen::Matrix3d D = s->end.R.transpose() * E.R;
+  m->F.topRows<3>() = D * F.topRows<3>();
+  m->F.bottomRows<3>() = D * F.bottomRows<3>();
+  m->G.resize(6, a);
+  m->G.topRows<3>() = D * G.topRows<3>();
+  m->G.bottomRows<3>() = D * G.bottomRows<3>();
+}
+
+namespace {
+
+// the joints step: dq = k + K dx, by the free joints only; joints at a bound that the step
+// pushes out are frozen (their step 0)
+void SolveFree(const CondensedMatrix& Qqq, const CondensedVector& qq, const Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxModuleJoints, 6>& Qqx,
+               const ShootingTask& task, const ModuleVector& q, RiccatiStep::Gain* K, ModuleVector* k) {
+  const int a = task.active;
+  bool frozen[kMaxModuleJoints] = {};
+  for (int pass = 0; pass <= a; ++pass) {
+    int idx[kMaxModuleJoints], f = 0;
+    for (int i = 0; i < a; ++i)
+      if (!frozen[i]) idx[f++] = i;
+    CondensedMatrix Qf(f, f);
+    CondensedVector qf(f);
+    RiccatiStep::Gain Xf(f, 6);
+    for (int r = 0; r < f; ++r) {
+      qf(r) = qq(idx[r]);
+      Xf.row(r) = Qqx.row(idx[r]);
+      for (int c = 0; c < f; ++c) Qf(r, c) = Qqq(idx[r], idx[c]);
+    }
+    const Eigen::LDLT<CondensedMatrix> ldlt(Qf);
+    const CondensedVector kf = -ldlt.solve(qf);
+    const RiccatiStep::Gain Kf = -ldlt.solve(Xf);
+    k->setZero(a);
+    K->setZero(a, 6);
+    bool froze = false;
+    for (int r = 0; r < f; ++r) {
+      const int i = idx[r];
+      const bool out = (q(i) <= task.chain.lower(i) + kBoundTolerance && kf(r) < 0) ||
+                       (q(i) >= task.chain.upper(i) - kBoundTolerance && kf(r) > 0);
+      if (out) frozen[i] = froze = true;
+      (*k)(i) = kf(r);
+      K->row(i) = Kf.row(r);
+    }
+    if (!froze) return;
+  }
+}
+
+}  // namespace
+
+void Riccati(const std::vector<ModuleModel>& models, const std::vector<ShootingState>& states,
+             const std::vector<ShootingTask>& tasks, double mu, RiccatiStep* step) {
+  const int M = static_cast<int>(models.size());
+  step->K.resize(M);
+  step->k.resize(M);
+  step->Vxx.resize(M);
+  step->vx.resize(M);
+  step->dq.resize(M);
+  step->dx.resize(M);
+  step->lambda.resize(M);
+  step->predicted = 0;
+  // backward: the value of each start node, from the tip to the base
+  for (int j = M - 1; j >= 0; --j) {
+    const ModuleModel& m = models[j];
+    const int a = tasks[j].active;
+    NodeMatrix Qxx = m.H.topLeftCorner<6, 6>();
+    RiccatiStep::Gain Qqx = m.H.bottomLeftCorner(a, 6);
+    CondensedMatrix Qqq = m.H.bottomRightCorner(a, a);
+    Qqq.diagonal().array() += mu;
+    NodeVector qx = m.b.head<6>();
+    CondensedVector qq = m.b.tail(a);
+    if (j + 1 < M) {
+      const NodeMatrix& P = step->Vxx[j + 1];
+      const NodeVector Pg = P * m.gap + step->vx[j + 1];
+      const NodeMatrix PF = P * m.F;
+      const ModuleJacobian PG = P * m.G;
+      Qxx.noalias() += m.F.transpose() * PF;
+      Qqx.noalias() += m.G.transpose() * PF;
+      Qqq.noalias() += m.G.transpose() * PG;
+      qx.noalias() += m.F.transpose() * Pg;
+      qq.noalias() += m.G.transpose() * Pg;
+    }
+    SolveFree(Qqq, qq, Qqx, tasks[j], states[j].q, &step->K[j], &step->k[j]);
+    const ModuleVector& k = step->k[j];
+    step->predicted += k.dot(qq) + 0.5 * k.dot(Qqq * k);
+    const NodeMatrix V = Qxx + Qqx.transpose() * step->K[j];
+    step->Vxx[j] = 0.5 * (V + V.transpose());
+    step->vx[j] = qx + Qqx.transpose() * k;
+  }
+  // forward: the linearised junctions from the fixed base
+  NodeVector dx = NodeVector::Zero();
+  for (int j = 0; j < M; ++j) {
+    step->dx[j] = dx;
+    step->dq[j] = step->k[j] + step->K[j] * dx;
+    step->lambda[j] = step->Vxx[j] * dx + step->vx[j];
+    if (j + 1 < M) dx = models[j].gap + models[j].F * dx + models[j].G * step->dq[j];
+  }
+}
+
+}  // namespace hyperfit::wholebody

@@ -1,0 +1,230 @@
+// The whole-body shape solver (multiple shooting over the modules): robot-made curves, the
+// paper's curves, determinism, joint limits, control ticks.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+
+#include "hyperfit/io/scenario.h"
+#include "hyperfit/scheme/scheme.h"
+#include "hyperfit/scheme/wholebody/solver.h"
+#include "test_util.h"
+
+namespace hyperfit {
+namespace {
+
+using wholebody::Start;
+using wholebody::WholeBodyParams;
+using wholebody::WholeBodyResult;
+using wholebody::WholeBodySolver;
+
+constexpr int kSpanSamples = 60;  // Catmull-Rom samples per link: spacing ~0.025 < epsilon
+
+// a uniform Catmull-Rom spline through `p` (end tangents by reflection), every p[i] a sample
+Backbone CatmullRom(const std::vector<Eigen::Vector3d>& p) {
+  const int n = static_cast<int>(p.size());
+  auto at = [&](int i) { return i < 0 ? Eigen::Vector3d(2 * p[0] - p[1]) : i >= n ? Eigen::Vector3d(2 * p[n - 1] - p[n - 2]) : p[i]; };
+  std::vector<Eigen::Vector3d> out{p[0]};
+  for (int i = 0; i + 1 < n; ++i) {
+    const Eigen::Vector3d a = at(i - 1), b = at(i), c = at(i + 1), d = at(i + 2);
+    for (int k = 1; k <= kSpanSamples; ++k) {
+      const double t = static_cast<double>(k) / kSpanSamples, t2 = t * t, t3 = t2 * t;
+      out.push_back(0.5 * (2 * b + (c - a) * t + (2 * a - 5 * b + 4 * c - d) * t2 + (3 * b - a - 3 * c + d) * t3));
+    }
+  }
+  return Backbone::FromPoints(std::move(out));
+}
+
+// a robot-made curve: the spline through the link ends of a random configuration
+struct RobotCurve {
+  std::vector<double> q;
+  Backbone curve;
+};
+
+RobotCurve MakeRobotCurve(const Chain& chain, std::mt19937& rng, double amplitude) {
+  RobotCurve rc;
+  std::uniform_real_distribution<double> u(-amplitude, amplitude);
+  for (int i = 0; i < chain.joints(); ++i) rc.q.push_back(u(rng));
+  ChainData d(chain);
+  ForwardKinematics(chain, chain.model_base(), rc.q.data(), &d);
+  std::vector<Eigen::Vector3d> pts;
+  for (const Pose& f : d.frames) pts.push_back(f.p);
+  rc.curve = CatmullRom(pts);
+  return rc;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// the project's shape RMS of an answer: its link ends to the curve up to the tip's arc
+double Rms(const Chain& chain, const WholeBodyResult& r, const Backbone& curve) {
+  return MeasureShape(chain, r.base, r.q.data(), curve, curve.length(), r.links, false).rms;
+}
+
+// the answer is a robot: within the limits, the tip on the curve, the junctions module ends
+void ExpectSound(const Chain& chain, const WholeBodyResult& r, int nm) {
+  for (int i = 0; i < chain.joints(); ++i) {
+    EXPECT_GE(r.q[i], chain.lower(i)) << "joint " << i;
+    EXPECT_LE(r.q[i], chain.upper(i)) << "joint " << i;
+  }
+  EXPECT_LE(r.tip_distance, 1e-6);
+  for (int j = 0; j + 1 < static_cast<int>(r.junctions.size()); ++j) {
+    const Chain sub = chain.Sub(j * nm, nm);
+    ChainData d(sub);
+    ForwardKinematics(sub, r.junctions[j], r.q.data() + j * nm, &d);
+    EXPECT_LE((d.frames.back().p - r.junctions[j + 1].p).norm(), 1e-9) << "junction " << j + 1;
+    EXPECT_LE(RotationAngle(d.frames.back().R, r.junctions[j + 1].R), 1e-9) << "junction " << j + 1;
+  }
+  EXPECT_LE(r.node_gap, 1e-9);
+}
+
+struct Figures {
+  std::vector<double> rms, seconds, main_share, imbalance;
+  double worst() const { return *std::max_element(rms.begin(), rms.end()); }
+};
+
+void AddLoad(const WholeBodyResult& r, Figures* f) {
+  double sum = 0, top = 0;
+  for (const Load& l : r.modules) {
+    sum += l.cpu_seconds;
+    top = std::max(top, l.cpu_seconds);
+  }
+  f->main_share.push_back(r.main.cpu_seconds / (r.main.cpu_seconds + sum));
+  f->imbalance.push_back(top / (sum / r.modules.size()));
+}
+
+Figures RobotMade(int curves, double amplitude_deg, const WholeBodyParams& wp, std::vector<double>* default_rms) {
+  const Chain chain = test::Snake24();
+  WholeBodySolver solver(chain, wp);
+  std::mt19937 rng(17 + static_cast<int>(amplitude_deg));
+  Figures f;
+  for (int c = 0; c < curves; ++c) {
+    const RobotCurve rc = MakeRobotCurve(chain, rng, amplitude_deg * kDeg);
+    const WholeBodyResult r = solver.Solve(rc.curve, chain.model_base());
+    ExpectSound(chain, r, wp.module_joints);
+    f.rms.push_back(Rms(chain, r, rc.curve));
+    f.seconds.push_back(r.seconds);
+    AddLoad(r, &f);
+    if (default_rms) {
+      Scheme scheme(chain, test::BoltedParams(1));
+      SchemeResult d = scheme.Solve(rc.curve, chain.model_base());
+      default_rms->push_back(MeasureShape(chain, d.base, d.q.data(), rc.curve, rc.curve.length(), r.links, false).rms);
+    }
+  }
+  return f;
+}
+
+TEST(WholeBody, RobotMadeCurvesReachTheirOwnShape) {
+  // the robot's own configuration is the optimum (RMS 0): 10 curves per amplitude
+  for (const double amp : {10.0, 25.0, 45.0}) {
+    const Figures f = RobotMade(10, amp, WholeBodyParams{}, nullptr);
+    EXPECT_LE(Median(f.rms), 0.01) << amp << " deg";
+    EXPECT_LE(f.worst(), 0.05) << amp << " deg";
+  }
+}
+
+struct PaperCase {
+  Chain chain;
+  Backbone curve;
+  Pose base;
+};
+
+PaperCase Paper(const std::string& name) {
+  const Scenario s = LoadScenario(test::Source("scenarios/" + name + ".yaml"));
+  static MjModelPtr m2, m3;
+  MjModelPtr& m = name == "paper_2d" ? m2 : m3;
+  if (!m) m = LoadModel(s.model);
+  PaperCase p{Chain::FromModel(m.get(), s.model), BuildCurve(s), Pose()};
+  p.base = BuildBase(s, p.curve, p.chain.model_base());
+  return p;
+}
+
+TEST(WholeBody, PaperCurvesBeatTheBar) {
+  for (const auto& [name, bar] : {std::pair<std::string, double>{"paper_2d", 0.078}, {"paper_3d", 0.165}}) {
+    const PaperCase p = Paper(name);
+    WholeBodySolver solver(p.chain, WholeBodyParams{});
+    const WholeBodyResult r = solver.Solve(p.curve, p.base);
+    ExpectSound(p.chain, r, 8);
+    EXPECT_LE(Rms(p.chain, r, p.curve), bar) << name;
+  }
+}
+
+TEST(WholeBody, ThreadCountDoesNotChangeTheAnswer) {
+  const PaperCase p = Paper("paper_3d");
+  WholeBodyParams a, b;
+  a.threads = 1;
+  b.threads = 2;
+  a.start = b.start = Start::kBest;
+  const WholeBodyResult ra = WholeBodySolver(p.chain, a).Solve(p.curve, p.base);
+  const WholeBodyResult rb = WholeBodySolver(p.chain, b).Solve(p.curve, p.base);
+  EXPECT_EQ(ra.q, rb.q);
+  EXPECT_EQ(ra.iterations, rb.iterations);
+}
+
+TEST(WholeBody, TicksStayNearAndOnTheCurve) {
+  // the paper's 3-D curve swaying at 200 Hz: each tick a few rounds from the last answer
+  const PaperCase p = Paper("paper_3d");
+  WholeBodySolver solver(p.chain, WholeBodyParams{});
+  WholeBodyResult r = solver.Solve(test::SwayingCurve(0), p.base);
+  for (int tick = 1; tick <= 20; ++tick) {
+    const Backbone curve = test::SwayingCurve(tick);
+    const std::vector<double> before = r.q;
+    solver.Track(curve, p.base, 3, 1e-3, &r);
+    double change = 0;
+    for (size_t i = 0; i < r.q.size(); ++i) change = std::max(change, std::abs(r.q[i] - before[i]));
+    EXPECT_LE(change, 5 * kDeg) << "tick " << tick;
+    EXPECT_LE(r.tip_distance, 1e-6) << "tick " << tick;
+    const WholeBodyResult cold = WholeBodySolver(p.chain, WholeBodyParams{}).Solve(curve, p.base);
+    EXPECT_LE(r.rms, cold.rms + 0.02) << "tick " << tick;
+  }
+}
+
+// the 50-curve figures, the paper curves' times and loads: HYPERFIT_WHOLEBODY_REPORT=1
+TEST(WholeBody, Report) {
+  if (!std::getenv("HYPERFIT_WHOLEBODY_REPORT")) GTEST_SKIP() << "set HYPERFIT_WHOLEBODY_REPORT=1";
+  const int curves = std::atoi(std::getenv("HYPERFIT_WHOLEBODY_REPORT")) > 1 ? std::atoi(std::getenv("HYPERFIT_WHOLEBODY_REPORT")) : 50;
+  for (const Start start : {Start::kModuleFits, Start::kSingleFit, Start::kBest}) {
+    WholeBodyParams wp;
+    wp.start = start;
+    for (const double amp : {10.0, 25.0, 45.0}) {
+      std::vector<double> def;
+      const Figures f = RobotMade(curves, amp, wp, start == Start::kModuleFits ? &def : nullptr);
+      std::printf("start %d amp %4.0f: median rms %.2e worst %.2e | time median %.2f ms | main %.1f%% | "
+                  "largest/mean module %.2f",
+                  static_cast<int>(start), amp, Median(f.rms), f.worst(), 1e3 * Median(f.seconds),
+                  100 * Median(f.main_share), Median(f.imbalance));
+      if (!def.empty()) std::printf(" | default median %.3f", Median(def));
+      std::printf("\n");
+    }
+  }
+  for (const std::string name : {"paper_2d", "paper_3d"}) {
+    const PaperCase p = Paper(name);
+    for (const Start start : {Start::kModuleFits, Start::kSingleFit, Start::kBest}) {
+      WholeBodyParams wp;
+      wp.start = start;
+      WholeBodySolver solver(p.chain, wp);
+      std::vector<double> t;
+      WholeBodyResult r;
+      for (int rep = 0; rep < 20; ++rep) {
+        r = solver.Solve(p.curve, p.base);
+        t.push_back(r.seconds);
+      }
+      Figures f;
+      AddLoad(r, &f);
+      std::printf("%s start %d: rms %.4f (fits %.4f single %.4f) iterations %d tip %.1e gap %.1e | "
+                  "median %.2f ms | main %.1f%% | largest/mean module %.2f\n",
+                  name.c_str(), static_cast<int>(start), Rms(p.chain, r, p.curve),
+                  r.cost_module_fits >= 0 ? std::sqrt(r.cost_module_fits / r.links) : -1.0,
+                  r.cost_single_fit >= 0 ? std::sqrt(r.cost_single_fit / r.links) : -1.0, r.iterations,
+                  r.tip_distance, r.node_gap, 1e3 * Median(t), 100 * f.main_share[0], f.imbalance[0]);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace hyperfit
