@@ -128,6 +128,30 @@ TEST(WholeBody, RobotMadeCurvesReachTheirOwnShape) {
   }
 }
 
+TEST(WholeBody, ShortCurveHoldsTheUncoveredJointsStraight) {
+  // the spline through the first 14 link ends: module 1 is partial (6 joints covered), module 2
+  // uncovered; the robot's own first 14 joints are the optimum, the tip pinned at the curve end
+  const Chain chain = test::Snake24();
+  std::mt19937 rng(3);
+  for (int c = 0; c < 5; ++c) {
+    RobotCurve rc = MakeRobotCurve(chain, rng, 25 * kDeg);
+    ChainData d(chain);
+    ForwardKinematics(chain, chain.model_base(), rc.q.data(), &d);
+    std::vector<Eigen::Vector3d> pts;
+    for (int i = 0; i <= 14; ++i) pts.push_back(d.frames[i].p);
+    const Backbone curve = CatmullRom(pts);
+    WholeBodySolver solver(chain, WholeBodyParams{});
+    const WholeBodyResult r = solver.Solve(curve, chain.model_base());
+    EXPECT_EQ(r.moving, 2);
+    EXPECT_EQ(r.links, 14);
+    for (int i = 14; i < chain.joints(); ++i) EXPECT_EQ(r.q[i], 0.0) << "joint " << i;
+    EXPECT_LE(Rms(chain, r, curve), 1e-6) << "curve " << c;
+    ExpectSound(chain, r, 8);
+    ForwardKinematics(chain, chain.model_base(), r.q.data(), &d);
+    EXPECT_LE((d.frames[14].p - curve.point(curve.size() - 1)).norm(), 1e-6) << "curve " << c;
+  }
+}
+
 struct PaperCase {
   Chain chain;
   Backbone curve;
@@ -204,24 +228,45 @@ TEST(WholeBody, Report) {
   }
   for (const std::string name : {"paper_2d", "paper_3d"}) {
     const PaperCase p = Paper(name);
+    {
+      // today's default on the same curve, in this process: the scenario's settings, 1 thread
+      SchemeParams sp = LoadScenario(test::Source("scenarios/" + name + ".yaml")).scheme;
+      sp.threads = 1;
+      Scheme scheme(p.chain, sp);
+      std::vector<double> t, cpu;
+      SchemeResult d;
+      for (int rep = 0; rep < 20; ++rep) {
+        d = scheme.Solve(p.curve, p.base);
+        t.push_back(d.seconds);
+        double c = d.load.main.cpu_seconds;
+        for (const Load& l : d.load.modules) c += l.cpu_seconds;
+        cpu.push_back(c);
+      }
+      std::printf("%s default: rms %.4f | median %.2f ms wall, %.2f ms cpu\n", name.c_str(), d.shape.rms,
+                  1e3 * Median(t), 1e3 * Median(cpu));
+    }
     for (const Start start : {Start::kModuleFits, Start::kSingleFit, Start::kBest}) {
       WholeBodyParams wp;
       wp.start = start;
       WholeBodySolver solver(p.chain, wp);
-      std::vector<double> t;
+      std::vector<double> t, cpu;
       WholeBodyResult r;
       for (int rep = 0; rep < 20; ++rep) {
         r = solver.Solve(p.curve, p.base);
         t.push_back(r.seconds);
+        double c = r.main.cpu_seconds;
+        for (const Load& l : r.modules) c += l.cpu_seconds;
+        cpu.push_back(c);
       }
       Figures f;
       AddLoad(r, &f);
       std::printf("%s start %d: rms %.4f (fits %.4f single %.4f) iterations %d tip %.1e gap %.1e | "
-                  "median %.2f ms | main %.1f%% | largest/mean module %.2f\n",
+                  "median %.2f ms wall, %.2f ms cpu | main %.1f%% | largest/mean module %.2f\n",
                   name.c_str(), static_cast<int>(start), Rms(p.chain, r, p.curve),
                   r.cost_module_fits >= 0 ? std::sqrt(r.cost_module_fits / r.links) : -1.0,
                   r.cost_single_fit >= 0 ? std::sqrt(r.cost_single_fit / r.links) : -1.0, r.iterations,
-                  r.tip_distance, r.node_gap, 1e3 * Median(t), 100 * f.main_share[0], f.imbalance[0]);
+                  r.tip_distance, r.node_gap, 1e3 * Median(t), 1e3 * Median(cpu), 100 * f.main_share[0],
+                  f.imbalance[0]);
     }
   }
 }

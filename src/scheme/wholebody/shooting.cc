@@ -14,6 +14,17 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
 
 constexpr double kBoundTolerance = 1e-12;  // a joint this near a limit is at it (rad)
 
+// the projector across the curve at its nearest point (the identity at the curve's ends, where
+// the distance is to the end point itself)
+Eigen::Matrix3d Across(const Backbone& curve, const NearestPoint& np) {
+  Eigen::Matrix3d N = Eigen::Matrix3d::Identity();
+  if (np.arc > 0 && np.arc < curve.length()) {
+    const Eigen::Vector3d t = (curve.point(np.segment + 1) - curve.point(np.segment)).normalized();
+    N -= t * t.transpose();
+  }
+  return N;
+}
+
 }  // namespace
 
 Pose Retract(const Pose& X, const NodeVector& xi) {
@@ -69,11 +80,7 @@ void ShootingModule::Residuals(const Backbone& curve, ShootingState* s, ModuleMo
     s->near[i] = np.segment;
     // the distance across the curve; at its ends, to the end point itself
     const Eigen::Vector3d d = p - np.point;
-    Eigen::Matrix3d N = Eigen::Matrix3d::Identity();
-    if (np.arc > 0 && np.arc < curve.length()) {
-      const Eigen::Vector3d t = (curve.point(np.segment + 1) - curve.point(np.segment)).normalized();
-      N -= t * t.transpose();
-    }
+    const Eigen::Matrix3d N = Across(curve, np);
     const bool tip = task_.last && i == a - 1;
     const double w = tip ? task_.tip_scale : 1.0;
     const Eigen::Vector3d r = w * (N * d);
@@ -98,6 +105,29 @@ void ShootingModule::Residuals(const Backbone& curve, ShootingState* s, ModuleMo
       m->H.bottomRightCorner(a, a).diagonal().array() += s->proximal;
       m->b.tail(a) += s->proximal * dq;
     }
+  }
+}
+
+void ShootingModule::PlaceTip(const Backbone& curve, double tolerance, ShootingState* s) {
+  constexpr int kSteps = 20;  // Newton steps: the tip starts within the weight's reach of the curve
+  const int a = task_.active;
+  for (int it = 0; it < kSteps; ++it) {
+    ForwardKinematics(task_.chain, s->start, s->q.data(), &data_);
+    const Eigen::Vector3d& p = data_.frames[a].p;
+    const NearestPoint np = curve.NearestFrom(p, s->near[a - 1], 0, curve.size() - 1);
+    s->near[a - 1] = np.segment;
+    if (np.distance <= tolerance) return;
+    const Eigen::Matrix3d N = Across(curve, np);
+    PointJacobian(task_.chain, data_, a - 1, Jp_);
+    Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxModuleJoints> NJ = N * Jp_.leftCols(a);
+    for (int i = 0; i < a; ++i)
+      if (s->q(i) <= task_.chain.lower(i) || s->q(i) >= task_.chain.upper(i)) NJ.col(i).setZero();
+    // the least change (to first order) that puts the tip on the curve; a hair of damping for
+    // the direction along the curve, which N removes
+    Eigen::Matrix3d S = NJ * NJ.transpose();
+    S.diagonal().array() += 1e-12 * (1 + S.trace());
+    const ModuleVector dq = NJ.transpose() * S.ldlt().solve(-(N * (p - np.point)));
+    for (int i = 0; i < a; ++i) s->q(i) = std::clamp(s->q(i) + dq(i), task_.chain.lower(i), task_.chain.upper(i));
   }
 }
 
@@ -139,6 +169,15 @@ void SolveFree(const CondensedMatrix& Qqq, const CondensedVector& qq, const Eige
                const ShootingTask& task, const ModuleVector& q, RiccatiStep::Gain* K, ModuleVector* k) {
   const int a = task.active;
   bool frozen[kMaxModuleJoints] = {};
+  bool bounded = false;  // a joint at a limit: the active set may freeze it
+  for (int i = 0; i < a && !bounded; ++i)
+    bounded = q(i) <= task.chain.lower(i) + kBoundTolerance || q(i) >= task.chain.upper(i) - kBoundTolerance;
+  if (!bounded) {
+    const Eigen::LDLT<CondensedMatrix> ldlt(Qqq);
+    *k = -ldlt.solve(qq);
+    *K = -ldlt.solve(Qqx);
+    return;
+  }
   for (int pass = 0; pass <= a; ++pass) {
     int idx[kMaxModuleJoints], f = 0;
     for (int i = 0; i < a; ++i)

@@ -31,7 +31,7 @@ double GapNorm(const std::vector<ModuleModel>& m) {
 }  // namespace
 
 WholeBodySolver::WholeBodySolver(Chain chain, WholeBodyParams params)
-    : chain_(std::move(chain)), params_(params),
+    : chain_(std::move(chain)), params_(params), full_data_(chain_),
       pool_(std::make_unique<ThreadPool>(std::max(1, params.threads))) {
   const int nm = params_.module_joints;
   if (nm < 1 || nm > kMaxModuleJoints || chain_.joints() % nm != 0)
@@ -124,9 +124,11 @@ std::vector<double> WholeBodySolver::SingleFit(const Backbone& curve) {
 }
 
 double WholeBodySolver::LineariseAll(const Backbone& curve, std::vector<ShootingState>* s,
-                                     std::vector<ModuleModel>* m, double nu) {
+                                     std::vector<ModuleModel>* m, double nu, const std::vector<ShootingState>* from,
+                                     double alpha) {
   pool_->Run(static_cast<int>(modules_.size()), [&](int, int j) {
     const double t0 = ThreadCpuSeconds();
+    if (from) Stepped(*from, alpha, j, &(*s)[j]);
     modules_[j].Linearise(curve, &(*s)[j], &(*m)[j]);
     loads_[j].cpu_seconds += ThreadCpuSeconds() - t0;
     ++loads_[j].evaluations;
@@ -136,21 +138,21 @@ double WholeBodySolver::LineariseAll(const Backbone& curve, std::vector<Shooting
   return cost + nu * GapNorm(*m);
 }
 
-void WholeBodySolver::Stepped(const std::vector<ShootingState>& s, double alpha, std::vector<ShootingState>* t) const {
+void WholeBodySolver::Stepped(const std::vector<ShootingState>& s, double alpha, int j, ShootingState* x) const {
+  // a module's start node is its predecessor's end node, bit for bit: each module steps both
+  // of its own and the trial's nodes still agree
   const int M = static_cast<int>(s.size());
-  for (int j = 0; j < M; ++j) {
-    ShootingState& x = (*t)[j];
-    x = s[j];
-    const ShootingTask& task = tasks_[j];
-    for (int i = 0; i < task.active; ++i)
-      x.q(i) = std::clamp(s[j].q(i) + alpha * step_.dq[j](i), task.chain.lower(i), task.chain.upper(i));
-    if (j > 0) x.start = (*t)[j - 1].end;
-    if (j + 1 < M) x.end = Retract(s[j].end, alpha * step_.dx[j + 1]);
-  }
+  *x = s[j];
+  const ShootingTask& task = tasks_[j];
+  for (int i = 0; i < task.active; ++i)
+    x->q(i) = std::clamp(s[j].q(i) + alpha * step_.dq[j](i), task.chain.lower(i), task.chain.upper(i));
+  if (j > 0) x->start = Retract(s[j].start, alpha * step_.dx[j]);
+  if (j + 1 < M) x->end = Retract(s[j].end, alpha * step_.dx[j + 1]);
 }
 
 int WholeBodySolver::Iterate(const Backbone& curve, int rounds, std::vector<ShootingState>* s) {
   if (modules_.empty()) return 0;
+  trial_.resize(s->size());
   double nu = 1.0;  // the gaps' weight in the merit: above every multiplier's size
   double merit = LineariseAll(curve, s, &models_, nu);
   double mu = kMuStart;
@@ -171,10 +173,7 @@ int WholeBodySolver::Iterate(const Backbone& curve, int rounds, std::vector<Shoo
     bool accepted = false;
     double alpha = 1;
     for (; alpha >= kMinAlpha && !accepted; alpha *= 0.5) {
-      const double c1 = ThreadCpuSeconds();
-      Stepped(*s, alpha, &trial_);
-      main_.cpu_seconds += ThreadCpuSeconds() - c1;
-      const double m = LineariseAll(curve, &trial_, &trial_models_, nu);
+      const double m = LineariseAll(curve, &trial_, &trial_models_, nu, s, alpha);
       if (!(m <= merit + kArmijo * alpha * std::min(predicted, 0.0))) continue;
       accepted = true;
       const double change = merit - m;
@@ -196,31 +195,10 @@ int WholeBodySolver::Iterate(const Backbone& curve, int rounds, std::vector<Shoo
 
 void WholeBodySolver::ExactTip(const Backbone& curve, std::vector<ShootingState>* s) {
   if (modules_.empty()) return;
-  ShootingState& st = s->back();
-  ShootingModule& mod = modules_.back();
-  const ShootingTask& t = mod.task();
-  const int a = t.active;
-  ChainData data(t.chain);
-  Eigen::MatrixXd J(3, t.chain.joints());
-  for (int it = 0; it < 20; ++it) {
-    ForwardKinematics(t.chain, st.start, st.q.data(), &data);
-    const Eigen::Vector3d& p = data.frames[a].p;
-    const NearestPoint np = curve.NearestFrom(p, st.near[a - 1], 0, curve.size() - 1);
-    st.near[a - 1] = np.segment;
-    if (np.distance <= params_.tip_tolerance) return;
-    Eigen::Matrix3d N = Eigen::Matrix3d::Identity();
-    if (np.arc > 0 && np.arc < curve.length()) {
-      const Eigen::Vector3d tan = (curve.point(np.segment + 1) - curve.point(np.segment)).normalized();
-      N -= tan * tan.transpose();
-    }
-    PointJacobian(t.chain, data, a - 1, J);
-    // the least change of the free joints that puts the tip on the curve (to first order)
-    Eigen::MatrixXd NJ = N * J.leftCols(a);
-    for (int i = 0; i < a; ++i)
-      if (st.q(i) <= t.chain.lower(i) || st.q(i) >= t.chain.upper(i)) NJ.col(i).setZero();
-    const Eigen::VectorXd dq = NJ.completeOrthogonalDecomposition().solve(Eigen::Vector3d(-(N * (p - np.point))));
-    for (int i = 0; i < a; ++i) st.q(i) = std::clamp(st.q(i) + dq(i), t.chain.lower(i), t.chain.upper(i));
-  }
+  // the last module controller's own work
+  const double t0 = ThreadCpuSeconds();
+  modules_.back().PlaceTip(curve, params_.tip_tolerance, &s->back());
+  loads_.back().cpu_seconds += ThreadCpuSeconds() - t0;
 }
 
 void WholeBodySolver::Finish(const Backbone& curve, const std::vector<ShootingState>& s, WholeBodyResult* r) {
@@ -233,7 +211,7 @@ void WholeBodySolver::Finish(const Backbone& curve, const std::vector<ShootingSt
     for (int i = 0; i < tasks_[j].active; ++i) r->q[j * nm + i] = s[j].q(i);
     r->links += tasks_[j].active;
   }
-  ChainData data(chain_);
+  ChainData& data = full_data_;
   ForwardKinematics(chain_, X_WB_, r->q.data(), &data);
   r->junctions.clear();
   r->node_gap = 0;
@@ -266,9 +244,7 @@ void WholeBodySolver::Finish(const Backbone& curve, const std::vector<ShootingSt
 WholeBodyResult WholeBodySolver::Run(const Backbone& curve, std::vector<ShootingState> s) {
   WholeBodyResult r;
   r.iterations = Iterate(curve, params_.max_iterations, &s);
-  const double c0 = ThreadCpuSeconds();
   ExactTip(curve, &s);
-  main_.cpu_seconds += ThreadCpuSeconds() - c0;
   Finish(curve, s, &r);
   return r;
 }

@@ -76,6 +76,9 @@ class ShootingModule {
   void Linearise(const Backbone& curve, ShootingState* s, ModuleModel* m);
   /// Cost and gap only (a line search's trial), near segments updated.
   void Evaluate(const Backbone& curve, ShootingState* s, ModuleModel* m);
+  /// Moves the tip (the last link end) onto its nearest curve point, within `tolerance`, by
+  /// least-change steps of the joints (those at a limit held); the last module's final step.
+  void PlaceTip(const Backbone& curve, double tolerance, ShootingState* s);
   /// The module's end frame at `s` (world).
   Pose End(const ShootingState& s);
 

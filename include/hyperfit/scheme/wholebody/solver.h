@@ -88,10 +88,12 @@ class WholeBodySolver {
   std::vector<double> SingleFit(const Backbone& curve);
   // Gauss-Newton rounds with the Riccati step; returns the rounds run
   int Iterate(const Backbone& curve, int rounds, std::vector<ShootingState>* s);
-  // every module's model at `s` (in parallel, merged in order); returns the merit
-  double LineariseAll(const Backbone& curve, std::vector<ShootingState>* s, std::vector<ModuleModel>* m, double nu);
-  // the trial states a step of length alpha reaches from `s`
-  void Stepped(const std::vector<ShootingState>& s, double alpha, std::vector<ShootingState>* t) const;
+  // every module's model at `s` (in parallel, merged in order), each module first stepping
+  // its state from `from` by alpha times the last Riccati step when given; returns the merit
+  double LineariseAll(const Backbone& curve, std::vector<ShootingState>* s, std::vector<ModuleModel>* m, double nu,
+                      const std::vector<ShootingState>* from = nullptr, double alpha = 0);
+  // module j's trial state a step of length alpha reaches from `s`
+  void Stepped(const std::vector<ShootingState>& s, double alpha, int j, ShootingState* x) const;
   // the tip onto its nearest curve point by the last module's joints
   void ExactTip(const Backbone& curve, std::vector<ShootingState>* s);
   // q, junctions, metrics from the states
@@ -101,6 +103,7 @@ class WholeBodySolver {
 
   Chain chain_;
   WholeBodyParams params_;
+  ChainData full_data_;  // the whole chain's frames (Finish)
   std::unique_ptr<ThreadPool> pool_;
   Segmentation seg_;
   Pose X_WB_;
