@@ -208,6 +208,39 @@ TEST(WholeBody, TicksStayNearAndOnTheCurve) {
   }
 }
 
+// the main's and a module's work per round without the thread clock's overhead (about a
+// microsecond a reading here): many rounds of each at the paper 3-D curve's answer
+void ReportRoundCosts(const PaperCase& p, const WholeBodyResult& r) {
+  using wholebody::ModuleModel;
+  using wholebody::ShootingModule;
+  using wholebody::ShootingState;
+  using wholebody::ShootingTask;
+  std::vector<ShootingTask> tasks;
+  std::vector<ShootingModule> modules;
+  for (int j = 0; j < r.moving; ++j) {
+    ShootingTask t;
+    t.index = j;
+    t.chain = p.chain.Sub(8 * j, 8);
+    t.active = 8;
+    t.last = j + 1 == r.moving;
+    tasks.push_back(t);
+    modules.emplace_back(t);
+  }
+  std::vector<ShootingState> states = r.states;
+  std::vector<ModuleModel> models(r.moving);
+  constexpr int kRounds = 20000;
+  auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < kRounds; ++i)
+    for (int j = 0; j < r.moving; ++j) modules[j].Linearise(p.curve, &states[j], &models[j]);
+  const double module_us = 1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / kRounds / r.moving;
+  wholebody::RiccatiStep step;
+  t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < kRounds; ++i) wholebody::Riccati(models, states, tasks, 1e-8, &step);
+  const double main_us = 1e6 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / kRounds;
+  std::printf("per round: a module's model %.2f us, the main's Riccati %.2f us (%d modules): main %.1f%% of a round\n",
+              module_us, main_us, r.moving, 100 * main_us / (main_us + r.moving * module_us));
+}
+
 // the 50-curve figures, the paper curves' times and loads: HYPERFIT_WHOLEBODY_REPORT=1
 TEST(WholeBody, Report) {
   if (!std::getenv("HYPERFIT_WHOLEBODY_REPORT")) GTEST_SKIP() << "set HYPERFIT_WHOLEBODY_REPORT=1";
@@ -244,6 +277,11 @@ TEST(WholeBody, Report) {
       }
       std::printf("%s default: rms %.4f | median %.2f ms wall, %.2f ms cpu\n", name.c_str(), d.shape.rms,
                   1e3 * Median(t), 1e3 * Median(cpu));
+      // ... as a starting point (its own base: it may have rolled it)
+      WholeBodySolver solver(p.chain, WholeBodyParams{});
+      const WholeBodyResult r = solver.SolveFrom(p.curve, d.base, d.q);
+      std::printf("%s from the default's answer: rms %.4f iterations %d, %.2f ms wall\n", name.c_str(),
+                  Rms(p.chain, r, p.curve), r.iterations, 1e3 * r.seconds);
     }
     for (const Start start : {Start::kModuleFits, Start::kSingleFit, Start::kBest}) {
       WholeBodyParams wp;
@@ -267,6 +305,7 @@ TEST(WholeBody, Report) {
                   r.cost_single_fit >= 0 ? std::sqrt(r.cost_single_fit / r.links) : -1.0, r.iterations,
                   r.tip_distance, r.node_gap, 1e3 * Median(t), 1e3 * Median(cpu), 100 * f.main_share[0],
                   f.imbalance[0]);
+      if (start == Start::kModuleFits) ReportRoundCosts(p, r);
     }
   }
 }

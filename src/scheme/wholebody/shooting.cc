@@ -163,49 +163,75 @@ void ShootingModule::Linearise(const Backbone& curve, ShootingState* s, ModuleMo
 
 namespace {
 
-// the joints step: dq = k + K dx, by the free joints only; joints at a bound that the step
-// pushes out are frozen (their step 0)
-void SolveFree(const CondensedMatrix& Qqq, const CondensedVector& qq, const Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxModuleJoints, 6>& Qqx,
-               const ShootingTask& task, const ModuleVector& q, RiccatiStep::Gain* K, ModuleVector* k) {
+// module j's backward step: its joints' gains and its start node's value, from the value of its
+// end node (P, v; none for the last module). A: the module's joints at compile time (Dynamic:
+// any), so that the shipped modules' small products are unrolled
+template <int A>
+void Backward(const ModuleModel& m, const NodeMatrix* P, const NodeVector* v, double mu, const ShootingTask& task,
+              const ModuleVector& q, RiccatiStep::Gain* K_out, ModuleVector* k_out, NodeMatrix* Vxx, NodeVector* vx,
+              double* predicted) {
+  constexpr int kMax = A == Eigen::Dynamic ? kMaxModuleJoints : A;
+  using QA = Eigen::Matrix<double, A, A, 0, kMax, kMax>;
+  using XA = Eigen::Matrix<double, A, 6, 0, kMax, 6>;
+  using VA = Eigen::Matrix<double, A, 1, 0, kMax, 1>;
+  using GA = Eigen::Matrix<double, 6, A, 0, 6, kMax>;
   const int a = task.active;
+  NodeMatrix Qxx = m.H.topLeftCorner<6, 6>();
+  XA Qqx = m.H.bottomLeftCorner(a, 6);
+  QA Qqq = m.H.bottomRightCorner(a, a);
+  Qqq.diagonal().array() += mu;
+  NodeVector qx = m.b.head<6>();
+  VA qq = m.b.tail(a);
+  if (P) {
+    const GA G = m.G;
+    const NodeVector Pg = *P * m.gap + *v;
+    const NodeMatrix PF = *P * m.F;
+    const GA PG = *P * G;
+    Qxx.noalias() += m.F.transpose() * PF;
+    Qqx.noalias() += G.transpose() * PF;
+    Qqq.noalias() += G.transpose() * PG;
+    qx.noalias() += m.F.transpose() * Pg;
+    qq.noalias() += G.transpose() * Pg;
+  }
+  // the active set: a frozen joint's row and column made the identity's, its step 0
+  XA K;
+  VA k;
   bool frozen[kMaxModuleJoints] = {};
-  bool bounded = false;  // a joint at a limit: the active set may freeze it
-  for (int i = 0; i < a && !bounded; ++i)
-    bounded = q(i) <= task.chain.lower(i) + kBoundTolerance || q(i) >= task.chain.upper(i) - kBoundTolerance;
-  if (!bounded) {
-    const Eigen::LDLT<CondensedMatrix> ldlt(Qqq);
-    *k = -ldlt.solve(qq);
-    *K = -ldlt.solve(Qqx);
-    return;
-  }
   for (int pass = 0; pass <= a; ++pass) {
-    int idx[kMaxModuleJoints], f = 0;
-    for (int i = 0; i < a; ++i)
-      if (!frozen[i]) idx[f++] = i;
-    CondensedMatrix Qf(f, f);
-    CondensedVector qf(f);
-    RiccatiStep::Gain Xf(f, 6);
-    for (int r = 0; r < f; ++r) {
-      qf(r) = qq(idx[r]);
-      Xf.row(r) = Qqx.row(idx[r]);
-      for (int c = 0; c < f; ++c) Qf(r, c) = Qqq(idx[r], idx[c]);
+    QA Qf = Qqq;
+    VA qf = qq;
+    XA Xf = Qqx;
+    for (int i = 0; i < a; ++i) {
+      if (!frozen[i]) continue;
+      Qf.row(i).setZero();
+      Qf.col(i).setZero();
+      Qf(i, i) = 1;
+      qf(i) = 0;
+      Xf.row(i).setZero();
     }
-    const Eigen::LDLT<CondensedMatrix> ldlt(Qf);
-    const CondensedVector kf = -ldlt.solve(qf);
-    const RiccatiStep::Gain Kf = -ldlt.solve(Xf);
-    k->setZero(a);
-    K->setZero(a, 6);
+    const Eigen::LLT<QA> llt(Qf);  // positive definite but for rounding (mu > 0)
+    if (llt.info() == Eigen::Success) {
+      k = -llt.solve(qf);
+      K = -llt.solve(Xf);
+    } else {
+      const Eigen::LDLT<QA> ldlt(Qf);
+      k = -ldlt.solve(qf);
+      K = -ldlt.solve(Xf);
+    }
     bool froze = false;
-    for (int r = 0; r < f; ++r) {
-      const int i = idx[r];
-      const bool out = (q(i) <= task.chain.lower(i) + kBoundTolerance && kf(r) < 0) ||
-                       (q(i) >= task.chain.upper(i) - kBoundTolerance && kf(r) > 0);
-      if (out) frozen[i] = froze = true;
-      (*k)(i) = kf(r);
-      K->row(i) = Kf.row(r);
+    for (int i = 0; i < a; ++i) {
+      const bool out = (q(i) <= task.chain.lower(i) + kBoundTolerance && k(i) < 0) ||
+                       (q(i) >= task.chain.upper(i) - kBoundTolerance && k(i) > 0);
+      if (out && !frozen[i]) frozen[i] = froze = true;
     }
-    if (!froze) return;
+    if (!froze) break;
   }
+  *K_out = K;
+  *k_out = k;
+  *predicted += k.dot(qq) + 0.5 * k.dot(Qqq * k);
+  const NodeMatrix V = Qxx + Qqx.transpose() * K;
+  *Vxx = 0.5 * (V + V.transpose());
+  *vx = qx + Qqx.transpose() * k;
 }
 
 }  // namespace
@@ -222,32 +248,13 @@ void Riccati(const std::vector<ModuleModel>& models, const std::vector<ShootingS
   step->lambda.resize(M);
   step->predicted = 0;
   // backward: the value of each start node, from the tip to the base
+  constexpr int kShipped = 8;  // the shipped snakes' module joints
   for (int j = M - 1; j >= 0; --j) {
-    const ModuleModel& m = models[j];
-    const int a = tasks[j].active;
-    NodeMatrix Qxx = m.H.topLeftCorner<6, 6>();
-    RiccatiStep::Gain Qqx = m.H.bottomLeftCorner(a, 6);
-    CondensedMatrix Qqq = m.H.bottomRightCorner(a, a);
-    Qqq.diagonal().array() += mu;
-    NodeVector qx = m.b.head<6>();
-    CondensedVector qq = m.b.tail(a);
-    if (j + 1 < M) {
-      const NodeMatrix& P = step->Vxx[j + 1];
-      const NodeVector Pg = P * m.gap + step->vx[j + 1];
-      const NodeMatrix PF = P * m.F;
-      const ModuleJacobian PG = P * m.G;
-      Qxx.noalias() += m.F.transpose() * PF;
-      Qqx.noalias() += m.G.transpose() * PF;
-      Qqq.noalias() += m.G.transpose() * PG;
-      qx.noalias() += m.F.transpose() * Pg;
-      qq.noalias() += m.G.transpose() * Pg;
-    }
-    SolveFree(Qqq, qq, Qqx, tasks[j], states[j].q, &step->K[j], &step->k[j]);
-    const ModuleVector& k = step->k[j];
-    step->predicted += k.dot(qq) + 0.5 * k.dot(Qqq * k);
-    const NodeMatrix V = Qxx + Qqx.transpose() * step->K[j];
-    step->Vxx[j] = 0.5 * (V + V.transpose());
-    step->vx[j] = qx + Qqx.transpose() * k;
+    const NodeMatrix* P = j + 1 < M ? &step->Vxx[j + 1] : nullptr;
+    const NodeVector* v = j + 1 < M ? &step->vx[j + 1] : nullptr;
+    auto back = tasks[j].active == kShipped ? Backward<kShipped> : Backward<Eigen::Dynamic>;
+    back(models[j], P, v, mu, tasks[j], states[j].q, &step->K[j], &step->k[j], &step->Vxx[j], &step->vx[j],
+         &step->predicted);
   }
   // forward: the linearised junctions from the fixed base
   NodeVector dx = NodeVector::Zero();

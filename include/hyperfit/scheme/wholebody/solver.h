@@ -29,7 +29,8 @@ struct WholeBodyParams {
   int module_joints = 8;   // joints per module (the shooting intervals)
   double epsilon = 0.05;   // Eq. 1's threshold: which modules the curve covers
   FitParams fit;           // the starting grid fits
-  Start start = Start::kModuleFits;
+  Start start = Start::kBest;  // the module fits alone land in a wrong basin on 1 of 50 curves
+                               // at 45 degrees (RMS 0.30); the single fit on none
   int max_iterations = 100;    // Gauss-Newton rounds of a cold solve
   double tolerance = 1e-13;    // relative merit change that ends the rounds
   double tip_scale = 1e3;      // the tip residual's weight in the rounds (then made exact)
