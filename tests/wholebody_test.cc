@@ -241,6 +241,15 @@ void ReportRoundCosts(const PaperCase& p, const WholeBodyResult& r) {
               module_us, main_us, r.moving, 100 * main_us / (main_us + r.moving * module_us));
 }
 
+constexpr int kTimedRuns = 20;  // solves timed per figure (the median reported)
+
+// the CPU of a solve: its main controller's and its module controllers'
+double Cpu(const Load& main, const std::vector<Load>& modules) {
+  double c = main.cpu_seconds;
+  for (const Load& l : modules) c += l.cpu_seconds;
+  return c;
+}
+
 // the 50-curve figures, the paper curves' times and loads: HYPERFIT_WHOLEBODY_REPORT=1
 TEST(WholeBody, Report) {
   if (!std::getenv("HYPERFIT_WHOLEBODY_REPORT")) GTEST_SKIP() << "set HYPERFIT_WHOLEBODY_REPORT=1";
@@ -268,12 +277,10 @@ TEST(WholeBody, Report) {
       Scheme scheme(p.chain, sp);
       std::vector<double> t, cpu;
       SchemeResult d;
-      for (int rep = 0; rep < 20; ++rep) {
+      for (int rep = 0; rep < kTimedRuns; ++rep) {
         d = scheme.Solve(p.curve, p.base);
         t.push_back(d.seconds);
-        double c = d.load.main.cpu_seconds;
-        for (const Load& l : d.load.modules) c += l.cpu_seconds;
-        cpu.push_back(c);
+        cpu.push_back(Cpu(d.load.main, d.load.modules));
       }
       std::printf("%s default: rms %.4f | median %.2f ms wall, %.2f ms cpu\n", name.c_str(), d.shape.rms,
                   1e3 * Median(t), 1e3 * Median(cpu));
@@ -289,12 +296,10 @@ TEST(WholeBody, Report) {
       WholeBodySolver solver(p.chain, wp);
       std::vector<double> t, cpu;
       WholeBodyResult r;
-      for (int rep = 0; rep < 20; ++rep) {
+      for (int rep = 0; rep < kTimedRuns; ++rep) {
         r = solver.Solve(p.curve, p.base);
         t.push_back(r.seconds);
-        double c = r.main.cpu_seconds;
-        for (const Load& l : r.modules) c += l.cpu_seconds;
-        cpu.push_back(c);
+        cpu.push_back(Cpu(r.main, r.modules));
       }
       Figures f;
       AddLoad(r, &f);
