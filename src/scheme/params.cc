@@ -36,14 +36,16 @@ const char* ToString(Method m) {
     case Method::kSingle: return "single";
     case Method::kFitOnly: return "fit-only";
     case Method::kWlnOnly: return "wln-only";
+    case Method::kWholeBody: return "wholebody";
   }
   return "?";
 }
 
 Method ParseMethod(const std::string& s) {
-  for (Method m : {Method::kModular, Method::kPaper, Method::kSingle, Method::kFitOnly, Method::kWlnOnly})
+  for (Method m : {Method::kModular, Method::kPaper, Method::kSingle, Method::kFitOnly, Method::kWlnOnly,
+                   Method::kWholeBody})
     if (s == ToString(m)) return m;
-  throw std::invalid_argument("unknown method '" + s + "' (expected modular, paper, single, fit-only or wln-only)");
+  throw std::invalid_argument("unknown method '" + s + "' (expected modular, paper, single, fit-only, wln-only or wholebody)");
 }
 
 void FitParams::Check() const {
@@ -90,13 +92,14 @@ void SchemeParams::Check() const {
 }
 
 Pipeline PipelineOf(Method method) {
-  //               single candidates fit    wln    bounded refine repair free_roll
+  //               single candidates fit    wln    bounded refine repair free_roll wholebody
   switch (method) {
     case Method::kModular: return {false, true, true, true, true, true, true, true};
     case Method::kPaper: return {false, false, true, true, false, false, false, false};
     case Method::kSingle: return {true, false, true, false, true, false, false, false};
     case Method::kFitOnly: return {false, false, true, false, true, false, false, false};
     case Method::kWlnOnly: return {false, false, false, true, true, false, false, false};
+    case Method::kWholeBody: return {false, false, true, false, true, false, false, false, true};
   }
   return {};
 }

@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "hyperfit/scheme/wholebody/solver.h"
+
 namespace hyperfit {
 namespace {
 
@@ -18,6 +20,15 @@ int Threads(int threads) {
   return h ? static_cast<int>(h) : 1;
 }
 
+// the whole-body solver's settings from the scheme's: the same modules, Eq. 1 and grid fit
+wholebody::WholeBodyParams WholeBodyParamsOf(const SchemeParams& p) {
+  wholebody::WholeBodyParams w;
+  w.module_joints = p.module_joints;
+  w.epsilon = p.epsilon;
+  w.fit = p.fit;
+  return w;
+}
+
 }  // namespace
 
 Scheme::Scheme(Chain chain, SchemeParams params)
@@ -26,7 +37,11 @@ Scheme::Scheme(Chain chain, SchemeParams params)
   const int threads = Threads(params_.threads);
   pool_ = std::make_unique<ThreadPool>(threads);
   executor_ = std::make_shared<LocalExecutor>(pool_.get());
+  if (pipeline_.wholebody)
+    wholebody_ = std::make_unique<wholebody::WholeBodySolver>(chain_, WholeBodyParamsOf(params_), pool_.get());
 }
+
+Scheme::~Scheme() = default;
 
 void Scheme::UseExecutor(std::shared_ptr<ModuleExecutor> executor) {
   executor_ = executor ? std::move(executor) : std::make_shared<LocalExecutor>(pool_.get());

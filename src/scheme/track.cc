@@ -74,6 +74,7 @@ SchemeResult KeepBetter(SchemeResult tick, SchemeResult again, double rms) {
 }
 
 SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous) {
+  if (pipeline_.wholebody) return TrackWholeBody(curve, X_WB, previous);
   const auto t0 = std::chrono::steady_clock::now();
   SchemeResult r;
   r.method = params_.method;

@@ -15,9 +15,12 @@ enum class Method {
   kSingle,   // one controller: a grid fit of the whole robot along the whole curve, no WLN
   kFitOnly,  // Eq. 1's segments, per-module fit, no WLN
   kWlnOnly,  // Eq. 1's frames, WLN from the straight pose, no fit
+  kWholeBody,  // the whole-body shape solver: multiple shooting over the modules, the junction
+               // frames shared variables (hyperfit/scheme/wholebody/solver.h)
 };
 const char* ToString(Method m);
-/// Parses "modular", "paper", "single", "fit-only", "wln-only"; throws std::invalid_argument.
+/// Parses "modular", "paper", "single", "fit-only", "wln-only", "wholebody"; throws
+/// std::invalid_argument.
 Method ParseMethod(const std::string& s);
 
 /// Bracketing and grid fit (Eqs. 2-3).
@@ -91,6 +94,8 @@ struct Pipeline {
   bool repair = false;      // re-solve a module from the frame reached upstream
   bool free_roll = false;   // each module picks its own end roll (position and tangent at the
                             // junctions), solved in order from the frame reached before it
+  bool wholebody = false;   // the module fits (and the single fit) start the whole-body shape
+                            // iteration instead of the junction survey and WLN
 };
 Pipeline PipelineOf(Method method);
 

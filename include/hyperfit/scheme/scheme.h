@@ -105,18 +105,25 @@ struct SolveMode {
 };
 
 struct TickState;  // a control tick's runs' shared state (src/scheme/path_solve.h)
+namespace wholebody {
+class WholeBodySolver;   // the whole-body shape solver (hyperfit/scheme/wholebody/solver.h)
+struct WholeBodyResult;
+}  // namespace wholebody
 
 /// Runs the scheme; owns the thread pool and one module-controller workspace per thread.
 class Scheme {
  public:
   /// Throws std::invalid_argument if params.Check() does.
   Scheme(Chain chain, SchemeParams params);
+  ~Scheme();
   const Chain& chain() const { return chain_; }
   const SchemeParams& params() const { return params_; }
 
   /// Solves for `curve` (world) with the robot's root body at X_WB (the base may roll about
   /// the curve's tangent, SchemeParams::base_roll; the result's base says where it is).
   /// `previous` (optional, all joints) is what a failed module controller falls back to.
+  /// Method::kWholeBody holds the base at X_WB and runs its module controllers on this
+  /// scheme's threads (never on an executor): `previous` and the fault are not used.
   SchemeResult Solve(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous = nullptr,
                      int inject_fault_module = -1);
 
@@ -133,6 +140,8 @@ class Scheme {
   /// the segmentation changed, the junctions are chosen again by Solve with the base held at
   /// X_WB (`rechosen` says so). The result is what the next tick warm-starts from. A tick's
   /// result has no curve metrics (`shape`): Measure adds them, off the tick.
+  /// Method::kWholeBody: a fixed number of whole-body rounds from previous.q, each step held
+  /// near it by a proximal term (a cold Solve when previous.q is not this robot's).
   SchemeResult Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous);
 
   /// The shape metrics of `r` against `curve` (Solve's results have them; the discrete Fréchet
@@ -207,6 +216,16 @@ class Scheme {
   // one grid fit of every joint along the curve
   SchemeResult SolveSingle(const Backbone& curve, const Pose& X_WB);
 
+  // --- the whole-body shape solver (src/scheme/wholebody_solve.cc) ---
+  // the solver's best of its starts, reported as a scheme result
+  SchemeResult SolveWholeBody(const Backbone& curve, const Pose& X_WB);
+  // a control tick: a few proximal whole-body rounds from previous.q
+  SchemeResult TrackWholeBody(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous);
+  // the result of a whole-body answer: modules, reached junctions, loads; `main` is the main
+  // controller's work outside the solver (the segmentation)
+  SchemeResult FromWholeBody(const Backbone& curve, const wholebody::WholeBodyResult& wb, const Segmentation& seg,
+                             const Load& main) const;
+
   // --- the module controllers' calls and the reports (src/scheme/scheme.cc) ---
   // the module tasks of `layers`, one per module, in `mode`
   std::vector<ModuleTask> Tasks(const Backbone& curve, const Segmentation& seg, const Layers& layers,
@@ -229,6 +248,7 @@ class Scheme {
   Pipeline pipeline_;
   std::unique_ptr<ThreadPool> pool_;
   std::shared_ptr<ModuleExecutor> executor_;
+  std::unique_ptr<wholebody::WholeBodySolver> wholebody_;  // Method::kWholeBody's, on pool_
 };
 
 }  // namespace hyperfit

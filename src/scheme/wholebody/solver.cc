@@ -30,9 +30,10 @@ double GapNorm(const std::vector<ModuleModel>& m) {
 
 }  // namespace
 
-WholeBodySolver::WholeBodySolver(Chain chain, WholeBodyParams params)
+WholeBodySolver::WholeBodySolver(Chain chain, WholeBodyParams params, ThreadPool* pool)
     : chain_(std::move(chain)), params_(params), full_data_(chain_),
-      pool_(std::make_unique<ThreadPool>(std::max(1, params.threads))) {
+      own_pool_(pool ? nullptr : std::make_unique<ThreadPool>(std::max(1, params.threads))),
+      pool_(pool ? pool : own_pool_.get()) {
   const int nm = params_.module_joints;
   if (nm < 1 || nm > kMaxModuleJoints || chain_.joints() % nm != 0)
     throw std::invalid_argument("modules of " + std::to_string(nm) + " joints do not tile a chain of " +
@@ -230,9 +231,11 @@ void WholeBodySolver::Finish(const Backbone& curve, const std::vector<ShootingSt
   }
   r->shape = 0;
   r->tip_distance = 0;
+  r->module_shape.assign(r->moving, 0.0);
   for (int j = 0; j < r->moving; ++j) {
     ModuleModel m;
     modules_[j].Evaluate(curve, &r->states[j], &m);
+    r->module_shape[j] = m.shape;
     r->shape += m.shape;
     if (tasks_[j].last) r->tip_distance = m.tip_distance;
   }
@@ -305,6 +308,20 @@ void WholeBodySolver::Track(const Backbone& curve, const Pose& X_WB, int rounds,
   for (ShootingState& st : r->states) st.proximal = 0;
   Finish(curve, r->states, r);
   r->seconds = Since(t0);
+}
+
+WholeBodyResult WholeBodySolver::TrackFrom(const Backbone& curve, const Pose& X_WB,
+                                           const std::vector<double>& q_previous, int rounds, double proximal) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = ThreadCpuSeconds();
+  Setup(curve, X_WB);
+  WholeBodyResult r;
+  StatesFromQ(curve, q_previous, &r.states);
+  const double setup = ThreadCpuSeconds() - c0;  // the main controller's: Track starts its clocks anew
+  Track(curve, X_WB, rounds, proximal, &r);
+  r.main.cpu_seconds += setup;
+  r.seconds = Since(t0);
+  return r;
 }
 
 }  // namespace hyperfit::wholebody

@@ -48,6 +48,7 @@ struct WholeBodyResult {
   int moving = 0;              // modules that move (the rest held straight)
   int links = 0;               // link ends fitted (the moving joints)
   double shape = 0;            // sum of squared link-end distances to the curve
+  std::vector<double> module_shape;  // each moving module's part of it
   double rms = 0;              // sqrt(shape / links)
   double tip_distance = 0;     // the tip to its nearest curve point
   double node_gap = 0;         // largest gap between a node and the module end it joins, before
@@ -63,10 +64,14 @@ struct WholeBodyResult {
 /// Runs the multiple-shooting iteration on a thread pool, one module controller per module.
 class WholeBodySolver {
  public:
-  /// Throws std::invalid_argument when the modules do not tile the chain.
-  WholeBodySolver(Chain chain, WholeBodyParams params);
+  /// Throws std::invalid_argument when the modules do not tile the chain. The module
+  /// controllers run on `pool` when given (it must outlive the solver; params.threads is then
+  /// not used), else on a pool of params.threads threads of the solver's own.
+  WholeBodySolver(Chain chain, WholeBodyParams params, ThreadPool* pool = nullptr);
   const Chain& chain() const { return chain_; }
   const WholeBodyParams& params() const { return params_; }
+  /// Eq. 1's segmentation of the last solve's curve (which modules move).
+  const Segmentation& segmentation() const { return seg_; }
 
   /// A cold solve for `curve` (world) with the robot's root body at X_WB, from params().start.
   WholeBodyResult Solve(const Backbone& curve, const Pose& X_WB);
@@ -77,6 +82,11 @@ class WholeBodySolver {
   /// proximal/2 |q - q_previous|^2. Reuses r's and the solver's buffers: no allocation once they
   /// have grown.
   void Track(const Backbone& curve, const Pose& X_WB, int rounds, double proximal, WholeBodyResult* r);
+  /// A control tick from the configuration `q_previous` alone (all joints; the curve may have
+  /// moved and its segmentation changed): at most `rounds` rounds with the proximal term
+  /// proximal/2 |q - q_previous|^2, then the tip placed.
+  WholeBodyResult TrackFrom(const Backbone& curve, const Pose& X_WB, const std::vector<double>& q_previous, int rounds,
+                            double proximal);
 
  private:
   // the moving modules' tasks for this curve (Eq. 1's segmentation says which move)
@@ -105,7 +115,8 @@ class WholeBodySolver {
   Chain chain_;
   WholeBodyParams params_;
   ChainData full_data_;  // the whole chain's frames (Finish)
-  std::unique_ptr<ThreadPool> pool_;
+  std::unique_ptr<ThreadPool> own_pool_;  // when the caller gives none
+  ThreadPool* pool_;
   Segmentation seg_;
   Pose X_WB_;
   std::vector<ShootingModule> modules_;
