@@ -24,6 +24,7 @@ constexpr ComparedMethod kMethods[] = {
     {"modular-eq1", Method::kModular, true},
     {"paper", Method::kPaper, false},
     {"single", Method::kSingle, false},
+    {"wholebody", Method::kWholeBody, false},
 };
 constexpr int kMethodCount = static_cast<int>(std::size(kMethods));
 
