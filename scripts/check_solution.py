@@ -13,6 +13,10 @@ With --junctions TOL, every module end (after
 joints 8, 16, ...) must lie on the curve within TOL with its last link along the curve tangent
 within TOL rad (the frame's roll about the tangent is the main controller's choice).
 
+With --free-junctions (for whole-body answers: their module ends are link ends like the others,
+counted in the shape RMS, and no method placed them), the module ends are printed but not held
+within 0.05 of the curve; it excludes --junctions.
+
 With --single SINGLE.json (a `hyperfit solve --method single` answer; SOLVE.json from a solve
 with --bound N, which records the bound's configuration), the shape test from the three
 configurations: RMS <= 1.1 x single's, or the bound > 1.1 x single's and RMS <= 1.1 x the bound's.
@@ -37,7 +41,7 @@ the curve) are printed on one line; the check fails when the gain exceeds MAXGAI
 
 usage: check_solution.py MODEL.xml SOLVE.json paper_2d|paper_3d|custom [--rms LIMIT]
        [--junctions TOL] [--single SINGLE.json] [--curve-json CURVE.json] [--tip-on-curve]
-       [--optimality MAXGAIN]
+       [--optimality MAXGAIN] [--free-junctions]
 """
 import json
 import math
@@ -218,11 +222,13 @@ def check_tip(curve, tip, R, junction_tol, tip_on_curve, failures):
     if tip_angle > 1e-3: failures.append(f"last link {tip_angle} rad off the tangent")
 
 
-def check_junctions(curve, ends, frames, junction_tol, failures):
+def check_junctions(curve, ends, frames, junction_tol, free, failures):
     for j in (8, 16):
         dj, _, tj = curve.nearest(ends[j])
         aj = link_angle([frames[j - 1][1][k][0] for k in range(3)], curve.tangent(tj))
-        print(f"junction after joint {j}: {dj:.3e} from the curve, last link {aj:.3e} rad off its tangent")
+        print(f"junction after joint {j}: {dj:.3e} from the curve, last link {aj:.3e} rad off its tangent"
+              + (" (not checked: free junctions)" if free else ""))
+        if free: continue
         if dj > 0.05: failures.append(f"junction {j} {dj} from the curve")
         if junction_tol is not None and (dj > junction_tol or aj > junction_tol):
             failures.append(f"junction {j}: {dj} from the curve, {aj} rad off the tangent (tolerance {junction_tol})")
@@ -353,7 +359,11 @@ def main():
     failures = []
     check_joints(robot[0], q, failures)
     check_tip(curve, ends[-1], R, junction_tol, "--tip-on-curve" in sys.argv, failures)
-    check_junctions(curve, ends, frames, junction_tol, failures)
+    free_junctions = "--free-junctions" in sys.argv
+    if free_junctions and junction_tol is not None:
+        print("--free-junctions excludes --junctions", file=sys.stderr)
+        return 2
+    check_junctions(curve, ends, frames, junction_tol, free_junctions, failures)
     rms, worst, count = curve.rms(ends)
     print(f"shape rms over {count} link ends {rms:.4f}, max {worst:.4f}")
     if rms_limit is not None and rms > rms_limit: failures.append(f"shape rms {rms} > {rms_limit}")

@@ -1,4 +1,4 @@
-"""scripts/check_solution.py: --curve-json, --tip-on-curve and the --optimality polish on
+"""scripts/check_solution.py: --curve-json, --tip-on-curve, --free-junctions and the --optimality polish on
 synthetic answers for models/snake24.xml whose curve passes through their own link ends."""
 
 import importlib.util
@@ -127,3 +127,17 @@ def test_chain_polyline_passes_the_default_checks(tmp_path):
     rc, out = run(write(tmp_path / "a.json", {"q": q, "base": BASE}), curve)
     assert rc == 0, out
     assert "at arc 36.0000" in out and "last link vs tangent 0.000e+00 rad" in out
+
+
+def test_free_junctions_are_reported_not_checked(case):
+    # an answer held off the curve (the polish of a perturbed one, tip off it): its module ends
+    # miss the 0.05 band, which only --free-junctions lets pass
+    tmp, q, curve = case
+    q_p, _ = check_solution.polish(ROBOT, check_solution.json_curve(curve), BASE, perturbed(q, 8))
+    answer = write(tmp / "d.json", {"q": q_p, "base": BASE})
+    rc, out = run(answer, curve, "--tip-on-curve")
+    assert rc == 1 and "FAIL: junction" in out, out
+    rc, out = run(answer, curve, "--tip-on-curve", "--free-junctions")
+    assert "FAIL: junction" not in out and out.count("(not checked: free junctions)") == 2, out
+    rc, out = run(answer, curve, "--free-junctions", "--junctions", "1e-6")
+    assert rc == 2, out
