@@ -106,6 +106,15 @@ if(TARGET hyperfit_app AND PYTHON3)
   set_tests_properties(independent_check_random_curves PROPERTIES TIMEOUT 900)
 endif()
 
+if(TARGET hyperfit_app AND HYPERFIT_TEST_PYTHON)
+  # the whole-body method on the paper's 3-D curve (0.1382 measured): below the RMS bar, the tip
+  # on the curve anywhere along it, the module ends free (link ends like the others), and a local
+  # optimum: an independent whole-body polish gains at most 3 % (Debian's Python: numpy, scipy)
+  add_test(NAME independent_check_wholebody_paper_3d
+           COMMAND sh -c "$<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_3d.yaml --method wholebody > wholebody_paper_3d.json && ${HYPERFIT_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_solution.py ${PROJECT_SOURCE_DIR}/models/snake24.xml wholebody_paper_3d.json paper_3d --rms 0.165 --tip-on-curve --free-junctions --optimality 0.03"
+           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endif()
+
 # the module controllers in MPI ranks (hyperfit --mpi, tests/mpi/check_mpi.py): the same q and
 # targets as the threads, 384 joints on 9 and 49 ranks, a late and a killed rank; skipped (with
 # the reason) when the build has no MPI
@@ -179,3 +188,5 @@ endif()
 
 # the whole-body shape solver: multiple shooting over the modules
 hyperfit_test(wholebody_test hyperfit hyperfit_io)
+# ... and as the scheme's method `wholebody` (Scheme::Solve, Scheme::Track)
+hyperfit_test(wholebody_method_test hyperfit hyperfit_io)
