@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -163,6 +164,37 @@ TEST(WholeBodyMethod, TicksStayNearAndOnTheCurve) {
     scheme.Measure(curve, &r, false);
     const SchemeResult cold = Scheme(p.chain, WholeBodyParams(1)).Solve(curve, p.base);
     EXPECT_LE(r.shape.rms, cold.shape.rms + kTickRmsSlack) << "tick " << tick;
+  }
+}
+
+// a straight curve (every start singular), curves that are legal but awkward (a tight 3-D
+// spiral, cusp-like turns) and one shorter than a module: finite answers within the limits
+TEST(WholeBodyMethod, DegenerateCurvesGiveFiniteAnswers) {
+  const Chain chain = test::Snake24();
+  const std::vector<std::vector<Eigen::Vector3d>> curves = {
+      {{0, 0, 0}, {40, 0, 0}},
+      {{0, 0, 0}, {10, 0, 0}, {10, 10, 0}, {0, 10, 0}, {0, 2, 0}, {8, 2, 0}, {8, 8, 5}},
+      {{0, 0, 0}, {30, 0, 0}, {30, 0.5, 0}, {0, 0.5, 0}, {0, 1, 0}, {30, 1, 0}},
+      {{0, 0, 0}, {5, 5, 5}, {-5, 5, -5}, {5, -5, 5}, {-5, -5, -5}, {20, 0, 0}, {40, 10, 0}},
+      {{0, 0, 0}, {4, 2, 0}, {8, 0, 1}},
+  };
+  Scheme scheme(chain, WholeBodyParams(1));
+  for (size_t c = 0; c < curves.size(); ++c) {
+    const Backbone curve = BezierBackbone(curves[c], kSpacing);
+    Pose base;  // the root body at the curve's start, along its tangent
+    base.p = curve.point(0);
+    base.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
+    const SchemeResult r = scheme.Solve(curve, base);
+    ASSERT_EQ(static_cast<int>(r.q.size()), chain.joints()) << "curve " << c;
+    for (int i = 0; i < chain.joints(); ++i) {
+      EXPECT_TRUE(std::isfinite(r.q[i])) << "curve " << c << " joint " << i;
+      EXPECT_GE(r.q[i], chain.lower(i)) << "curve " << c << " joint " << i;
+      EXPECT_LE(r.q[i], chain.upper(i)) << "curve " << c << " joint " << i;
+    }
+    EXPECT_TRUE(std::isfinite(r.shape.rms)) << "curve " << c;
+    if (c == 0) {
+      EXPECT_LT(r.shape.max, 1e-6);  // the straight robot lies on the straight curve
+    }
   }
 }
 
