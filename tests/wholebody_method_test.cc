@@ -85,15 +85,16 @@ TEST(WholeBodyMethod, RobotMadeCurvesReachTheirOwnShape) {
   for (const double amplitude : {10.0, 25.0, 45.0}) {
     for (int c = 0; c < kCurvesPerAmplitude; ++c) {
       std::mt19937_64 rng(100 + c);
-      const RobotMadeCurve made = RobotMadeBackbone(chain, chain.model_base(), RandomJoints(chain, amplitude * kDeg, rng),
-                                                    kSpacing);
+      const std::vector<double> q = RandomJoints(chain, amplitude * kDeg, rng);
+      const RobotMadeCurve made = RobotMadeBackbone(chain, chain.model_base(), q, kSpacing);
       const SchemeResult r = scheme.Solve(made.curve, made.base);
       EXPECT_EQ(r.method, Method::kWholeBody);
       // the generating configuration itself: RMS 0 on the whole curve; the scheme's measure
       // (the curve up to Eq. 1's covered arc, shorter than the spline through the link ends)
       // gives it more than 0, and the answer must score no worse
+      const double covered = r.segmentation.covered_length;
       const double made_measured =
-          MeasureShape(chain, made.base, made.q.data(), made.curve, r.segmentation.covered_length, r.shape.points, false).rms;
+          MeasureShape(chain, made.base, made.q.data(), made.curve, covered, r.shape.points, false).rms;
       EXPECT_LE(WholeCurveRms(chain, r, made.curve), kReached) << amplitude << " deg, curve " << c;
       EXPECT_LE(r.shape.rms, made_measured + kReached) << amplitude << " deg, curve " << c;
       EXPECT_LE(r.tip_error, kReached) << amplitude << " deg, curve " << c;

@@ -45,7 +45,8 @@ Method ParseMethod(const std::string& s) {
   for (Method m : {Method::kModular, Method::kPaper, Method::kSingle, Method::kFitOnly, Method::kWlnOnly,
                    Method::kWholeBody})
     if (s == ToString(m)) return m;
-  throw std::invalid_argument("unknown method '" + s + "' (expected modular, paper, single, fit-only, wln-only or wholebody)");
+  throw std::invalid_argument("unknown method '" + s +
+                              "' (expected modular, paper, single, fit-only, wln-only or wholebody)");
 }
 
 void FitParams::Check() const {
