@@ -6,7 +6,7 @@ add_library(hyperfit
 )
 file(GLOB HYPERFIT_CURVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/curve/*.cc)
 file(GLOB_RECURSE HYPERFIT_SCHEME_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scheme/*.cc)
-target_sources(hyperfit PRIVATE ${HYPERFIT_CURVE_SOURCES} ${HYPERFIT_SCHEME_SOURCES})
+target_sources(hyperfit PRIVATE ${HYPERFIT_CURVE_SOURCES} ${HYPERFIT_SCHEME_SOURCES} control/planner.cc control/base_roll.cc control/controller.cc)
 add_library(hyperfit::hyperfit ALIAS hyperfit)
 # sanitized code needs the sanitizer runtimes wherever this static library is linked
 if(HYPERFIT_SANITIZE)

@@ -160,6 +160,9 @@ CLI::App* AddGen(CLI::App& app, Options* op) {
                   "base's x axis, range [0, LENGTH] (0: none)")
       ->check(FiniteIn(0, 1e6, true))
       ->capture_default_str();
+  gen->add_option("--speed-limit", spec.speed_limit, "joint speed limit (rad/s): the range of each joint's rate motor")
+      ->check(FiniteIn(0, 1e3, false))
+      ->capture_default_str();
   gen->add_option("--out", op->gen_out, "robot MJCF file (default: stdout)");
   gen->add_option("--scene", op->gen_scene, "also write a scene that <include>s the robot file by its file name (same folder)");
   return gen;

@@ -10,6 +10,7 @@
 
 #include "app/commands.h"
 #include "app/mpi_app.h"
+#include "hyperfit/control/base_roll.h"
 #include "hyperfit/io/report.h"
 #include "hyperfit/sim/compare.h"
 #include "hyperfit/sim/run.h"
@@ -51,6 +52,15 @@ std::unique_ptr<Motion> StartMotion(Problem* p) {
     throw BadInput(s.path + ": sim.tip_targets/sim.faults: not with curve.motion (a moving scenario's ticks)");
   try {
     auto motion = std::make_unique<Motion>(BuildMotion(s, p->curve, p->base, p->chain.length()));
+    if (s.motion.type == "follow_the_leader" && s.scheme.base_roll) {
+      // the slide cannot roll the base: one roll for the whole path, chosen before it starts
+      const BaseRollChoice roll = ChooseBaseRoll(p->chain, s.scheme, *motion);
+      p->base.R = p->base.R * AxisRotation(Eigen::Vector3d::UnitX(), roll.roll);
+      p->scenario.base.roll += roll.roll;
+      p->scenario.base.roll_chosen = true;
+      p->scenario.scheme.base_roll = false;
+      motion = std::make_unique<Motion>(BuildMotion(s, p->curve, p->base, p->chain.length()));
+    }
     const Motion::Sample s0 = motion->At(0);
     p->curve = s0.curve;
     p->base = s0.base;

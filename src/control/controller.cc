@@ -51,27 +51,22 @@ int DefaultReplanTicks(double period) {
   return std::max(1, static_cast<int>(std::ceil(kDefaultReplanSeconds / period - 1e-9)));
 }
 
-Controller::Controller(Chain chain, SchemeParams scheme, ControllerParams params, SchemeResult first)
-    : chain_(std::move(chain)),
-      params_(params),
-      scheme_(chain_, scheme),
-      planner_(chain_, PlannerParams(scheme)),
+Controller::Controller(Scheme* scheme, ControllerParams params, SchemeResult first)
+    : params_(params), scheme_(*scheme), planner_(scheme->chain(), PlannerParams(scheme->params())),
       solution_(std::move(first)) {
   params_.Check();
-  if (static_cast<int>(solution_.q.size()) != chain_.joints())
+  if (static_cast<int>(solution_.q.size()) != scheme_.chain().joints())
     throw std::invalid_argument("Controller: the first solution does not match the chain");
   step_.q = solution_.q;
   step_.qdot.assign(step_.q.size(), 0.0);
 }
-
-void Controller::UseExecutor(std::shared_ptr<ModuleExecutor> executor) { scheme_.UseExecutor(std::move(executor)); }
 
 const ControlStep& Controller::Tick(const Backbone& curve, const Pose& X_WB) {
   const auto t0 = std::chrono::steady_clock::now();
   step_.plan_asked = step_.plan_applied = step_.plan_late = false;
   step_.plan_seconds = 0;
   // a bounded warm solve from the last accepted solution: no grid fit, no cold solve
-  SchemeResult warm = scheme_.Track(curve, X_WB, solution_, /*bounded=*/true);
+  SchemeResult warm = scheme_.Track(curve, X_WB, solution_, TickWork::kBounded);
   step_.cold_on_tick = warm.rechosen;
   solution_ = std::move(warm);
   // a plan due on this tick replaces it if it is worth the move
@@ -114,7 +109,7 @@ void Controller::Adopt(const Backbone& curve, const Pose& X_WB) {
   asked_tick_ = -1;
   step_.plan_seconds = plan->seconds;
   // the plan solved the curve as it was when asked: warm it onto the curve as it is now
-  SchemeResult candidate = scheme_.Track(curve, X_WB, plan->result, /*bounded=*/true);
+  SchemeResult candidate = scheme_.Track(curve, X_WB, plan->result, TickWork::kBounded);
   step_.cold_on_tick = step_.cold_on_tick || candidate.rechosen;
   if (!candidate.all_met) return;
   const double gain = ModuleShapeRms(solution_) - ModuleShapeRms(candidate);
@@ -131,6 +126,12 @@ bool Controller::Strays(const SchemeResult& r) const {
 }
 
 void Controller::MoveTargets(const std::vector<double>& goal) {
+  // never a non-finite target: hold
+  if (!std::all_of(goal.begin(), goal.end(), [](double v) { return std::isfinite(v); })) {
+    std::fill(step_.qdot.begin(), step_.qdot.end(), 0.0);
+    step_.target_speed_max = 0;
+    return;
+  }
   // the whole move scaled down until its fastest joint keeps to the speed limit: a straight
   // blend in joint space
   const double step = params_.speed_limit * params_.period;

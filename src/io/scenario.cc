@@ -374,10 +374,16 @@ void ReadHeader(const Reader& rd, const YAML::Node& root, Scenario* s) {
     rd.Fail(root["model"], "model", "file '" + s->model + "' " + problem);
 }
 
+// The longest replan delay a scenario may ask for (ticks): ten seconds at 1 kHz.
+constexpr int kMaxReplanTicks = 10000;
+
 ControlSpec ReadControl(const Reader& rd, const YAML::Node& ctl) {
   ControlSpec c;
-  rd.Keys(ctl, "control", {"rate_hz"});
+  rd.Keys(ctl, "control", {"rate_hz", "replan_ticks", "joint_speed_limit"});
   if (ctl["rate_hz"]) c.rate_hz = rd.Range(ctl["rate_hz"], "control.rate_hz", 0.0, 10000, true);
+  if (ctl["replan_ticks"]) c.replan_ticks = rd.Int(ctl["replan_ticks"], "control.replan_ticks", 1, kMaxReplanTicks);
+  if (ctl["joint_speed_limit"])
+    c.joint_speed_limit = rd.Range(ctl["joint_speed_limit"], "control.joint_speed_limit", 0.0, 1000, true);
   return c;
 }
 
@@ -570,6 +576,9 @@ Scenario LoadFile(const std::string& path) {
   if (const YAML::Node sc = root["scheme"]) s.scheme = ReadScheme(rd, sc);
   if (const YAML::Node sm = root["sim"]) s.sim = ReadSim(rd, sm, s.motion);
   if (const YAML::Node r = root["render"]) s.render = ReadRender(rd, r, s.sim);
+  if (!s.motion.type.empty() && 1 / s.control.rate_hz > s.sim.duration)
+    rd.Fail(root["control"] ? root["control"] : root, "control.rate_hz", "a control period of " + std::to_string(1 / s.control.rate_hz) +
+                                                    " s is longer than sim.duration (" + std::to_string(s.sim.duration) + " s)");
   // the base roll is the main controller's choice only when the scenario leaves it open
   s.scheme.base_roll = s.base.align == "tangent" && s.base.roll_auto;
   return s;

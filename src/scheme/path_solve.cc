@@ -91,7 +91,8 @@ bool KeptRun::Rescue(PathSolve& path, int j, ModuleSolution* sol) {
   if (fixed_end_ && j + 1 == last_) return false;  // the next run starts from this junction
   const EndFrame planned = t_.junctions[j + 1];
   ShiftEnd(path, j);
-  if (!Met(j)) {  // cold: from a grid fit of its own, with the scheme's extra starts
+  const bool bounded = t_.work == TickWork::kBounded;
+  if (!Met(j) && !bounded) {  // cold: from a grid fit of its own, with the scheme's extra starts
     t_.junctions[j + 1] = planned;
     ModuleTask task = Task(j);
     task.q_fit.resize(0);
@@ -101,7 +102,7 @@ bool KeptRun::Rescue(PathSolve& path, int j, ModuleSolution* sol) {
     Try(path, j, std::move(task));
   }
   *sol = t_.sols[j];
-  return Met(j);
+  return Met(j) || bounded;
 }
 
 ModuleTask KeptRun::Task(int j) {

@@ -85,7 +85,7 @@ struct TickState {
   /// `junctions`: the tick's result's, the kept junction choice.
   TickState(const Chain& chain, int module_joints, const Backbone& curve, const Segmentation& seg,
             const SchemeResult& previous, const ModuleSettings& settings, const RefineParams& cold,
-            std::vector<EndFrame>* junctions)
+            TickWork work, std::vector<EndFrame>* junctions)
       : chain(chain),
         module_joints(module_joints),
         curve(curve),
@@ -93,6 +93,7 @@ struct TickState {
         previous(previous),
         settings(settings),
         cold(cold),
+        work(work),
         junctions(*junctions),
         tasks(seg.kinds.size()),
         sols(seg.kinds.size()),
@@ -104,6 +105,7 @@ struct TickState {
   const SchemeResult& previous;
   ModuleSettings settings;  // the tick's (from the previous answers)
   RefineParams cold;        // a cold solve's refinement and extra starts
+  TickWork work;            // bounded: no cold solve, a missed module leaves the run going on
   std::vector<EndFrame>& junctions;
   std::vector<ModuleTask> tasks;     // per module, its last task
   std::vector<ModuleSolution> sols;  // per module, its answer (the work of every try)
@@ -115,7 +117,8 @@ struct TickState {
 /// answer. A full module that misses its end moves its end junction along the curve, in
 /// quarter survey steps within a few steps of Eq. 1's point, nearest first, then solves cold
 /// (a grid fit of its own, the scheme's extra starts); still missed, the run stops, and at
-/// once when the run's last junction is fixed (`fixed_end`: the next run starts there). Every
+/// once when the run's last junction is fixed (`fixed_end`: the next run starts there). A
+/// bounded tick skips the cold solve and goes on from where the missed module ended. Every
 /// try's work counts.
 class KeptRun : public PathPlan {
  public:

@@ -73,7 +73,7 @@ SchemeResult KeepBetter(SchemeResult tick, SchemeResult again, double rms) {
   return tick;
 }
 
-SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous) {
+SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous, TickWork work) {
   if (pipeline_.wholebody) return TrackWholeBody(curve, X_WB, previous);
   const auto t0 = std::chrono::steady_clock::now();
   SchemeResult r;
@@ -85,8 +85,9 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   main.Start();
   r.segmentation = Segment(chain_, curve, X_WB, params_);
   main.Stop();
+  const bool bounded = work == TickWork::kBounded;
   if (pipeline_.single || !KeepsJunctions(r.segmentation, previous, chain_.joints()))
-    return ChooseAgain(curve, X_WB, previous, main_load, t0);
+    return bounded ? Held(previous, main_load, t0) : ChooseAgain(curve, X_WB, previous, main_load, t0);
 
   // 2. the previous junction choice on this curve, the runs, and the module controllers'
   // settings: from their previous answers, their own end rolls
@@ -98,10 +99,11 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   r.load.modules.assign(r.segmentation.kinds.size(), Load());
   const std::vector<int> firsts = TickRuns(r.segmentation, r.tick);
   TickState tick(chain_, params_.module_joints, curve, r.segmentation, previous,
-                 TickSettings(Settings(SolveMode{true, false})), params_.refine, &r.junctions);
+                 TickSettings(Settings(SolveMode{true, false})), params_.refine, work, &r.junctions);
   main.Stop();
 
   // 3. the module controllers solve the runs; when they miss, the junctions are chosen again
+  // (a bounded tick's runs go on past a miss)
   const auto ts = std::chrono::steady_clock::now();
   if (!SolveRuns(tick, firsts, &main_load)) return ChooseAgain(curve, X_WB, previous, main_load, t0);
   r.solve_seconds = Since(ts);
@@ -119,7 +121,7 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   // 5. a shape strayed from the last choice's: the junctions chosen again, the better kept
   const double rms = ModuleShapeRms(r);
   r.reference_rms = previous.reference_rms > 0 ? previous.reference_rms : rms;
-  if (!(rms > kRechooseAbove * r.reference_rms)) return r;
+  if (bounded || !(rms > kRechooseAbove * r.reference_rms)) return r;
   return KeepBetter(std::move(r), ChooseAgain(curve, X_WB, previous, main_load, t0), rms);
 }
 
@@ -143,6 +145,16 @@ bool Scheme::TrackRun(TickState& t, int first, int last, bool fixed_end, int wor
   PathSolve path(chain_, params_.module_joints, t.seg, first, t.junctions[first].frame,
                  [&](const ModuleTask& task) { return SolveOne(worker, task, &t.previous.q); }, &t.q, t.sols.data());
   return path.Run(last, plan);
+}
+
+SchemeResult Scheme::Held(const SchemeResult& previous, const Load& main_load,
+                          std::chrono::steady_clock::time_point t0) {
+  SchemeResult held = previous;
+  held.warm = held.rechosen = held.all_met = false;
+  held.load = SchemeLoad();
+  held.load.main = main_load;
+  held.seconds = Since(t0);
+  return held;
 }
 
 SchemeResult Scheme::ChooseAgain(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous,

@@ -21,6 +21,21 @@ std::string JointName(const mjModel* m, int j) {
 
 }  // namespace
 
+ControllerParams ControllerOf(const ControlSpec& control, const mjModel* model, const Chain& chain) {
+  ControllerParams p;
+  p.period = 1 / control.rate_hz;
+  p.replan_ticks = control.replan_ticks > 0 ? control.replan_ticks : DefaultReplanTicks(p.period);
+  const double declared = DeclaredSpeedLimit(model, chain);
+  p.speed_limit = declared > 0 ? declared : kDefaultSpeedLimit;
+  if (control.joint_speed_limit > 0) {
+    if (control.joint_speed_limit > p.speed_limit + 1e-12)
+      throw std::invalid_argument("control.joint_speed_limit: " + std::to_string(control.joint_speed_limit) +
+                                  " rad/s is above the model's " + std::to_string(p.speed_limit) + " rad/s");
+    p.speed_limit = control.joint_speed_limit;
+  }
+  return p;
+}
+
 ControlLoop::ControlLoop(const mjModel* model, const Chain& chain, const Motion& motion, const SchemeResult& first,
                          Scheme* scheme, const SimSpec& sim, const ControlSpec& control, int module_joints)
     : chain_(chain), motion_(motion), scheme_(scheme), sim_(sim), control_(control), nm_(module_joints) {
@@ -51,7 +66,7 @@ ControlLoop::ControlLoop(const mjModel* model, const Chain& chain, const Motion&
   if (chain_.insertion_joint() >= 0 && !state_.has_insertion())
     throw std::invalid_argument("ControlLoop: the insertion axis has no actuator");
   // at rest on the first solution
-  result_ = first;
+  controller_ = std::make_unique<Controller>(scheme_, ControllerOf(control_, model_.get(), chain_), first);
   q_ = first.q;
   covered0_ = first.segmentation.covered_length;
   for (int i = 0; i < n; ++i) state_.set_qpos(i, q_[i]);
@@ -67,9 +82,10 @@ Pose ControlLoop::BaseAt(const Motion::Sample& s) const {
 }
 
 std::vector<std::string> ControlLoop::Columns() const {
-  std::vector<std::string> c{"time",        "solve_seconds", "overrun",       "warm",      "rechosen",
-                             "all_met",     "kin_tip_error", "kin_shape_rms", "kin_shape_max", "tip_error",
-                             "shape_rms",   "shape_max"};
+  std::vector<std::string> c{"time",          "solve_seconds",    "overrun",      "plan_seconds",
+                             "warm",          "rechosen",         "plan_asked",   "plan_applied",
+                             "target_speed_max", "all_met",       "kin_tip_error", "kin_shape_rms",
+                             "kin_shape_max", "tip_error",        "shape_rms",    "shape_max"};
   for (int j = 1; j <= modules_; ++j) c.push_back("junction" + std::to_string(j) + "_error");
   std::vector<std::string> names;
   for (int i = 0; i < chain_.joints(); ++i) names.push_back(chain_.joint_name(i));
@@ -87,61 +103,62 @@ void ControlLoop::AddColumns(std::vector<std::string> names, std::function<std::
 }
 
 void ControlLoop::Tick(double t) {
+  const double insertion_before = sample_.insertion;
   sample_ = motion_.At(t);
-  SetTargets(Solve(BaseAt(sample_)));
-}
-
-std::vector<double> ControlLoop::Solve(const Pose& base) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<double> q;
-  if (sample_.has_tip) {
-    // the tip follows its path with the last module only; the body holds (paper section 2.4)
-    q = scheme_->MoveTip(q_, base, sample_.tip).q;
-  } else {
-    result_ = scheme_->Track(sample_.curve, base, result_);
-    q = result_.q;
-  }
-  solve_seconds_ = Since(t0);
+  const Pose base = BaseAt(sample_);
+  // the tip follows its path with the last module only; the body holds (paper section 2.4)
+  const ControlStep& step = sample_.has_tip ? controller_->TickTip(sample_.tip, base)
+                                            : controller_->Tick(sample_.curve, base);
   if (extra_row_) {
     extra_ = extra_row_();
     extra_.resize(extra_columns_.size(), 0.0);
   }
-  overrun_ = solve_seconds_ > 1 / control_.rate_hz;
+  overrun_ = step.tick_seconds > 1 / control_.rate_hz;
   overruns_ += overrun_;
-  rechosen_ += result_.rechosen && !sample_.has_tip;
-  return q;
+  cold_on_tick_ += step.cold_on_tick && t > 0;
+  SetTargets(step, (sample_.insertion - insertion_before) * control_.rate_hz);
 }
 
-void ControlLoop::SetTargets(std::vector<double> q) {
-  // never command a non-finite target: keep the previous one
-  if (std::all_of(q.begin(), q.end(), [](double v) { return std::isfinite(v); })) q_ = std::move(q);
-  for (int i = 0; i < chain_.joints(); ++i) state_.set_command(i, q_[i]);
-  if (state_.has_insertion()) state_.set_insertion_command(sample_.insertion);
+void ControlLoop::SetTargets(const ControlStep& step, double insertion_rate) {
+  q_ = step.q;
+  for (int i = 0; i < chain_.joints(); ++i) {
+    state_.set_command(i, q_[i]);
+    state_.set_rate(i, step.qdot[i]);
+  }
+  if (!state_.has_insertion()) return;
+  state_.set_insertion_command(sample_.insertion);
+  state_.set_insertion_rate(insertion_rate);
 }
 
 std::vector<double> ControlLoop::Row() const {
   const int n = chain_.joints();
   std::vector<double> r;
+  const ControlStep& step = controller_->step();
+  const SchemeResult& result = controller_->solution();
   r.push_back(state_.LogTime());
-  r.push_back(solve_seconds_);
+  r.push_back(step.tick_seconds);
   r.push_back(overrun_);
-  r.push_back(!sample_.has_tip && result_.warm);
-  r.push_back(!sample_.has_tip && result_.rechosen);
+  r.push_back(step.plan_seconds);
+  r.push_back(!sample_.has_tip && result.warm);
+  r.push_back(!sample_.has_tip && result.rechosen);
+  r.push_back(step.plan_asked);
+  r.push_back(step.plan_applied);
+  r.push_back(step.target_speed_max);
   // the kinematic solution against the curve (a tip path: against its tip target)
   ChainData kin(chain_);
   const Pose base = BaseAt(sample_);
   ForwardKinematics(chain_, base, q_.data(), &kin);
   const Backbone& curve = sample_.curve;
-  const int links = sample_.has_tip ? n : std::min(n, result_.segmentation.controlled() * nm_);
-  const double covered = sample_.has_tip ? covered0_ : result_.segmentation.covered_length;
+  const int links = sample_.has_tip ? n : std::min(n, result.segmentation.controlled() * nm_);
+  const double covered = sample_.has_tip ? covered0_ : result.segmentation.covered_length;
   const CurveDistances k = DistancesToCurve(curve, covered, links, [&](int c) { return kin.frames[c + 1].p; });
   if (sample_.has_tip) {
     const double e = (kin.frames[n].p - sample_.tip).norm();
     r.push_back(e <= 1e-6);
     r.push_back(e);
   } else {
-    r.push_back(result_.all_met);
-    r.push_back(result_.tip_error);
+    r.push_back(result.all_met);
+    r.push_back(result.tip_error);
   }
   r.push_back(k.rms);
   r.push_back(k.max);
@@ -151,8 +168,8 @@ std::vector<double> ControlLoop::Row() const {
   r.push_back(s.rms);
   r.push_back(s.max);
   for (int j = 0; j < modules_; ++j)
-    r.push_back(sample_.has_tip || j >= static_cast<int>(result_.modules.size()) ? 0.0
-                                                                                : result_.modules[j].junction_pos_error);
+    r.push_back(sample_.has_tip || j >= static_cast<int>(result.modules.size()) ? 0.0
+                                                                                : result.modules[j].junction_pos_error);
   // every joint's target, position and force (the servo's and the fed-forward one)
   const bool ins = state_.has_insertion();
   for (int i = 0; i < n; ++i) r.push_back(q_[i]);

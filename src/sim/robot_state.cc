@@ -24,7 +24,32 @@ Pose BodyPoseIn(const mjModel* m, int b, int a) {
   return X;
 }
 
+// a rate feed-forward motor: a joint actuator of fixed gain and no bias (its force gear * ctrl)
+bool IsRateMotor(const mjModel* m, int a) {
+  return m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_biastype[a] == mjBIAS_NONE &&
+         m->actuator_gaintype[a] == mjGAIN_FIXED && m->actuator_ctrllimited[a];
+}
+
+// the rate motor of MuJoCo joint `jid` (-1: none)
+int RateMotorOf(const mjModel* m, int jid) {
+  for (int a = 0; a < m->nu; ++a)
+    if (IsRateMotor(m, a) && m->actuator_trnid[2 * a] == jid) return a;
+  return -1;
+}
+
 }  // namespace
+
+double DeclaredSpeedLimit(const mjModel* m, const Chain& chain) {
+  double limit = 0;
+  for (int i = 0; i < chain.joints(); ++i) {
+    if (chain.dof_adr(i) < 0 || chain.dof_adr(i) >= m->nv) return 0;
+    const int a = RateMotorOf(m, m->dof_jntid[chain.dof_adr(i)]);
+    if (a < 0) return 0;
+    const double hi = std::min(-m->actuator_ctrlrange[2 * a], m->actuator_ctrlrange[2 * a + 1]);
+    limit = i == 0 ? hi : std::min(limit, hi);
+  }
+  return limit > 0 ? limit : 0;
+}
 
 void FindServos(const mjModel* m, const Chain& chain, std::vector<int>* joint_id, std::vector<int>* actuator) {
   const int n = chain.joints();
@@ -36,7 +61,7 @@ void FindServos(const mjModel* m, const Chain& chain, std::vector<int>* joint_id
     (*joint_id)[i] = m->dof_jntid[chain.dof_adr(i)];
   }
   for (int a = 0; a < m->nu; ++a) {
-    if (m->actuator_trntype[a] != mjTRN_JOINT) continue;
+    if (m->actuator_trntype[a] != mjTRN_JOINT || IsRateMotor(m, a)) continue;
     const int jid = m->actuator_trnid[2 * a];
     for (int i = 0; i < n; ++i)
       if ((*joint_id)[i] == jid && (*actuator)[i] < 0) (*actuator)[i] = a;
@@ -84,11 +109,14 @@ RobotState::RobotState(const mjModel* m, mjData* d, const Chain& chain, int modu
   for (int i = 0; i < chain.joints(); ++i) {
     qpos_adr_.push_back(chain.qpos_adr(i));
     dof_adr_.push_back(chain.dof_adr(i));
+    rate_motor_.push_back(RateMotorOf(m, joint_id_[i]));
   }
   const int ij = chain.insertion_joint();
   if (ij < 0) return;
   for (int a = 0; a < m->nu && insertion_actuator_ < 0; ++a)
-    if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == ij) insertion_actuator_ = a;
+    if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == ij && !IsRateMotor(m, a))
+      insertion_actuator_ = a;
+  insertion_rate_motor_ = RateMotorOf(m, ij);
   insertion_qpos_ = m->jnt_qposadr[ij];
   insertion_dof_ = m->jnt_dofadr[ij];
 }
@@ -105,6 +133,14 @@ Eigen::Vector3d RobotState::JunctionPosition(int j) const {
 }
 
 Eigen::Vector3d RobotState::LinkEnd(int c) const { return c + 1 < joints() ? JointAnchor(c + 1) : TipPosition(); }
+
+void RobotState::set_rate(int i, double v) {
+  if (rate_motor_[i] >= 0) d_->ctrl[rate_motor_[i]] = v;
+}
+
+void RobotState::set_insertion_rate(double v) {
+  if (insertion_rate_motor_ >= 0) d_->ctrl[insertion_rate_motor_] = v;
+}
 
 double RobotState::LogTime() const { return std::round(d_->time * 1e9) * 1e-9; }
 

@@ -109,7 +109,7 @@ Json TimingHead(const Scenario& s) {
 // or about how the work was carried (the mpi_ columns of a --mpi run), so that the summary of a
 // --mpi run is the threaded run's
 bool IsWallTimeColumn(const std::string& name) {
-  return name == "solve_seconds" || name == "overrun" || name.rfind("mpi_", 0) == 0;
+  return name == "solve_seconds" || name == "overrun" || name == "plan_seconds" || name.rfind("mpi_", 0) == 0;
 }
 
 // MuJoCo's warnings over the run
@@ -538,6 +538,40 @@ Json TrackingLag(const SimLog& log, int joints, const std::string& first_joint) 
   return {{"seconds", best_lag * tick}, {"joint_rms_at_lag", best}};
 }
 
+// The joint targets' chatter: their total travel over the ticks divided by the travel of their
+// moving average over kChatterWindow seconds (1: the targets move as smoothly as their trend).
+constexpr double kChatterWindow = 0.1;
+
+double Chatter(const SimLog& log, int joints, const std::string& first_joint, double rate_hz) {
+  const int target0 = log.Column("target_" + first_joint);
+  const int window = std::max(1, static_cast<int>(std::lround(kChatterWindow * rate_hz)));
+  const size_t rows = log.rows.size();
+  double travel = 0, smooth = 0;
+  for (int i = 0; i < joints; ++i) {
+    double sum = 0, mean_before = 0;
+    for (size_t r = 0; r < rows; ++r) {
+      // the trailing average over the last `window` ticks (fewer at the start)
+      sum += log.rows[r][target0 + i];
+      if (r >= static_cast<size_t>(window)) sum -= log.rows[r - window][target0 + i];
+      const double mean = sum / static_cast<double>(std::min<size_t>(r + 1, window));
+      if (r > 0) {
+        travel += std::abs(log.rows[r][target0 + i] - log.rows[r - 1][target0 + i]);
+        smooth += std::abs(mean - mean_before);
+      }
+      mean_before = mean;
+    }
+  }
+  return smooth > 0 ? travel / smooth : 1.0;
+}
+
+// the largest value of column `name` over the ticks
+double ColumnMax(const SimLog& log, const std::string& name) {
+  const int c = log.Column(name);
+  double m = 0;
+  for (const std::vector<double>& r : log.rows) m = std::max(m, r[c]);
+  return m;
+}
+
 // every column's median and worst over the ticks (forces: magnitudes), the ones measured
 // against the wall clock apart; the targets and positions are in the log only
 void SplitTicks(const SimLog& log, Json* ticks, Json* wall_ticks) {
@@ -556,14 +590,24 @@ Json MovingSummary(const Scenario& s, const ControlLoop& loop, const SchemeResul
                    const Json& ticks) {
   Json j = SummaryHead(s, log);
   j["motion"] = s.motion.type;
+  if (s.base.roll_chosen) j["base_roll_deg"] = s.base.roll / kDeg;
   j["first_solve"] = SolveReport(first, loop.chain(), false);
   long met = 0;
   const int met_col = log.Column("all_met");
   for (const std::vector<double>& r : log.rows) met += r[met_col] == 1;
+  const Controller& c = loop.controller();
+  const int joints = loop.chain().joints();
   j["control"] = {{"rate_hz", s.control.rate_hz},
                   {"ticks", static_cast<long>(log.rows.size())},
                   {"all_met_ticks", met},
                   {"rechosen", loop.rechosen()},
+                  {"plans", c.plans()},
+                  {"plans_asked", c.asked()},
+                  {"replan_ticks", c.params().replan_ticks},
+                  {"cold_on_tick", loop.cold_on_tick()},
+                  {"chatter", Chatter(log, joints, loop.chain().joint_name(0), s.control.rate_hz)},
+                  {"target_speed_max", ColumnMax(log, "target_speed_max")},
+                  {"joint_speed_limit", c.params().speed_limit},
                   {"period_seconds", 1 / s.control.rate_hz}};
   j["sim"] = {{"duration", s.sim.duration},
               {"timestep", loop.model()->opt.timestep},

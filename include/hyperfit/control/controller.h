@@ -50,13 +50,12 @@ struct ControlStep {
 /// solution misses a junction, or whose shape strays from the last plan's, asks the planner.
 class Controller {
  public:
-  /// `first` is a cold solve for the robot at rest (its q are the first targets). Throws
-  /// std::invalid_argument on bad params or a first solution that does not fit the chain.
-  Controller(Chain chain, SchemeParams scheme, ControllerParams params, SchemeResult first);
-
-  /// Where the tick's module controllers run (null: the tick scheme's threads). The planner's
-  /// module controllers always run on its own thread.
-  void UseExecutor(std::shared_ptr<ModuleExecutor> executor);
+  /// Ticks solve with `scheme` (which must outlive the controller; where its module
+  /// controllers run is its executor's business); the planner thread solves with a scheme of
+  /// its own, of the same chain and settings, on one thread. `first` is a cold solve for the
+  /// robot at rest (its q are the first targets). Throws std::invalid_argument on bad params or
+  /// a first solution that does not fit the chain.
+  Controller(Scheme* scheme, ControllerParams params, SchemeResult first);
 
   /// One tick on the curve at the tick's time, with the robot's root body at X_WB.
   const ControlStep& Tick(const Backbone& curve, const Pose& X_WB);
@@ -76,9 +75,8 @@ class Controller {
   bool Strays(const SchemeResult& r) const;
   void MoveTargets(const std::vector<double>& goal);
 
-  Chain chain_;
   ControllerParams params_;
-  Scheme scheme_;
+  Scheme& scheme_;
   Planner planner_;
   SchemeResult solution_;
   ControlStep step_;

@@ -71,7 +71,9 @@ struct MotionSpec {
 
 /// The control loop's rate in simulated time (scenario key control.rate_hz).
 struct ControlSpec {
-  double rate_hz = 100;  // (0, 10000]
+  double rate_hz = 100;            // (0, 10000]
+  int replan_ticks = 0;            // a plan applies this many ticks after it is asked for (0: about 40 ms)
+  double joint_speed_limit = 0;    // rad/s, at most the model's (0: the model's)
 };
 
 /// Minimum-jerk blend weight w(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 of tau clamped to [0, 1].

@@ -31,6 +31,8 @@ struct BaseSpec {
   double roll = 0;                // roll about the base x axis (rad) after the alignment
   bool roll_auto = true;          // roll_deg: auto (default) - with align: tangent, the main
                                   // controller chooses the roll (SchemeParams::base_roll)
+  bool roll_chosen = false;       // a follow_the_leader run chose `roll` for its whole path
+                                  // (ChooseBaseRoll) before it started
 };
 
 /// A tip target of the end-effector move (paper 2.4).

@@ -40,6 +40,9 @@ struct SnakeSpec {
   double servo_zeta = 1.0;               // servo damping ratio (of the coupled bound)
   double armature = 0.01;                // joint armature (rotor inertia)
   double timestep = 0.002;               // simulation timestep (s), Euler integrator
+  /// Joint speed limit (rad/s): the range of each joint's rate feed-forward motor, whose
+  /// control is the target's rate (3 rad/s: a typical servo's).
+  double speed_limit = 3.0;
   /// Insertion: > 0 puts the chain on a carriage, a body with a slide joint `insertion` along
   /// the chain base's x axis, range [0, insertion], driven by a position actuator `insertion`
   /// sized like the hinges for the mass it carries (carriage and robot) at `insertion_hz`.

@@ -110,6 +110,12 @@ class WholeBodySolver;   // the whole-body shape solver (hyperfit/scheme/wholebo
 struct WholeBodyResult;
 }  // namespace wholebody
 
+/// How much a control tick may do (Scheme::Track).
+enum class TickWork {
+  kWithFallbacks,  // a missed module solves cold, the junctions are chosen again when needed
+  kBounded,        // warm solves only: a real-time tick, its fallbacks left to a planner
+};
+
 /// Runs the scheme; owns the thread pool and one module-controller workspace per thread.
 class Scheme {
  public:
@@ -142,7 +148,12 @@ class Scheme {
   /// result has no curve metrics (`shape`): Measure adds them, off the tick.
   /// Method::kWholeBody: a fixed number of whole-body rounds from previous.q, each step held
   /// near it by a proximal term (a cold Solve when previous.q is not this robot's).
-  SchemeResult Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous);
+  /// With TickWork::kBounded (a real-time tick) there is no cold solve and no choice again: a
+  /// module that misses its end leaves it missed (all_met false) and the modules after it go on
+  /// from where it ended; a changed segmentation gives `previous` as it was (warm false). The
+  /// caller's planner chooses the junctions again (hyperfit::Controller).
+  SchemeResult Track(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous,
+                     TickWork work = TickWork::kWithFallbacks);
 
   /// The shape metrics of `r` against `curve` (Solve's results have them; the discrete Fréchet
   /// distance grows with the square of the robot's length).
@@ -208,6 +219,8 @@ class Scheme {
   // the frame its predecessor reached; the last ends on junction `last`'s whole frame when
   // `fixed_end`. False when a module misses its end.
   bool TrackRun(TickState& tick, int first, int last, bool fixed_end, int worker, Load* main_load) const;
+  // `previous` held as it was (a bounded tick that cannot keep its junctions)
+  static SchemeResult Held(const SchemeResult& previous, const Load& main_load, std::chrono::steady_clock::time_point t0);
   // the junctions chosen again by Solve, the base held (the tick's work so far counts)
   SchemeResult ChooseAgain(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous, const Load& main_load,
                            std::chrono::steady_clock::time_point t0);

@@ -5,11 +5,13 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <mujoco/mujoco.h>
 
+#include "hyperfit/control/controller.h"
 #include "hyperfit/curve/motion.h"
 #include "hyperfit/model/chain.h"
 #include "hyperfit/model/mujoco_util.h"
@@ -21,6 +23,15 @@ namespace hyperfit {
 
 /// A moving scenario simulated tick by tick: sample the curve, solve, set the servos' targets,
 /// log, then step the model to the next tick.
+/// The joint speed limit of a model that declares none (rad/s): a typical servo's.
+constexpr double kDefaultSpeedLimit = 3.0;
+
+/// The controller's timing and limits for a scenario's control settings on `model`: the period,
+/// the replan delay (control.replan_ticks, else DefaultReplanTicks) and the joint speed limit
+/// (the model's declared one, DeclaredSpeedLimit, else kDefaultSpeedLimit; control.
+/// joint_speed_limit may lower it). Throws std::invalid_argument for a limit above the model's.
+ControllerParams ControllerOf(const ControlSpec& control, const mjModel* model, const Chain& chain);
+
 class ControlLoop {
  public:
   /// `first` is the cold solve of motion.At(0) with `scheme` (its base is where the robot is
@@ -54,7 +65,9 @@ class ControlLoop {
   int modules() const { return modules_; }
   /// The desired curve and the solution of the current tick.
   const Backbone& curve() const { return sample_.curve; }
-  const SchemeResult& result() const { return result_; }
+  const SchemeResult& result() const { return controller_->solution(); }
+  /// The controller the loop drives (its last step: targets, rates, plans, timing).
+  const Controller& controller() const { return *controller_; }
   const Eigen::Vector3d* tip_target() const { return sample_.has_tip ? &sample_.tip : nullptr; }
   /// The simulated robot (positions as of the last mj_forward).
   const RobotState& state() const { return state_; }
@@ -67,12 +80,14 @@ class ControlLoop {
   /// Ticks whose solve took longer than the control period, and ticks that chose the junctions
   /// again, so far.
   int overruns() const { return overruns_; }
-  int rechosen() const { return rechosen_; }
+  int rechosen() const { return controller_->plans(); }
+  /// Ticks after the first whose own work included a cold solve (0 by design: cold solves run
+  /// on the controller's planner thread).
+  int cold_on_tick() const { return cold_on_tick_; }
 
  private:
   void Tick(double t);           // samples the curve, solves, sets the targets
-  std::vector<double> Solve(const Pose& base);   // this tick's joint targets, timed
-  void SetTargets(std::vector<double> q);        // the servos' targets (finite ones only)
+  void SetTargets(const ControlStep& step, double insertion_rate);  // the servos' targets and rates
   bool StepTick(int steps, double t, SimLog* log);  // false if the state diverged
   std::vector<double> Row() const;
   Pose BaseAt(const Motion::Sample& s) const;
@@ -90,11 +105,10 @@ class ControlLoop {
   Pose base0_;                      // the first solve's base (at insertion0_)
   double covered0_ = 0;             // a tip path: the length of curve the first solve covers
   Motion::Sample sample_;
-  SchemeResult result_;             // the current tick's (a tip path: the first solve's, q moved)
+  std::unique_ptr<Controller> controller_;  // the ticks' solutions, targets and rates
   std::vector<double> q_;           // the current targets
-  double solve_seconds_ = 0;
   bool overrun_ = false;
-  int overruns_ = 0, rechosen_ = 0;
+  int overruns_ = 0, cold_on_tick_ = 0;
   bool ran_ = false;
   std::vector<std::string> extra_columns_;
   std::function<std::vector<double>()> extra_row_;

@@ -24,8 +24,13 @@ enum class StepHealth {
   kBadWarning,  ///< MuJoCo raised a new BADQPOS, BADQVEL or BADQACC warning
 };
 
-/// The MuJoCo joint of each chain joint and the actuator driving it (found through
-/// actuator_trnid, in any order). Throws std::invalid_argument for a joint without an actuator.
+/// The joint speed limit the model declares (rad/s): the smallest range of the chain joints'
+/// rate feed-forward motors (a joint <motor> of fixed gain, no bias, limited control, as `hyperfit
+/// gen` writes beside each servo); 0 when a joint has none.
+double DeclaredSpeedLimit(const mjModel* m, const Chain& chain);
+
+/// The MuJoCo joint of each chain joint and the position servo driving it (found through
+/// actuator_trnid, in any order; a rate motor is not a servo). Throws std::invalid_argument for a joint without an actuator.
 void FindServos(const mjModel* m, const Chain& chain, std::vector<int>* joint_id, std::vector<int>* actuator);
 
 /// Puts the chain's root body at X_WB (world) in `m`: the root body itself, or the carriage of
@@ -87,6 +92,10 @@ class RobotState {
   }
   void set_insertion(double x) { d_->qpos[insertion_qpos_] = x; }
   void set_insertion_command(double x) { d_->ctrl[insertion_actuator_] = x; }
+  /// The target rate (rad/s; the insertion's: units/s) fed forward by the joint's rate motor,
+  /// when the model has one (the generated models do; MuJoCo clamps it to the motor's range).
+  void set_rate(int i, double v);
+  void set_insertion_rate(double v);
 
   /// The simulated time rounded to 1 ns, as the logs have it (no accumulated round-off).
   double LogTime() const;
@@ -100,8 +109,8 @@ class RobotState {
   const mjModel* m_ = nullptr;
   mjData* d_ = nullptr;
   int tip_site_ = -1, nm_ = 1, modules_ = 0;
-  std::vector<int> joint_id_, actuator_, qpos_adr_, dof_adr_;  // per chain joint
-  int insertion_actuator_ = -1, insertion_qpos_ = -1, insertion_dof_ = -1;
+  std::vector<int> joint_id_, actuator_, qpos_adr_, dof_adr_, rate_motor_;  // per chain joint
+  int insertion_actuator_ = -1, insertion_qpos_ = -1, insertion_dof_ = -1, insertion_rate_motor_ = -1;
 };
 
 /// How far a robot is from a curve: over its first `links` link ends, the RMS and the
