@@ -29,6 +29,8 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "hyperfit/control/controller.h"
+#include "hyperfit/sim/control_loop.h"
 #include "hyperfit/io/report.h"
 #include "hyperfit/io/scenario.h"
 #include "hyperfit/scheme/scheme.h"
@@ -522,6 +524,93 @@ py::tuple RunScenarioPy(py::handle path, py::handle out, bool render, const py::
   return py::make_tuple(ToPy(summary), (dir / "log.csv").string());
 }
 
+// points as an (N, 3) array
+py::array_t<double> Rows(const hyperfit::SharedPoints& v) {
+  py::array_t<double> a({static_cast<py::ssize_t>(v.size()), static_cast<py::ssize_t>(3)});
+  auto w = a.mutable_unchecked<2>();
+  for (size_t i = 0; i < v.size(); ++i)
+    for (int k = 0; k < 3; ++k) w(i, k) = v[i](k);
+  return a;
+}
+
+py::array_t<double> Vector(const std::vector<double>& v) {
+  py::array_t<double> a(static_cast<py::ssize_t>(v.size()));
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+// hyperfit.Controller: a moving scenario's controller (hyperfit::Controller), ticked by the
+// caller with the curve at each tick
+class PyController {
+ public:
+  explicit PyController(py::handle path) {
+    const std::string scenario = PathArg(path, "path");
+    py::gil_scoped_release release;
+    problem_ = hyperfit::LoadProblem(scenario, hyperfit::Overrides());
+    const hyperfit::Scenario& s = problem_.scenario;
+    if (s.motion.type.empty()) Bad(s.path + ": curve.motion: a Controller needs a moving scenario");
+    if (s.motion.type == "tip_path") Bad(s.path + ": curve.motion.type: tip_path moves a tip, not a curve");
+    motion_ = hyperfit::StartMotion(&problem_);
+    scheme_ = std::make_unique<hyperfit::Scheme>(problem_.chain, s.scheme);
+    const hyperfit::SchemeResult first = hyperfit::SolveProblem(problem_, scheme_.get());
+    base0_ = first.base;
+    insertion0_ = motion_->At(0).insertion;
+    controller_ = std::make_unique<hyperfit::Controller>(
+        scheme_.get(), hyperfit::ControllerOf(s.control, problem_.model.get(), problem_.chain), first);
+  }
+
+  // the scenario's curve at time t: its points and exact tangents
+  py::tuple Curve(double t) const {
+    hyperfit::Motion::Sample s;
+    {
+      py::gil_scoped_release release;
+      s = motion_->At(t);
+    }
+    return py::make_tuple(Rows(s.curve.points()), Rows(s.curve.tangents()));
+  }
+
+  py::tuple Tick(py::handle points, double t, py::handle tangents, py::handle base) {
+    if (!std::isfinite(t) || t < 0) Bad("t: expected a finite time >= 0");
+    std::vector<Eigen::Vector3d> pts = PointsArg(points);
+    std::vector<Eigen::Vector3d> tan;
+    if (!tangents.is_none()) {
+      tan = PointsArg(tangents);
+      if (tan.size() != pts.size()) Bad("tangents: expected one per point");
+    }
+    const std::optional<hyperfit::Pose> X = BaseArg(base);
+    hyperfit::ControlStep step;
+    {
+      py::gil_scoped_release release;
+      hyperfit::Backbone curve = MakeCurve(std::move(pts), std::move(tan));
+      // the bolted base slid by the scenario's insertion since t = 0 unless given
+      const hyperfit::Pose X_WB = X ? *X : hyperfit::SlidBase(base0_, motion_->At(t).insertion - insertion0_);
+      step = controller_->Tick(curve, X_WB);
+    }
+    return py::make_tuple(Vector(step.q), Vector(step.qdot));
+  }
+
+  const hyperfit::Controller& controller() const { return *controller_; }
+  const hyperfit::Problem& problem() const { return problem_; }
+
+ private:
+  static hyperfit::Backbone MakeCurve(std::vector<Eigen::Vector3d> pts, std::vector<Eigen::Vector3d> tan) {
+    try {
+      hyperfit::Backbone b = hyperfit::Backbone::FromPoints(std::move(pts));
+      if (tan.empty()) return b;
+      return hyperfit::Backbone::FromParts(std::vector<Eigen::Vector3d>(b.points()), std::move(tan), b.arcs());
+    } catch (const std::invalid_argument& e) {
+      Bad(std::string("points: ") + e.what());
+    }
+  }
+
+  hyperfit::Problem problem_;
+  std::unique_ptr<hyperfit::Motion> motion_;
+  std::unique_ptr<hyperfit::Scheme> scheme_;
+  std::unique_ptr<hyperfit::Controller> controller_;
+  hyperfit::Pose base0_;
+  double insertion0_ = 0;
+};
+
 }  // namespace
 
 PYBIND11_MODULE(hyperfit, m) {
@@ -610,6 +699,26 @@ PYBIND11_MODULE(hyperfit, m) {
                " method=" + hyperfit::ToString(s.params().method) + " k=" + std::to_string(s.params().fit.k) + ">";
       });
 
+  py::class_<PyController>(m, "Controller",
+                           "Controller(path): the real-time controller of a moving scenario (its model, scheme and "
+                           "control settings), started from the cold solve of its curve at t = 0. Each tick is bounded "
+                           "work; cold solves run on the controller's planner thread.")
+      .def(py::init([](py::handle path) { return std::make_unique<PyController>(path); }), "path"_a)
+      .def("tick", &PyController::Tick, "points"_a, "t"_a, "tangents"_a = py::none(), "base"_a = py::none(),
+           "One tick on the desired curve at time t: points (N, 3), world, from the base on (used as given, not "
+           "resampled); tangents (N, 3) exact unit tangents, default central differences; base None (the "
+           "scenario's base, slid by its insertion at t) or (pos, quat). Returns (targets, rates): joint targets "
+           "(rad) and their rates (rad/s), chain order, within the joint speed limit. The GIL is released.")
+      .def("curve", &PyController::Curve, "t"_a,
+           "The scenario's desired curve at time t: (points, tangents), (N, 3) each.")
+      .def_property_readonly("period", [](const PyController& c) { return c.controller().params().period; })
+      .def_property_readonly("speed_limit", [](const PyController& c) { return c.controller().params().speed_limit; })
+      .def_property_readonly("replan_ticks", [](const PyController& c) { return c.controller().params().replan_ticks; })
+      .def_property_readonly("ticks", [](const PyController& c) { return c.controller().ticks(); })
+      .def_property_readonly("plans", [](const PyController& c) { return c.controller().plans(); })
+      .def_property_readonly("joints", [](const PyController& c) { return c.problem().chain.joints(); })
+      .def_property_readonly("targets", [](const PyController& c) { return Vector(c.controller().step().q); },
+                             "the last tick's joint targets (rad); before the first tick, the cold solve's");
   m.def("solve_scenario", &SolveScenario, "path"_a,
         "`hyperfit solve PATH`: overrides method, k, threads, junctions, shifts, rolls, tip=(x, y, z), bound as the "
         "CLI's options. Returns a Result with the keys of its JSON.");

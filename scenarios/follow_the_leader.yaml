@@ -15,10 +15,8 @@ curve:
     travel: 12                    # lead-in length: the base starts at [-12, 0, 0]
     profile: constant             # constant | minimum_jerk (at rest at both ends)
 base:
-  align: tangent
-  roll_deg: 110                   # the slide cannot roll the base: a roll the whole path suits
-                                  # (held rolls of 105-120 deg meet every junction from insertion
-                                  # 4.5 on; 0 or 180 deg almost never)
+  align: tangent                  # no roll_deg: the slide cannot roll the base, so hyperfit picks
+                                  # the roll the whole path suits (summary.json: base_roll_deg)
 scheme:
   method: modular
   module_joints: 8

@@ -407,3 +407,73 @@ def test_run_scenario_bad_input(tmp_path):
     with pytest.raises(ValueError, match="unknown option 'bound'"):
         hyperfit.run_scenario(scenario("paper_2d"), out=tmp_path / "o", bound=3)
     assert not os.path.exists(tmp_path / "o")
+
+
+# --- hyperfit.Controller: the real-time controller, ticked from Python ---
+
+def _log_targets(log_csv, joints, rows):
+    with open(log_csv) as f:
+        header = f.readline().strip().split(",")
+        cols = [header.index("target_" + j) for j in joints]
+        out = []
+        for _ in range(rows):
+            cells = f.readline().strip().split(",")
+            out.append([cells[c] for c in cols])
+    return out
+
+
+def test_controller_gives_the_runs_targets(tmp_path):
+    # 200 ticks of the scenario's moving curve, handed over as NumPy arrays, give the targets the
+    # same scenario's run logged (log.csv's %.10g text, tick by tick)
+    path = scenario("serpenoid")
+    _, log_csv = hyperfit.run_scenario(path, out=str(tmp_path / "run"), render=False)
+    c = hyperfit.Controller(path)
+    names = hyperfit.Scheme(MODEL).joint_names
+    logged = _log_targets(log_csv, names, 200)
+    for k in range(200):
+        t = k * c.period
+        points, tangents = c.curve(t)
+        assert isinstance(points, np.ndarray) and points.shape[1] == 3
+        q, qdot = c.tick(points, t, tangents=tangents)
+        assert ["%.10g" % v for v in q] == logged[k], f"tick {k}"
+        assert np.all(np.abs(qdot) <= c.speed_limit + 1e-9)
+    assert c.ticks == 200
+
+
+def _numpy_serpenoid(t, amplitude=0.25, wavelength=18.0, frequency=0.125, length=40.0, spacing=0.02):
+    # the planar curvature wave kappa(s, t) = a sin(2 pi (f t - s / wavelength)), integrated from
+    # the origin along +x
+    s = np.arange(0.0, length + 1e-9, spacing)
+    kappa = amplitude * np.sin(2 * np.pi * (frequency * t - s / wavelength))
+    heading = np.concatenate([[0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * np.diff(s))])
+    step = np.stack([np.cos(heading), np.sin(heading), np.zeros_like(s)], axis=1)
+    points = np.concatenate([[np.zeros(3)], np.cumsum(0.5 * (step[1:] + step[:-1]) * spacing, axis=0)])
+    return points
+
+
+def test_controller_on_a_numpy_curve_keeps_its_limits():
+    # a curve of the caller's own: every tick's targets move within the joint speed limit, stay
+    # within the joint limits, and the shape follows the wave (the targets change)
+    c = hyperfit.Controller(scenario("serpenoid"))
+    before = c.targets
+    limit = c.speed_limit * c.period
+    first = None
+    for k in range(150):
+        q, qdot = c.tick(_numpy_serpenoid(k * c.period), k * c.period, base=((0, 0, 0), (1, 0, 0, 0)))
+        assert np.all(np.isfinite(q))
+        assert np.max(np.abs(q - before)) <= limit * (1 + 1e-9), f"tick {k}"
+        assert np.allclose(qdot, (q - before) / c.period)
+        assert np.all(np.abs(q) <= math.radians(70) + 1e-9)
+        before = q
+        first = q if first is None else first
+    assert np.max(np.abs(before - first)) > 0.05  # the wave moved the body
+
+
+def test_controller_refuses_bad_input():
+    with pytest.raises(ValueError, match="needs a moving scenario"):
+        hyperfit.Controller(scenario("paper_2d"))  # static: no motion
+    c = hyperfit.Controller(scenario("serpenoid"))
+    with pytest.raises(ValueError):
+        c.tick(np.zeros((1, 3)), 0.0)
+    with pytest.raises(ValueError):
+        c.tick(_numpy_serpenoid(0), float("nan"))

@@ -1,9 +1,11 @@
 // The hyperfit subcommands (thin wrappers over the library; main.cc parses the command line).
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "hyperfit/curve/motion.h"
 #include "hyperfit/io/report.h"
 #include "hyperfit/io/scenario.h"
 #include "hyperfit/model/chain.h"
@@ -81,6 +83,12 @@ int GenCommand(const SnakeSpec& spec, const std::string& out, const std::string&
 /// Checks that `path` can be written as a file: not a folder, its folder exists and takes a
 /// file; throws BadInput "<option>: <path>: <what is wrong>".
 void CheckOutputFile(const std::string& option, const std::string& path);
+/// A moving scenario's motion (built with the sim library); its curve and base at t = 0
+/// become p's (the first cold solve's). A follow-the-leader motion without a base roll gets
+/// the roll the whole path suits (ChooseBaseRoll: the slide cannot roll the base), recorded
+/// in p->scenario.base. Throws BadInput.
+std::unique_ptr<Motion> StartMotion(Problem* p);
+
 int RunCommand(const std::string& scenario, const Overrides& o, const std::string& out, bool render);
 int CompareCommand(const std::string& a, const std::string& b, double tol, const std::string& plot);
 

@@ -45,31 +45,6 @@ void CheckRenderSize(const Problem& p) {
                    "x" + std::to_string(h) + ", <visual><global offwidth offheight>)");
 }
 
-// a moving scenario's motion; its curve and base at t = 0 become the problem's (the cold solve's)
-std::unique_ptr<Motion> StartMotion(Problem* p) {
-  const Scenario& s = p->scenario;
-  if (!s.sim.tip_targets.empty() || !s.sim.faults.empty())
-    throw BadInput(s.path + ": sim.tip_targets/sim.faults: not with curve.motion (a moving scenario's ticks)");
-  try {
-    auto motion = std::make_unique<Motion>(BuildMotion(s, p->curve, p->base, p->chain.length()));
-    if (s.motion.type == "follow_the_leader" && s.scheme.base_roll) {
-      // the slide cannot roll the base: one roll for the whole path, chosen before it starts
-      const BaseRollChoice roll = ChooseBaseRoll(p->chain, s.scheme, *motion);
-      p->base.R = p->base.R * AxisRotation(Eigen::Vector3d::UnitX(), roll.roll);
-      p->scenario.base.roll += roll.roll;
-      p->scenario.base.roll_chosen = true;
-      p->scenario.scheme.base_roll = false;
-      motion = std::make_unique<Motion>(BuildMotion(s, p->curve, p->base, p->chain.length()));
-    }
-    const Motion::Sample s0 = motion->At(0);
-    p->curve = s0.curve;
-    p->base = s0.base;
-    return motion;
-  } catch (const ScenarioError& e) {
-    throw BadInput(e.what());
-  }
-}
-
 // what the run adds to its summary and timing: the stop reason and, under MPI, the transport's
 // counters (`moving`: per tick too)
 void AddRunExtras(bool moving, RunOptions* ro) {
@@ -188,6 +163,30 @@ int ReportRunProblems(const Scenario& s, RunOutcome& res, const RunOptions& ro) 
 }
 
 }  // namespace
+
+std::unique_ptr<Motion> StartMotion(Problem* p) {
+  const Scenario& s = p->scenario;
+  if (!s.sim.tip_targets.empty() || !s.sim.faults.empty())
+    throw BadInput(s.path + ": sim.tip_targets/sim.faults: not with curve.motion (a moving scenario's ticks)");
+  try {
+    auto motion = std::make_unique<Motion>(BuildMotion(s, p->curve, p->base, p->chain.length()));
+    if (s.motion.type == "follow_the_leader" && s.scheme.base_roll) {
+      // the slide cannot roll the base: one roll for the whole path, chosen before it starts
+      const BaseRollChoice roll = ChooseBaseRoll(p->chain, s.scheme, *motion);
+      p->base.R = p->base.R * AxisRotation(Eigen::Vector3d::UnitX(), roll.roll);
+      p->scenario.base.roll += roll.roll;
+      p->scenario.base.roll_chosen = true;
+      p->scenario.scheme.base_roll = false;
+      motion = std::make_unique<Motion>(BuildMotion(s, p->curve, p->base, p->chain.length()));
+    }
+    const Motion::Sample s0 = motion->At(0);
+    p->curve = s0.curve;
+    p->base = s0.base;
+    return motion;
+  } catch (const ScenarioError& e) {
+    throw BadInput(e.what());
+  }
+}
 
 int RunCommand(const std::string& scenario, const Overrides& o, const std::string& out, bool render) {
   Problem p = LoadProblem(scenario, o);

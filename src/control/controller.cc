@@ -51,8 +51,10 @@ int DefaultReplanTicks(double period) {
   return std::max(1, static_cast<int>(std::ceil(kDefaultReplanSeconds / period - 1e-9)));
 }
 
-Controller::Controller(Scheme* scheme, ControllerParams params, SchemeResult first)
-    : params_(params), scheme_(*scheme), planner_(scheme->chain(), PlannerParams(scheme->params())),
+Controller::Controller(Scheme* scheme, ControllerParams params, SchemeResult first, PlanSolve plan_solve)
+    : params_(params),
+      scheme_(*scheme),
+      planner_(scheme->chain(), PlannerParams(scheme->params()), std::move(plan_solve)),
       solution_(std::move(first)) {
   params_.Check();
   if (static_cast<int>(solution_.q.size()) != scheme_.chain().joints())

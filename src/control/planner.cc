@@ -4,7 +4,12 @@
 
 namespace hyperfit {
 
-Planner::Planner(Chain chain, SchemeParams params) : scheme_(std::move(chain), params) {
+Planner::Planner(Chain chain, SchemeParams params, PlanSolve solve)
+    : scheme_(std::move(chain), params), solve_(std::move(solve)) {
+  if (!solve_)
+    solve_ = [](Scheme& s, const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous) {
+      return s.Solve(curve, X_WB, previous);
+    };
   thread_ = std::thread([this] { Serve(); });
 }
 
@@ -76,7 +81,7 @@ void Planner::Serve() {
     std::exception_ptr error;
     const auto t0 = std::chrono::steady_clock::now();
     try {
-      plan.result = scheme_.Solve(curve, base, previous.empty() ? nullptr : &previous);
+      plan.result = solve_(scheme_, curve, base, previous.empty() ? nullptr : &previous);
     } catch (...) {
       error = std::current_exception();
     }

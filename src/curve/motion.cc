@@ -133,6 +133,11 @@ double MinimumJerk(double tau) {
   return std::min(1.0, tau * tau * tau * (10 + tau * (-15 + 6 * tau)));  // rounding may pass 1
 }
 
+double MinimumJerkRate(double tau) {
+  if (!(tau > 0 && tau < 1)) return 0;
+  return 30 * tau * tau * (1 - tau) * (1 - tau);
+}
+
 Motion::Motion(const MotionSpec& spec, const Backbone& curve, const Pose& base, double robot_length)
     : spec_(spec), curve_(curve), base_(base), path_(curve) {
   if (curve.size() < 2) throw std::invalid_argument("curve: fewer than two points");

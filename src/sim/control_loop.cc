@@ -25,8 +25,7 @@ ControllerParams ControllerOf(const ControlSpec& control, const mjModel* model, 
   ControllerParams p;
   p.period = 1 / control.rate_hz;
   p.replan_ticks = control.replan_ticks > 0 ? control.replan_ticks : DefaultReplanTicks(p.period);
-  const double declared = DeclaredSpeedLimit(model, chain);
-  p.speed_limit = declared > 0 ? declared : kDefaultSpeedLimit;
+  p.speed_limit = JointSpeedLimit(model, chain);
   if (control.joint_speed_limit > 0) {
     if (control.joint_speed_limit > p.speed_limit + 1e-12)
       throw std::invalid_argument("control.joint_speed_limit: " + std::to_string(control.joint_speed_limit) +
@@ -74,11 +73,14 @@ ControlLoop::ControlLoop(const mjModel* model, const Chain& chain, const Motion&
   mj_forward(model_.get(), data_.get());
 }
 
-Pose ControlLoop::BaseAt(const Motion::Sample& s) const {
-  // the bolted base, moved along its own x axis by the insertion since the first solve
-  Pose X = base0_;
-  X.p += (s.insertion - insertion0_) * base0_.R.col(0);
+Pose SlidBase(const Pose& base0, double insertion) {
+  Pose X = base0;
+  X.p += insertion * base0.R.col(0);
   return X;
+}
+
+Pose ControlLoop::BaseAt(const Motion::Sample& s) const {
+  return SlidBase(base0_, s.insertion - insertion0_);  // the insertion since the first solve
 }
 
 std::vector<std::string> ControlLoop::Columns() const {

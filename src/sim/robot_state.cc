@@ -51,6 +51,11 @@ double DeclaredSpeedLimit(const mjModel* m, const Chain& chain) {
   return limit > 0 ? limit : 0;
 }
 
+double JointSpeedLimit(const mjModel* m, const Chain& chain) {
+  const double declared = DeclaredSpeedLimit(m, chain);
+  return declared > 0 ? declared : kDefaultSpeedLimit;
+}
+
 void FindServos(const mjModel* m, const Chain& chain, std::vector<int>* joint_id, std::vector<int>* actuator) {
   const int n = chain.joints();
   joint_id->resize(n);

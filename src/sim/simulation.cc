@@ -89,10 +89,8 @@ Simulation::Simulation(const mjModel* model, const Chain& chain, const Backbone&
   mj_forward(model_.get(), data_.get());
 
   SetUpMeasures();
-  blend_.t0 = 0;
-  blend_.duration = sim_.move_time;
-  blend_.q0.assign(chain_.joints(), 0.0);
-  blend_.q1 = result_.q;
+  speed_limit_ = JointSpeedLimit(model_.get(), chain_);
+  StartBlend(0, std::vector<double>(chain_.joints(), 0.0), result_.q, sim_.move_time);
   SetKinematicTargets(result_.q);
 }
 
@@ -142,6 +140,20 @@ void Simulation::SetKinematicTargets(const std::vector<double>& q) {
   ForwardKinematics(chain_, result_.base, q.data(), &cd);
   kin_junction_.resize(modules_);
   for (int j = 1; j <= modules_; ++j) kin_junction_[j - 1] = cd.frames[j * nm_].p;
+}
+
+void Simulation::StartBlend(double t, std::vector<double> q0, std::vector<double> q1, double duration) {
+  // no target faster than the joint speed limit: a long move takes the time it needs
+  double largest = 0;
+  for (size_t i = 0; i < q0.size() && i < q1.size(); ++i) largest = std::max(largest, std::abs(q1[i] - q0[i]));
+  blend_.duration = std::max({duration, model_->opt.timestep, kMinimumJerkPeakRate * largest / speed_limit_});
+  blend_.t0 = t;
+  blend_.q0 = std::move(q0);
+  blend_.q1 = std::move(q1);
+}
+
+double Simulation::CommandRate(int i, double t) const {
+  return (blend_.q1[i] - blend_.q0[i]) * MinimumJerkRate((t - blend_.t0) / blend_.duration) / blend_.duration;
 }
 
 std::vector<double> Simulation::Command(double t) const {
@@ -236,10 +248,7 @@ void Simulation::ApplyFault(size_t k) {
         q = previous;  // never command a non-finite target
         break;
       }
-    blend_.q0 = Command(t);
-    blend_.q1 = q;
-    blend_.t0 = t;
-    blend_.duration = std::max(sim_.move_time, model_->opt.timestep);
+    StartBlend(t, Command(t), q, sim_.move_time);
     SetKinematicTargets(q);
   }
   faults_.push_back(rec);
@@ -251,16 +260,12 @@ void Simulation::StartTipMove(size_t k) {
   body_start_ = BodyPoints();
   const TipTarget& tt = sim_.tip_targets[k];
   const double t = data_->time;
-  const double dt = model_->opt.timestep;
   std::vector<double> q_start = Command(t);
   const TipMoveResult mv = scheme_->MoveTip(q_final_, result_.base, tt.pos, tt.has_approach ? &tt.approach : nullptr);
   double duration = sim_.move_time;
   if (k + 1 < sim_.tip_targets.size()) duration = std::min(duration, sim_.tip_targets[k + 1].time - t);
-  duration = std::max(duration, dt);
-  blend_.t0 = t;
-  blend_.duration = duration;
-  blend_.q0 = std::move(q_start);
-  blend_.q1 = mv.q;
+  StartBlend(t, std::move(q_start), mv.q, duration);
+  duration = blend_.duration;  // stretched where the speed limit asks
   SetKinematicTargets(mv.q);
   has_tip_target_ = true;
   tip_target_ = tt.pos;
@@ -286,7 +291,10 @@ void Simulation::StartDueEvents() {
 
 void Simulation::SetCommands() {
   const std::vector<double> u = Command(data_->time);
-  for (int i = 0; i < chain_.joints(); ++i) state_.set_command(i, u[i]);
+  for (int i = 0; i < chain_.joints(); ++i) {
+    state_.set_command(i, u[i]);
+    state_.set_rate(i, CommandRate(i, data_->time));  // the servo's velocity feed-forward
+  }
   // injected faults of this step
   if (nan_ctrl_module_ >= 0)
     for (int i = nan_ctrl_module_ * nm_; i < (nan_ctrl_module_ + 1) * nm_; ++i) state_.set_command(i, NAN);

@@ -55,7 +55,8 @@ class Controller {
   /// its own, of the same chain and settings, on one thread. `first` is a cold solve for the
   /// robot at rest (its q are the first targets). Throws std::invalid_argument on bad params or
   /// a first solution that does not fit the chain.
-  Controller(Scheme* scheme, ControllerParams params, SchemeResult first);
+  /// `plan_solve`: the planner's solve (default Scheme::Solve).
+  Controller(Scheme* scheme, ControllerParams params, SchemeResult first, PlanSolve plan_solve = {});
 
   /// One tick on the curve at the tick's time, with the robot's root body at X_WB.
   const ControlStep& Tick(const Backbone& curve, const Pose& X_WB);

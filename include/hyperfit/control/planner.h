@@ -5,6 +5,7 @@
 
 #include <condition_variable>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -25,6 +26,12 @@ struct Plan {
   double seconds = 0;    // its compute time (wall)
 };
 
+/// A planner's solve: the cold solve of `curve` with the base at X_WB by `scheme` (the
+/// planner's own), `previous` what a failed module keeps. The default is Scheme::Solve; a test
+/// or a user may put another here (e.g. one that is slow on purpose).
+using PlanSolve = std::function<SchemeResult(Scheme& scheme, const Backbone& curve, const Pose& X_WB,
+                                             const std::vector<double>* previous)>;
+
 /// Runs Scheme::Solve on its own thread with a scheme of its own (its own threads; the
 /// answers do not depend on the thread count). One request at a time: Ask while busy() is
 /// refused. The loop takes the answer without blocking (TryTake) or, in a simulation that
@@ -33,7 +40,7 @@ class Planner {
  public:
   /// `params.threads` is the planner scheme's thread count. Throws std::invalid_argument if
   /// the params do not check.
-  Planner(Chain chain, SchemeParams params);
+  Planner(Chain chain, SchemeParams params, PlanSolve solve = {});
   ~Planner();
   Planner(const Planner&) = delete;
   Planner& operator=(const Planner&) = delete;
@@ -54,6 +61,7 @@ class Planner {
   std::optional<Plan> TakeLocked();
 
   Scheme scheme_;
+  PlanSolve solve_;
   mutable std::mutex mutex_;
   std::condition_variable cv_;
   bool stop_ = false, open_ = false, asked_ = false, done_ = false;

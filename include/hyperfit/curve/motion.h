@@ -78,6 +78,10 @@ struct ControlSpec {
 
 /// Minimum-jerk blend weight w(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 of tau clamped to [0, 1].
 double MinimumJerk(double tau);
+/// Its rate dw/dtau = 30 tau^2 (1 - tau)^2, 0 outside (0, 1); its peak, at tau = 1/2, is 1.875.
+double MinimumJerkRate(double tau);
+/// MinimumJerkRate's peak: a blend of a joint by dq over T seconds peaks at 1.875 dq / T.
+constexpr double kMinimumJerkPeakRate = 1.875;
 
 /// The desired backbone at each time, for one scenario. Everything that does not depend on the
 /// time (the path, a morph's two curves at common normalized arc lengths, the checks) is done by

@@ -23,14 +23,14 @@ namespace hyperfit {
 
 /// A moving scenario simulated tick by tick: sample the curve, solve, set the servos' targets,
 /// log, then step the model to the next tick.
-/// The joint speed limit of a model that declares none (rad/s): a typical servo's.
-constexpr double kDefaultSpeedLimit = 3.0;
-
 /// The controller's timing and limits for a scenario's control settings on `model`: the period,
 /// the replan delay (control.replan_ticks, else DefaultReplanTicks) and the joint speed limit
-/// (the model's declared one, DeclaredSpeedLimit, else kDefaultSpeedLimit; control.
+/// (the model's, JointSpeedLimit; control.
 /// joint_speed_limit may lower it). Throws std::invalid_argument for a limit above the model's.
 ControllerParams ControllerOf(const ControlSpec& control, const mjModel* model, const Chain& chain);
+
+/// A base bolted to an insertion slide at `base0`, slid along its own x axis by `insertion`.
+Pose SlidBase(const Pose& base0, double insertion);
 
 class ControlLoop {
  public:

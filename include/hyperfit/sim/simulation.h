@@ -135,7 +135,11 @@ class Simulation {
   void CheckInputs() const;    // throws for a chain, result or settings that do not fit
   void SetUpMeasures();        // what the log measures against
   void SetKinematicTargets(const std::vector<double>& q);
+  // a minimum-jerk blend from q0 at time t to q1, over `duration` or longer where a joint would
+  // pass the speed limit
+  void StartBlend(double t, std::vector<double> q0, std::vector<double> q1, double duration);
   std::vector<double> Command(double t) const;
+  double CommandRate(int i, double t) const;  // joint i's target rate (rad/s)
   std::vector<double> Row() const;
   void StartTipMove(size_t k);
   void TrackTipMove();
@@ -161,6 +165,7 @@ class Simulation {
   bool has_tip_target_ = false;
   Eigen::Vector3d tip_target_ = Eigen::Vector3d::Zero();
   Blend blend_;
+  double speed_limit_ = kDefaultSpeedLimit;  // the joints' (rad/s), JointSpeedLimit
   std::vector<TipMoveRecord> tip_moves_;
   std::vector<Eigen::Vector3d> body_start_;  // BodyPoints() when the current tip move started
   std::vector<FaultRecord> faults_;
