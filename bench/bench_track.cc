@@ -2,6 +2,7 @@
 // cold solve (Scheme::Solve) of the same curves, on generated snakes of 24..384 joints.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "common.h"
+#include "hyperfit/control/controller.h"
 
 namespace hyperfit::bench {
 namespace {
@@ -80,9 +82,63 @@ void Ticks(benchmark::State& state, int joints, int threads, bool warm) {
   state.counters["modules_wall_s"] = modules_wall / ticks;  // the module controllers' part of a tick, wall
 }
 
+// the q-quantile of `v` (sorted in place)
+double Quantile(std::vector<double>& v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
+}
+
+// hyperfit::Controller's ticks: a bounded warm solve each, the planner thread beside. The
+// counters give the distribution of the ticks' own times as fractions of the control period and
+// the heap allocations of a bounded warm tick (Scheme::Track with TickWork::kBounded, measured
+// on its own: the planner thread's solves allocate and the counters are the process's).
+void ControllerTicks(benchmark::State& state, int joints, int threads) {
+  const Problem& p = HelixSnake(joints);
+  const std::vector<Backbone>& curves = MovingHelix(joints);
+  SchemeParams sp = PaperParams(Method::kModular, 2, threads);
+  sp.base_roll = false;
+  Scheme scheme(p.chain, sp);
+  const Pose base = BaseOf(curves[0]);
+  ControllerParams cp;
+  cp.period = 1 / kRateHz;
+  cp.replan_ticks = DefaultReplanTicks(cp.period);
+  Controller controller(&scheme, cp, scheme.Solve(curves[0], base));
+  std::vector<double> fractions;
+  fractions.reserve(static_cast<size_t>(state.max_iterations));
+  size_t i = 0;
+  for (auto _ : state) {
+    const ControlStep& step = controller.Tick(curves[++i % curves.size()], base);
+    benchmark::DoNotOptimize(step.q.data());
+    fractions.push_back(step.tick_seconds / cp.period);
+  }
+  // the bounded warm tick's allocations, from the controller's last solution
+  SchemeResult r = controller.solution();
+  long allocs = 0;
+  for (int k = 0; k < 20; ++k) {
+    const AllocCount a = Allocations();
+    r = scheme.Track(curves[++i % curves.size()], base, r, TickWork::kBounded);
+    const AllocCount b = Allocations();
+    allocs += b.mallocs - a.mallocs;
+  }
+  state.counters["joints"] = joints;
+  state.counters["threads"] = threads;
+  state.counters["plans"] = controller.plans();
+  state.counters["p50"] = Quantile(fractions, 0.5);
+  state.counters["p99"] = Quantile(fractions, 0.99);
+  state.counters["p999"] = Quantile(fractions, 0.999);
+  state.counters["max"] = fractions.empty() ? 0 : fractions.back();
+  state.counters["allocs_per_tick"] = Allocations().mallocs < 0 ? -1 : allocs / 20.0;
+}
+
 }  // namespace
 
 void RegisterTrackBenchmarks() {
+  for (int n : {24, 96}) {
+    const std::string name = "controller/joints:" + std::to_string(n) + "/threads:" + std::to_string(Cores());
+    auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) { ControllerTicks(s, n, Cores()); });
+    b->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(2 * kTicks);
+  }
   for (int n : {24, 48, 96, 192, 384})
     for (int threads : {1, Cores()}) {
       for (bool warm : {true, false}) {

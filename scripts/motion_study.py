@@ -78,7 +78,16 @@ def run_path(binary, out_dir, i, points):
     summary = d / "summary.json"
     if p.returncode != 0 and not summary.is_file():
         return {"path": name, "control_points": points, "error": (p.stderr or p.stdout).strip()[-300:]}
-    return row_of(name, points, json.loads(summary.read_text()), json.loads((d / "timing.json").read_text()))
+    row = row_of(name, points, json.loads(summary.read_text()), json.loads((d / "timing.json").read_text()))
+    row["tick_fractions"] = tick_fractions(d / "log.csv", row["period"])
+    return row
+
+
+def tick_fractions(log_csv, period):
+    """Every tick's own compute time (log.csv's solve_seconds, wall) as a fraction of the period."""
+    with open(log_csv) as f:
+        col = f.readline().strip().split(",").index("solve_seconds")
+        return [float(line.split(",")[col]) / period for line in f if line.strip()]
 
 
 def row_of(name, points, s, w):
@@ -90,6 +99,7 @@ def row_of(name, points, s, w):
         "status": s["status"],
         "base_roll_deg": s.get("base_roll_deg"),
         "ticks": c["ticks"],
+        "period": c["period_seconds"],
         "all_met_fraction": c["all_met_ticks"] / c["ticks"],
         "cold_on_tick": c.get("cold_on_tick"),
         "plans": c.get("plans"),
@@ -144,12 +154,34 @@ def aggregate(rows):
     keys = ["all_met_fraction", "chatter", "target_speed_max", "kin_shape_rms_median", "kin_shape_max_worst",
             "tip_error_median", "tip_error_worst", "shape_rms_median", "overruns", "cold_on_tick"]
     out = {"paths": len(rows), "errors": len(rows) - len(ok)}
+    ticks = np.concatenate([r["tick_fractions"] for r in ok]) if ok else np.zeros(0)
+    if ticks.size:
+        # the distribution of every path's tick times, as fractions of the control period
+        out["tick_time_over_period"] = {name: float(np.quantile(ticks, q)) for name, q in
+                                        (("p50", 0.5), ("p99", 0.99), ("p99.9", 0.999), ("max", 1.0))}
     for k in keys:
         v = [r[k] for r in ok if r[k] is not None]
         if v:
             worst = min(v) if k == "all_met_fraction" else max(v)
             out[k] = {"median": float(np.median(v)), "worst": worst}
     return out
+
+
+def summary_line(agg):
+    """The medians and worst cases over the paths, and the tick-time distribution."""
+    parts = []
+    for k, label, spec in (("chatter", "chatter", ".3f"), ("kin_shape_rms_median", "kinematic shape RMS", ".3f"),
+                           ("tip_error_worst", "simulated tip error (worst per path)", ".3f"),
+                           ("shape_rms_median", "simulated shape RMS", ".3f")):
+        if k in agg:
+            parts.append(f"{label}: median {format(agg[k]['median'], spec)}, worst {format(agg[k]['worst'], spec)}")
+    if "all_met_fraction" in agg:
+        parts.append(f"ticks with every junction met: median {100 * agg['all_met_fraction']['median']:.1f} %, "
+                     f"worst {100 * agg['all_met_fraction']['worst']:.1f} %")
+    t = agg.get("tick_time_over_period")
+    if t:
+        parts.append("tick time / period over all ticks: " + ", ".join(f"{k} {v:.3f}" for k, v in t.items()))
+    return "Over the paths: " + "; ".join(parts) + "."
 
 
 def write_doc(text):
@@ -182,9 +214,10 @@ def main():
     with concurrent.futures.ThreadPoolExecutor(a.jobs) as ex:
         rows = list(ex.map(lambda ip: run_path(a.binary, out, *ip), enumerate(paths)))
     agg = aggregate(rows)
-    result = {"seed": a.seed, "leg": a.leg, "max_turn_deg": a.max_turn, "rows": rows, "aggregate": agg}
+    result = {"seed": a.seed, "leg": a.leg, "max_turn_deg": a.max_turn, "aggregate": agg,
+              "rows": [{k: v for k, v in r.items() if k != "tick_fractions"} for r in rows]}
     pathlib.Path(a.json or out / "study.json").write_text(json.dumps(result, indent=1) + "\n")
-    text = table(rows)
+    text = table(rows) + "\n\n" + summary_line(agg)
     note = (f"\n{a.paths} paths, seed {a.seed}, legs of {a.leg:g} turning by at most {a.max_turn:g} deg "
             f"(`scripts/motion_study.py --paths {a.paths} --seed {a.seed} --doc`); overruns are wall times on the "
             "machine that ran it.\n\n")

@@ -17,6 +17,13 @@ constexpr double kStrayAbove = 1.5;
 // radian of the largest joint move to it (the blend swings the body off the path meanwhile),
 // or when the tick's own solution misses a junction and the plan's does not.
 constexpr double kGainPerRadian = 0.02;
+// The blend's step stays this much (relative) inside the speed limit, so that the rates, computed
+// back from the rounded targets, keep to it.
+constexpr double kRoundingMargin = 1e-9;
+// The targets' bandwidth: the generated servos' natural frequency (hyperfit gen). A target that
+// moves faster only excites the servo, and a tick's answers that alternate between neighbouring
+// junction points average out instead of reaching the joints.
+constexpr double kTargetBandwidthHz = 6;
 
 // the planner's scheme: the base held where it is bolted, its module controllers on one
 // thread (the control loop's own threads keep the others)
@@ -66,7 +73,7 @@ Controller::Controller(Scheme* scheme, ControllerParams params, SchemeResult fir
 const ControlStep& Controller::Tick(const Backbone& curve, const Pose& X_WB) {
   const auto t0 = std::chrono::steady_clock::now();
   step_.plan_asked = step_.plan_applied = step_.plan_late = false;
-  step_.plan_seconds = 0;
+  step_.plan_seconds = step_.wait_seconds = 0;
   // a bounded warm solve from the last accepted solution: no grid fit, no cold solve
   SchemeResult warm = scheme_.Track(curve, X_WB, solution_, TickWork::kBounded);
   step_.cold_on_tick = warm.rechosen;
@@ -82,14 +89,14 @@ const ControlStep& Controller::Tick(const Backbone& curve, const Pose& X_WB) {
   }
   MoveTargets(solution_.q);
   ++tick_;
-  step_.tick_seconds = Since(t0);
+  step_.tick_seconds = Since(t0) - step_.wait_seconds;
   return step_;
 }
 
 const ControlStep& Controller::TickTip(const Eigen::Vector3d& tip_W, const Pose& X_WB) {
   const auto t0 = std::chrono::steady_clock::now();
   step_.plan_asked = step_.plan_applied = step_.plan_late = step_.cold_on_tick = false;
-  step_.plan_seconds = 0;
+  step_.plan_seconds = step_.wait_seconds = 0;
   solution_.q = scheme_.MoveTip(solution_.q, X_WB, tip_W).q;
   MoveTargets(solution_.q);
   ++tick_;
@@ -102,7 +109,9 @@ void Controller::Adopt(const Backbone& curve, const Pose& X_WB) {
   std::optional<Plan> plan = planner_.TryTake();
   if (!plan && params_.wait_for_plans) {
     step_.plan_late = true;
+    const auto w0 = std::chrono::steady_clock::now();
     plan = planner_.Take();
+    step_.wait_seconds = Since(w0);
   }
   if (!plan) {
     step_.plan_late = true;
@@ -134,17 +143,28 @@ void Controller::MoveTargets(const std::vector<double>& goal) {
     step_.target_speed_max = 0;
     return;
   }
-  // the whole move scaled down until its fastest joint keeps to the speed limit: a straight
-  // blend in joint space
-  const double step = params_.speed_limit * params_.period;
-  const double largest = LargestMove(goal, step_.q);
-  const double scale = largest > step ? step / largest : 1.0;
-  for (size_t i = 0; i < step_.q.size(); ++i) {
-    const double dq = scale * (goal[i] - step_.q[i]);
-    step_.q[i] += dq;
-    step_.qdot[i] = dq / params_.period;
+  // the first tick's targets are its solution: a robot starts at rest on them
+  if (tick_ == 0) {
+    step_.q = goal;
+    std::fill(step_.qdot.begin(), step_.qdot.end(), 0.0);
+    step_.target_speed_max = 0;
+    return;
   }
-  step_.target_speed_max = scale * largest / params_.period;
+  // each target follows its goal as a critically damped second-order system, the whole rate
+  // vector scaled down until its fastest joint keeps to the speed limit
+  const double w = 2 * M_PI * kTargetBandwidthHz, dt = params_.period;
+  double fastest = 0;
+  for (size_t i = 0; i < step_.q.size(); ++i) {
+    step_.qdot[i] += dt * (w * w * (goal[i] - step_.q[i]) - 2 * w * step_.qdot[i]);
+    fastest = std::max(fastest, std::abs(step_.qdot[i]));
+  }
+  const double limit = params_.speed_limit * (1 - kRoundingMargin);
+  const double scale = fastest > limit ? limit / fastest : 1.0;
+  for (size_t i = 0; i < step_.q.size(); ++i) {
+    step_.qdot[i] *= scale;
+    step_.q[i] += dt * step_.qdot[i];
+  }
+  step_.target_speed_max = scale * fastest;
 }
 
 }  // namespace hyperfit

@@ -14,6 +14,8 @@ namespace {
 using V3 = Eigen::Vector3d;
 
 constexpr double kSameStart = 1e-6;      // model units: the base at the curve's start, a morph's two starts
+constexpr double kMinEndInterval = 1e-9;  // of the spacing: a follow_the_leader curve's last
+                                          // interval this short (rounding) joins the one before
 constexpr double kMaxLeadInKink = 0.01;  // rad: follow_the_leader's lead-in (base x) against the
                                          // curve's initial tangent; a larger corner is a cusp-like
                                          // kink no snake follows, and align: tangent gives 0
@@ -292,7 +294,12 @@ Motion::Sample Motion::At(double t) const {
 Motion::Sample Motion::FollowTheLeader(double t) const {
   const double travel = spec_.travel, e = Insertion(t);
   const double rest = travel + curve_.length() - e;  // path length from the base on
-  const int n = Intervals(rest, spacing_, "curve.motion");
+  // points at whole spacings from the base (the last interval shorter): a point's arc from the
+  // base, and so Eq. 1's junctions, stay put as the base slides, where spacings of rest / n
+  // would shift every point a little each time n changes
+  const int whole = Intervals(rest, spacing_, "curve.motion") - 1;
+  const bool short_end = rest - whole * spacing_ > kMinEndInterval * spacing_;
+  const int n = short_end ? whole + 1 : std::max(1, whole);
   Sample out;
   out.insertion = e;
   out.base.R = base_.R;
@@ -300,7 +307,7 @@ Motion::Sample Motion::FollowTheLeader(double t) const {
   std::vector<V3> pts(n + 1), tangents(n + 1);
   Walker walk{curve_.points().begin(), curve_.tangents().begin(), curve_.arcs()};
   for (int i = 0; i <= n; ++i) {
-    const double s = e + rest * i / n;
+    const double s = i == n ? e + rest : e + spacing_ * i;
     if (i == 0) {
       pts[i] = out.base.p;
       tangents[i] = lead_dir_;

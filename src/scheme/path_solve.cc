@@ -83,8 +83,24 @@ bool SurveyedPlan::Rescue(PathSolve& path, int j, ModuleSolution* sol) {
 
 ModuleSolution KeptRun::First(PathSolve& path, int j) {
   if (j > first_ && j <= t_.seg.full) t_.junctions[j].frame = path.Reached(j);
-  Try(path, j, Task(j));
+  if (!TowardPlan(path, j)) Try(path, j, Task(j));
   return t_.sols[j];
+}
+
+bool KeptRun::TowardPlan(PathSolve& path, int j) {
+  if (j >= t_.seg.full || j + 1 >= static_cast<int>(t_.planned.size()) || (fixed_end_ && j + 1 == last_)) return false;
+  const EndFrame kept = t_.junctions[j + 1];
+  const int want = t_.planned[j + 1];
+  const int fine = std::max(1, step_ / kTrackShiftDivisions);
+  const int lo = t_.junctions[j].index + 2;
+  const int hi = j + 1 < t_.seg.full ? t_.junctions[j + 2].index - 2 : t_.curve.size() - 1;
+  const int at = std::clamp(kept.index + std::clamp(want - kept.index, -fine, fine), lo, hi);
+  if (at == kept.index) return false;
+  t_.junctions[j + 1] = {at, NextFrame(t_.curve, kept.frame, at)};
+  Try(path, j, Task(j));
+  if (Met(j)) return true;
+  t_.junctions[j + 1] = kept;  // from where it was; the try's work counts
+  return false;
 }
 
 bool KeptRun::Rescue(PathSolve& path, int j, ModuleSolution* sol) {

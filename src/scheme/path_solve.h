@@ -110,6 +110,7 @@ struct TickState {
   std::vector<ModuleTask> tasks;     // per module, its last task
   std::vector<ModuleSolution> sols;  // per module, its answer (the work of every try)
   std::vector<double> q;             // all joints
+  std::vector<int> planned;          // per junction, its point in the last Solve's choice
 };
 
 /// A control tick's run (Scheme::Track) over modules [first, last): each module's task from the
@@ -118,6 +119,8 @@ struct TickState {
 /// quarter survey steps within a few steps of Eq. 1's point, nearest first, then solves cold
 /// (a grid fit of its own, the scheme's extra starts); still missed, the run stops, and at
 /// once when the run's last junction is fixed (`fixed_end`: the next run starts there). A
+/// junction that a tick moved off its point of the last Solve's choice first tries one fine step
+/// back towards it (shifts that only ever go one way would ratchet the shape away). A
 /// bounded tick skips the cold solve and goes on from where the missed module ended. Every
 /// try's work counts.
 class KeptRun : public PathPlan {
@@ -135,6 +138,7 @@ class KeptRun : public PathPlan {
 
  private:
   ModuleTask Task(int j);                   // module j's between its junctions, seeded
+  bool TowardPlan(PathSolve& path, int j);  // module j's end one fine step back towards its plan
   void Try(PathSolve& path, int j, ModuleTask task);  // solves it; the answer replaces module j's
   bool Met(int j) const { return t_.sols[j].status == SolveStatus::kConverged; }
   void ShiftEnd(PathSolve& path, int j);    // module j's end junction moved along the curve

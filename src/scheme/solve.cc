@@ -51,6 +51,7 @@ SchemeResult Scheme::SolveFrom(const Backbone& curve, const Pose& X_WB, const st
 
   // what the result is worth (not part of the controllers' work)
   ReportJunctions(curve, &r);
+  r.planned = r.choice;
   Measure(curve, &r);
   r.reference_rms = ModuleShapeRms(r);
   return r;

@@ -40,18 +40,32 @@ bool KeepsJunctions(const Segmentation& seg, const SchemeResult& previous, int j
          static_cast<int>(previous.q.size()) == joints && previous.modules.size() == seg.kinds.size();
 }
 
+namespace {
+
+// junction j's point at its shift of `choice` from Eq. 1's, after point `lo`
+int ShiftedIndex(const Backbone& curve, const Segmentation& seg, const JunctionReport& choice, int j, int lo) {
+  const std::vector<double>& shifts = choice.shifts;
+  const double shift = j < seg.full ? (j - 1 < static_cast<int>(shifts.size()) ? shifts[j - 1] : 0.0)
+                                    : choice.tip_shift;
+  return std::clamp(curve.IndexAtArc(curve.arc(seg.end_index[j - 1]) + shift + 1e-12), lo, curve.size() - 1);
+}
+
+}  // namespace
+
 std::vector<EndFrame> KeptJunctions(const Backbone& curve, const Segmentation& seg, const SchemeResult& previous,
                                     const Pose& base_frame) {
   std::vector<EndFrame> junctions{{0, base_frame}};
-  const std::vector<double>& shifts = previous.choice.shifts;
   for (int j = 1; j <= seg.full; ++j) {
-    const double shift = j < seg.full ? (j - 1 < static_cast<int>(shifts.size()) ? shifts[j - 1] : 0.0)
-                                      : previous.choice.tip_shift;
-    const int lo = junctions.back().index + 1;
-    const int at = std::clamp(curve.IndexAtArc(curve.arc(seg.end_index[j - 1]) + shift + 1e-12), lo, curve.size() - 1);
+    const int at = ShiftedIndex(curve, seg, previous.choice, j, junctions.back().index + 1);
     junctions.push_back({at, NextFrame(curve, previous.junctions[j].frame, at)});
   }
   return junctions;
+}
+
+std::vector<int> PlannedJunctions(const Backbone& curve, const Segmentation& seg, const SchemeResult& previous) {
+  std::vector<int> planned{0};
+  for (int j = 1; j <= seg.full; ++j) planned.push_back(ShiftedIndex(curve, seg, previous.planned, j, planned.back() + 1));
+  return planned;
 }
 
 std::vector<int> TickRuns(const Segmentation& seg, int tick) {
@@ -100,6 +114,8 @@ SchemeResult Scheme::Track(const Backbone& curve, const Pose& X_WB, const Scheme
   const std::vector<int> firsts = TickRuns(r.segmentation, r.tick);
   TickState tick(chain_, params_.module_joints, curve, r.segmentation, previous,
                  TickSettings(Settings(SolveMode{true, false})), params_.refine, work, &r.junctions);
+  tick.planned = PlannedJunctions(curve, r.segmentation, previous);
+  r.planned = previous.planned;
   main.Stop();
 
   // 3. the module controllers solve the runs; when they miss, the junctions are chosen again

@@ -19,6 +19,9 @@ bool KeepsJunctions(const Segmentation& seg, const SchemeResult& previous, int j
 std::vector<EndFrame> KeptJunctions(const Backbone& curve, const Segmentation& seg, const SchemeResult& previous,
                                     const Pose& base_frame);
 
+/// The junctions' points of the last Solve's choice (`previous.planned`) on the moved curve.
+std::vector<int> PlannedJunctions(const Backbone& curve, const Segmentation& seg, const SchemeResult& previous);
+
 /// The first module of each of tick `tick`'s runs, then the module count: about six full
 /// modules a run, their first junctions shifted by one every other tick; the last run holds
 /// the last full module and whatever follows it.

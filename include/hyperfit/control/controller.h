@@ -25,9 +25,10 @@ struct ControllerParams {
   void Check() const;
 };
 
-/// The default replan delay: a plan is applied this long after it was asked for, the
-/// cold solve's worst measured time on the shipped moving scenarios (15 ms) with margin.
-constexpr double kDefaultReplanSeconds = 0.04;
+/// The default replan delay: a plan is applied this long after it was asked for. The planner's
+/// cold solve of a 24-joint 3-D curve, on one thread beside the control loop, takes 18 ms in the
+/// median and up to 160 ms on a shared 2-core machine (follow_the_leader, plan_seconds).
+constexpr double kDefaultReplanSeconds = 0.2;
 /// ControllerParams::replan_ticks for a control period (s): kDefaultReplanSeconds, rounded up.
 int DefaultReplanTicks(double period);
 
@@ -40,7 +41,8 @@ struct ControlStep {
   bool plan_applied = false;     // a plan took effect on this tick
   bool plan_late = false;        // the plan due on this tick was not ready in time
   bool cold_on_tick = false;     // the tick's own work included a cold solve (never, by design)
-  double tick_seconds = 0;       // the tick's compute time (wall), waiting for a late plan included
+  double tick_seconds = 0;       // the tick's own compute time (wall), without wait_seconds
+  double wait_seconds = 0;       // the time it waited for a late plan (wait_for_plans only)
   double plan_seconds = 0;       // the applied plan's compute time on the planner thread (wall)
 };
 

@@ -44,6 +44,7 @@ struct SchemeResult {
   Segmentation segmentation;        // Eq. 1's
   std::vector<EndFrame> junctions;  // the chosen frames 0..full (index: point of the curve)
   JunctionReport choice;
+  JunctionReport planned;           // the last Solve's choice, which Track ticks drift back to
   std::vector<ModuleReport> modules;
   ShapeMetrics shape;
   double tip_error = 0;         // tip vs the last chosen junction's point
