@@ -93,10 +93,10 @@ double Quantile(std::vector<double>& v, double q) {
 // counters give the distribution of the ticks' own times as fractions of the control period and
 // the heap allocations of a bounded warm tick (Scheme::Track with TickWork::kBounded, measured
 // on its own: the planner thread's solves allocate and the counters are the process's).
-void ControllerTicks(benchmark::State& state, int joints, int threads) {
+void ControllerTicks(benchmark::State& state, Method method, int joints, int threads) {
   const Problem& p = HelixSnake(joints);
   const std::vector<Backbone>& curves = MovingHelix(joints);
-  SchemeParams sp = PaperParams(Method::kModular, 2, threads);
+  SchemeParams sp = PaperParams(method, 2, threads);
   sp.base_roll = false;
   Scheme scheme(p.chain, sp);
   const Pose base = BaseOf(curves[0]);
@@ -134,11 +134,14 @@ void ControllerTicks(benchmark::State& state, int joints, int threads) {
 }  // namespace
 
 void RegisterTrackBenchmarks() {
-  for (int n : {24, 96}) {
-    const std::string name = "controller/joints:" + std::to_string(n) + "/threads:" + std::to_string(Cores());
-    auto* b = benchmark::RegisterBenchmark(name.c_str(), [=](benchmark::State& s) { ControllerTicks(s, n, Cores()); });
-    b->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(2 * kTicks);
-  }
+  for (Method method : {Method::kWholeBody, Method::kModular})
+    for (int n : {24, 96}) {
+      const std::string name = std::string("controller/") + ToString(method) + "/joints:" + std::to_string(n) +
+                               "/threads:" + std::to_string(Cores());
+      auto* b = benchmark::RegisterBenchmark(name.c_str(),
+                                             [=](benchmark::State& s) { ControllerTicks(s, method, n, Cores()); });
+      b->Unit(benchmark::kMicrosecond)->UseRealTime()->Iterations(2 * kTicks);
+    }
   for (int n : {24, 48, 96, 192, 384})
     for (int threads : {1, Cores()}) {
       for (bool warm : {true, false}) {

@@ -528,8 +528,8 @@ py::tuple RunScenarioPy(py::handle path, py::handle out, bool render, const py::
 py::array_t<double> Rows(const hyperfit::SharedPoints& v) {
   py::array_t<double> a({static_cast<py::ssize_t>(v.size()), static_cast<py::ssize_t>(3)});
   auto w = a.mutable_unchecked<2>();
-  for (size_t i = 0; i < v.size(); ++i)
-    for (int k = 0; k < 3; ++k) w(i, k) = v[i](k);
+  for (py::ssize_t i = 0; i < static_cast<py::ssize_t>(v.size()); ++i)
+    for (int k = 0; k < 3; ++k) w(i, k) = v[static_cast<int>(i)](k);
   return a;
 }
 

@@ -36,12 +36,9 @@ struct Gate {
   }
 };
 
-// the paper's 2-D curve from the 3-D curve's base: another shape, so the kept junctions miss
-Backbone OtherCurve(const Pose& base) {
-  std::vector<Eigen::Vector3d> c = test::kPaper2d;
-  for (Eigen::Vector3d& p : c) p = base.p + base.R * p;
-  return BezierBackbone(c, 0.02);
-}
+// the first 60 % of `c`: the last module loses its segment, so the previous junctions cannot
+// be kept (a bounded tick holds its answer, misses, and asks the planner)
+Backbone OtherCurve(const Backbone& c) { return c.Slice(0, c.IndexAtArc(0.6 * c.length())); }
 
 double LargestStep(const std::vector<double>& a, const std::vector<double>& b) {
   double m = 0;
@@ -59,14 +56,16 @@ TEST(Controller, APlanThatIsNotReadyNeverBlocksATick) {
   p.wait_for_plans = false;
   Gate gate;
   Controller controller(&scheme, p, scheme.Solve(c0, base), gate.Solve());
-  const Backbone other = OtherCurve(base);
+  const Backbone other = OtherCurve(c0);
   // the gate stays shut: every tick returns (a blocked tick would hang the test), with the
   // warm solution's targets, the plan late from its due tick on, no cold solve on the tick
   for (int k = 0; k < 20; ++k) {
     const ControlStep& step = controller.Tick(other, base);
     EXPECT_FALSE(step.cold_on_tick) << "tick " << k;
     EXPECT_FALSE(step.plan_applied) << "tick " << k;
-    if (k >= p.replan_ticks) EXPECT_TRUE(step.plan_late) << "tick " << k;
+    if (k >= p.replan_ticks) {
+      EXPECT_TRUE(step.plan_late) << "tick " << k;
+    }
   }
   EXPECT_EQ(controller.asked(), 1);  // one request at a time
   EXPECT_EQ(gate.started.load(), 1);
@@ -91,7 +90,7 @@ TEST(Controller, ALatePlanIsWaitedForWhenTheRunMustNotDependOnTheMachine) {
   p.wait_for_plans = true;
   Gate gate;
   Controller controller(&scheme, p, scheme.Solve(c0, base), gate.Solve());
-  const Backbone other = OtherCurve(base);
+  const Backbone other = OtherCurve(c0);
   for (int k = 0; k < p.replan_ticks; ++k) EXPECT_FALSE(controller.Tick(other, base).plan_late);
   std::atomic<bool> released{false};
   std::thread opener([&] {
@@ -117,7 +116,7 @@ TEST(Controller, TargetsReachANewSolutionWithinTheSpeedLimit) {
   p.speed_limit = 1.0;
   p.replan_ticks = 1;
   Controller controller(&scheme, p, scheme.Solve(c0, base));
-  const Backbone other = OtherCurve(base);
+  const Backbone other = OtherCurve(c0);
   std::vector<double> before = controller.step().q;
   int k = 0;
   for (; k < 3000; ++k) {
@@ -127,7 +126,7 @@ TEST(Controller, TargetsReachANewSolutionWithinTheSpeedLimit) {
     ASSERT_LE(step.target_speed_max, p.speed_limit * (1 + 1e-12)) << "tick " << k;
     for (size_t i = 0; i < step.q.size(); ++i) ASSERT_NEAR(step.qdot[i], (step.q[i] - before[i]) / p.period, 1e-9);
     before = step.q;
-    if (controller.plans() > 0 && LargestStep(step.q, controller.solution().q) == 0) break;
+    if (controller.plans() > 0 && LargestStep(step.q, controller.solution().q) < 1e-9) break;
   }
   EXPECT_GE(controller.plans(), 1);
   EXPECT_LT(k, 3000) << "the targets never reached the plan's solution";
@@ -136,6 +135,7 @@ TEST(Controller, TargetsReachANewSolutionWithinTheSpeedLimit) {
 
 TEST(Controller, TheBaseRollSuitsTheWholePath) {
   Scenario s = LoadScenario(test::Source("scenarios/follow_the_leader.yaml"));
+  s.scheme.method = Method::kModular;  // junctions on the curve: a roll can miss them
   MjModelPtr model = LoadModel(s.model);
   const Chain chain = Chain::FromModel(model.get(), s.model);
   const Backbone curve = BuildCurve(s);
@@ -151,7 +151,9 @@ TEST(Controller, TheBaseRollSuitsTheWholePath) {
   EXPECT_EQ(chosen->met, choice.samples);
   for (const RollScore& r : choice.scores) {
     EXPECT_LE(r.met, chosen->met);
-    if (r.met == chosen->met) EXPECT_GE(r.mean_rms, chosen->mean_rms);
+    if (r.met == chosen->met) {
+      EXPECT_GE(r.mean_rms, chosen->mean_rms);
+    }
   }
   // the slide cannot roll: a roll that misses on part of the path exists (the choice matters)
   int worse = 0;

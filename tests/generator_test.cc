@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "hyperfit/model/mujoco_util.h"
 #include "test_util.h"
 
 namespace hyperfit {
@@ -36,13 +37,17 @@ TEST(Generator, ReproducesCommittedSnake48AndPlanar24) {
   EXPECT_EQ(SceneXml(planar, "planar24.xml"), Read(test::Source("models/scene_planar24.xml")));
 }
 
-TEST(Generator, EveryPatternCompilesWithOneActuatorPerJoint) {
+TEST(Generator, EveryPatternCompilesWithAServoAndARateMotorPerJoint) {
   for (const std::string p : {"yaw-pitch", "pitch-yaw", "planar", "universal", "yaw-pitch-roll"}) {
     for (int joints : {8, 24, 48}) {
       MjModelPtr m = test::Snake(p, joints);
       EXPECT_EQ(m->njnt, joints) << p;
-      EXPECT_EQ(m->nu, joints) << p;
-      for (int a = 0; a < m->nu; ++a) EXPECT_EQ(m->actuator_trnid[2 * a], a);
+      EXPECT_EQ(m->nu, 2 * joints) << p;
+      // the servos first, then the rate motors, each in joint order; the rate motors' range is
+      // the declared speed limit
+      for (int a = 0; a < m->nu; ++a) EXPECT_EQ(m->actuator_trnid[2 * a], a % joints);
+      for (int a = joints; a < m->nu; ++a) EXPECT_DOUBLE_EQ(m->actuator_ctrlrange[2 * a + 1], 3.0);
+      EXPECT_DOUBLE_EQ(DeclaredSpeedLimit(m.get(), Chain::FromModel(m.get(), p)), 3.0) << p;
       EXPECT_GE(mj_name2id(m.get(), mjOBJ_SITE, "tip"), 0);
     }
   }
@@ -53,9 +58,10 @@ TEST(Generator, ServosHoldStillAndTrackAStep) {
   // the servo gains keep the straight snake still and settle a small step within a second
   MjModelPtr m = LoadModel(test::Source("models/snake24.xml"));
   MjDataPtr d(mj_makeData(m.get()));
-  for (int i = 0; i < m->nu; ++i) d->ctrl[i] = 0.1 * ((i % 3) - 1);
+  const int n = m->njnt;  // the servos are actuators 0..n-1; the rate motors stay at rate 0
+  for (int i = 0; i < n; ++i) d->ctrl[i] = 0.1 * ((i % 3) - 1);
   for (int s = 0; s < 3000; ++s) mj_step(m.get(), d.get());
-  for (int i = 0; i < m->nu; ++i) EXPECT_NEAR(d->qpos[i], d->ctrl[i], 1e-4) << "joint " << i;
+  for (int i = 0; i < n; ++i) EXPECT_NEAR(d->qpos[i], d->ctrl[i], 1e-4) << "joint " << i;
 }
 
 }  // namespace

@@ -15,7 +15,7 @@ const std::vector<std::string> kPatterns = {"yaw-pitch", "pitch-yaw", "planar", 
 TEST(Kinematics, Snake24LoadsAsSpecified) {
   MjModelPtr m = LoadModel(test::Source("models/snake24.xml"));
   EXPECT_EQ(m->njnt, 24);
-  EXPECT_EQ(m->nu, 24);
+  EXPECT_EQ(m->nu, 48);  // a position servo and a rate feed-forward motor per joint
   const Chain c = Chain::FromModel(m.get(), "snake24.xml");
   ASSERT_EQ(c.joints(), 24);
   for (int i = 0; i < 24; ++i) {
@@ -200,7 +200,7 @@ TEST(Kinematics, InsertionModelLoadsWith24HingesAndAnInsertionJoint) {
   MjModelPtr m = LoadModel(test::Source("models/scene_insertion.xml"));
   MjModelPtr plain = LoadModel(test::Source("models/snake24.xml"));
   EXPECT_EQ(m->njnt, 25);
-  EXPECT_EQ(m->nu, 25);
+  EXPECT_EQ(m->nu, 50);  // a servo and a rate motor per joint, the slide's included
   const Chain c = Chain::FromModel(m.get(), "scene_insertion.xml");
   const Chain p = Chain::FromModel(plain.get(), "snake24.xml");
   ASSERT_EQ(c.joints(), 24);

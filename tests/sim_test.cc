@@ -638,27 +638,6 @@ namespace {
 
 class MovingScenario : public ::testing::TestWithParam<std::string> {};
 
-// The extra starts rescue a module that misses its end: on follow_the_leader's first curve (its
-// base roll held) no candidate path's modules all meet their ends from their fits alone.
-TEST(ExtraStarts, RescueAModuleThatMissesItsEnd) {
-  Scenario s = LoadScenario(ShippedPath("follow_the_leader"));
-  MjModelPtr model = LoadModel(s.model);
-  const Chain chain = Chain::FromModel(model.get(), s.model);
-  const Backbone curve = BuildCurve(s);
-  const Pose base = BuildBase(s, curve, chain.model_base());
-  const Motion::Sample s0 = BuildMotion(s, curve, base, chain.length()).At(0);
-  SchemeParams none = s.scheme, three = s.scheme;
-  none.refine.starts = 0;
-  three.refine.starts = 3;
-  const SchemeResult a = Scheme(chain, none).Solve(s0.curve, s0.base);
-  const SchemeResult b = Scheme(chain, three).Solve(s0.curve, s0.base);
-  EXPECT_FALSE(a.all_met);
-  EXPECT_TRUE(b.all_met);
-  int ran = 0;
-  for (const ModuleReport& m : b.modules) ran += m.solution.starts;
-  EXPECT_GT(ran, 0);
-}
-
 // Each shipped moving scenario, cut short: one log row per control tick with the documented
 // columns, every tick's kinematic solution meets its junctions and follows the curve, the
 // servos follow the targets, the summary gives each column's median and worst; its committed

@@ -455,14 +455,15 @@ def test_controller_on_a_numpy_curve_keeps_its_limits():
     # a curve of the caller's own: every tick's targets move within the joint speed limit, stay
     # within the joint limits, and the shape follows the wave (the targets change)
     c = hyperfit.Controller(scenario("serpenoid"))
-    before = c.targets
     limit = c.speed_limit * c.period
+    base = ((0, 0, 0), (1, 0, 0, 0))
+    before, _ = c.tick(_numpy_serpenoid(0), 0.0, base=base)  # the first tick places the robot
     first = None
-    for k in range(150):
-        q, qdot = c.tick(_numpy_serpenoid(k * c.period), k * c.period, base=((0, 0, 0), (1, 0, 0, 0)))
+    for k in range(1, 150):
+        q, qdot = c.tick(_numpy_serpenoid(k * c.period), k * c.period, base=base)
         assert np.all(np.isfinite(q))
         assert np.max(np.abs(q - before)) <= limit * (1 + 1e-9), f"tick {k}"
-        assert np.allclose(qdot, (q - before) / c.period)
+        assert np.allclose(qdot, (q - before) / c.period, rtol=1e-6, atol=1e-9)
         assert np.all(np.abs(q) <= math.radians(70) + 1e-9)
         before = q
         first = q if first is None else first

@@ -120,6 +120,10 @@ void LoadProblemModel(Problem* problem) {
   if (p.chain.joints() % s.scheme.module_joints != 0)
     throw BadInput(s.path + ": scheme.module_joints: modules of " + std::to_string(s.scheme.module_joints) +
                    " joints do not tile the " + std::to_string(p.chain.joints()) + " joints of " + s.model);
+  const double limit = JointSpeedLimit(p.model.get(), p.chain);
+  if (s.control.joint_speed_limit > limit * (1 + 1e-12))
+    throw BadInput(s.path + ": control.joint_speed_limit: " + Num(s.control.joint_speed_limit) +
+                   " rad/s is above the model's " + Num(limit) + " rad/s");
   const double module_length = p.chain.Sub(0, s.scheme.module_joints).length();
   if (!(module_length > 0))
     throw BadInput(s.model + ": a module of " + std::to_string(s.scheme.module_joints) + " joints has zero length");

@@ -87,7 +87,7 @@ const ControlStep& Controller::Tick(const Backbone& curve, const Pose& X_WB) {
     step_.plan_asked = true;
     ++asked_;
   }
-  MoveTargets(solution_.q);
+  MoveTargets(solution_.q, step_.plan_applied);
   ++tick_;
   step_.tick_seconds = Since(t0) - step_.wait_seconds;
   return step_;
@@ -98,7 +98,7 @@ const ControlStep& Controller::TickTip(const Eigen::Vector3d& tip_W, const Pose&
   step_.plan_asked = step_.plan_applied = step_.plan_late = step_.cold_on_tick = false;
   step_.plan_seconds = step_.wait_seconds = 0;
   solution_.q = scheme_.MoveTip(solution_.q, X_WB, tip_W).q;
-  MoveTargets(solution_.q);
+  MoveTargets(solution_.q, false);
   ++tick_;
   step_.tick_seconds = Since(t0);
   return step_;
@@ -136,7 +136,7 @@ bool Controller::Strays(const SchemeResult& r) const {
   return r.reference_rms > 0 && ModuleShapeRms(r) > kStrayAbove * r.reference_rms;
 }
 
-void Controller::MoveTargets(const std::vector<double>& goal) {
+void Controller::MoveTargets(const std::vector<double>& goal, bool jumped) {
   // never a non-finite target: hold
   if (!std::all_of(goal.begin(), goal.end(), [](double v) { return std::isfinite(v); })) {
     std::fill(step_.qdot.begin(), step_.qdot.end(), 0.0);
@@ -145,19 +145,23 @@ void Controller::MoveTargets(const std::vector<double>& goal) {
   }
   // the first tick's targets are its solution: a robot starts at rest on them
   if (tick_ == 0) {
-    step_.q = goal;
+    step_.q = goal_ = goal;
     std::fill(step_.qdot.begin(), step_.qdot.end(), 0.0);
     step_.target_speed_max = 0;
     return;
   }
-  // each target follows its goal as a critically damped second-order system, the whole rate
-  // vector scaled down until its fastest joint keeps to the speed limit
+  // each target follows its goal as a critically damped second-order system with the goal's
+  // own rate fed forward (a goal moving at a steady rate is followed without lag; a new plan's
+  // jump has no rate), the whole rate vector scaled down until its fastest joint keeps to the
+  // speed limit
   const double w = 2 * M_PI * kTargetBandwidthHz, dt = params_.period;
   double fastest = 0;
   for (size_t i = 0; i < step_.q.size(); ++i) {
-    step_.qdot[i] += dt * (w * w * (goal[i] - step_.q[i]) - 2 * w * step_.qdot[i]);
+    const double goal_rate = jumped ? 0.0 : (goal[i] - goal_[i]) / dt;
+    step_.qdot[i] += dt * (w * w * (goal[i] - step_.q[i]) + 2 * w * (goal_rate - step_.qdot[i]));
     fastest = std::max(fastest, std::abs(step_.qdot[i]));
   }
+  goal_ = goal;
   const double limit = params_.speed_limit * (1 - kRoundingMargin);
   const double scale = fastest > limit ? limit / fastest : 1.0;
   for (size_t i = 0; i < step_.q.size(); ++i) {

@@ -1,5 +1,6 @@
 #include "hyperfit/model/mujoco_util.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <fstream>
@@ -87,6 +88,35 @@ MjModelPtr LoadModelFromString(const std::string& xml) {
     if (msg.compare(0, prefix.size(), prefix) == 0) msg = msg.substr(prefix.size());
     throw std::runtime_error("inline model: " + msg);
   }
+}
+
+// a rate feed-forward motor: a joint actuator of fixed gain and no bias (its force gear * ctrl)
+bool IsRateMotor(const mjModel* m, int a) {
+  return m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_biastype[a] == mjBIAS_NONE &&
+         m->actuator_gaintype[a] == mjGAIN_FIXED && m->actuator_ctrllimited[a];
+}
+
+int RateMotorOf(const mjModel* m, int jid) {
+  for (int a = 0; a < m->nu; ++a)
+    if (IsRateMotor(m, a) && m->actuator_trnid[2 * a] == jid) return a;
+  return -1;
+}
+
+double DeclaredSpeedLimit(const mjModel* m, const Chain& chain) {
+  double limit = 0;
+  for (int i = 0; i < chain.joints(); ++i) {
+    if (chain.dof_adr(i) < 0 || chain.dof_adr(i) >= m->nv) return 0;
+    const int a = RateMotorOf(m, m->dof_jntid[chain.dof_adr(i)]);
+    if (a < 0) return 0;
+    const double hi = std::min(-m->actuator_ctrlrange[2 * a], m->actuator_ctrlrange[2 * a + 1]);
+    limit = i == 0 ? hi : std::min(limit, hi);
+  }
+  return limit > 0 ? limit : 0;
+}
+
+double JointSpeedLimit(const mjModel* m, const Chain& chain) {
+  const double declared = DeclaredSpeedLimit(m, chain);
+  return declared > 0 ? declared : kDefaultSpeedLimit;
 }
 
 }  // namespace hyperfit

@@ -79,6 +79,8 @@ SchemeResult Scheme::FromWholeBody(const Backbone& curve, const wholebody::Whole
     const NearestPoint n = curve.Nearest(tip.p, r.junctions[seg.full - 1].index, -1);
     r.tip_error = n.distance;
     r.tip_angle_error = std::acos(std::clamp(tip.R.col(0).dot(curve.TangentAt(n.arc)), -1.0, 1.0));
+    // the robot covers the curve up to where its tip lies, not up to Eq. 1's last point
+    if (wb.moving == seg.full) r.segmentation.covered_length = n.arc;
   }
   r.all_met = r.all_met && wb.tip_distance <= kTipMet;
   return r;

@@ -155,7 +155,10 @@ std::vector<double> ControlLoop::Row() const {
   const double covered = sample_.has_tip ? covered0_ : result.segmentation.covered_length;
   const CurveDistances k = DistancesToCurve(curve, covered, links, [&](int c) { return kin.frames[c + 1].p; });
   if (sample_.has_tip) {
-    const double e = (kin.frames[n].p - sample_.tip).norm();
+    // the solution's tip (the targets follow it at the servos' bandwidth)
+    ChainData solved(chain_);
+    ForwardKinematics(chain_, base, result.q.data(), &solved);
+    const double e = (solved.frames[n].p - sample_.tip).norm();
     r.push_back(e <= 1e-6);
     r.push_back(e);
   } else {

@@ -24,37 +24,7 @@ Pose BodyPoseIn(const mjModel* m, int b, int a) {
   return X;
 }
 
-// a rate feed-forward motor: a joint actuator of fixed gain and no bias (its force gear * ctrl)
-bool IsRateMotor(const mjModel* m, int a) {
-  return m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_biastype[a] == mjBIAS_NONE &&
-         m->actuator_gaintype[a] == mjGAIN_FIXED && m->actuator_ctrllimited[a];
-}
-
-// the rate motor of MuJoCo joint `jid` (-1: none)
-int RateMotorOf(const mjModel* m, int jid) {
-  for (int a = 0; a < m->nu; ++a)
-    if (IsRateMotor(m, a) && m->actuator_trnid[2 * a] == jid) return a;
-  return -1;
-}
-
 }  // namespace
-
-double DeclaredSpeedLimit(const mjModel* m, const Chain& chain) {
-  double limit = 0;
-  for (int i = 0; i < chain.joints(); ++i) {
-    if (chain.dof_adr(i) < 0 || chain.dof_adr(i) >= m->nv) return 0;
-    const int a = RateMotorOf(m, m->dof_jntid[chain.dof_adr(i)]);
-    if (a < 0) return 0;
-    const double hi = std::min(-m->actuator_ctrlrange[2 * a], m->actuator_ctrlrange[2 * a + 1]);
-    limit = i == 0 ? hi : std::min(limit, hi);
-  }
-  return limit > 0 ? limit : 0;
-}
-
-double JointSpeedLimit(const mjModel* m, const Chain& chain) {
-  const double declared = DeclaredSpeedLimit(m, chain);
-  return declared > 0 ? declared : kDefaultSpeedLimit;
-}
 
 void FindServos(const mjModel* m, const Chain& chain, std::vector<int>* joint_id, std::vector<int>* actuator) {
   const int n = chain.joints();

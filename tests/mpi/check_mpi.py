@@ -172,9 +172,13 @@ def main():
         k = late[0]
         if k == 0:
             fail("the first tick is late: no previous targets to keep")
+        # module 2's answer is its previous one (Scheme.AFailedModuleKeepsItsPreviousTarget); its
+        # targets follow that held answer smoothly, within the joint speed limit
         cols = [i for i, c in enumerate(h) if c.startswith("target_")][8:16]  # module 2's joints
-        if [rows[k][i] for i in cols] != [rows[k - 1][i] for i in cols]:
-            fail("tick %d: module 2's targets are not the previous tick's" % k)
+        period = float(rows[1][0]) - float(rows[0][0])
+        step = max(abs(float(rows[k][i]) - float(rows[k - 1][i])) for i in cols)
+        if step > 3.0 * period * (1 + 1e-6):
+            fail("tick %d: module 2's targets jump by %g rad" % (k, step))
         if len(rows) != 101:
             fail("%d ticks, expected 101 (the run went on)" % len(rows))
         summary = json.load(open(os.path.join(out, "summary.json")))

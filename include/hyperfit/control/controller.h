@@ -76,13 +76,15 @@ class Controller {
  private:
   void Adopt(const Backbone& curve, const Pose& X_WB);
   bool Strays(const SchemeResult& r) const;
-  void MoveTargets(const std::vector<double>& goal);
+  // the targets one tick towards `goal`; `jumped`: the goal is a new plan, not the old one moved
+  void MoveTargets(const std::vector<double>& goal, bool jumped);
 
   ControllerParams params_;
   Scheme& scheme_;
   Planner planner_;
   SchemeResult solution_;
   ControlStep step_;
+  std::vector<double> goal_;  // the goal of the last tick (the accepted solution's q)
   long tick_ = 0;
   long asked_tick_ = -1;
   int plans_ = 0, asked_ = 0;

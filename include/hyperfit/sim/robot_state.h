@@ -24,15 +24,6 @@ enum class StepHealth {
   kBadWarning,  ///< MuJoCo raised a new BADQPOS, BADQVEL or BADQACC warning
 };
 
-/// The joint speed limit the model declares (rad/s): the smallest range of the chain joints'
-/// rate feed-forward motors (a joint <motor> of fixed gain, no bias, limited control, as `hyperfit
-/// gen` writes beside each servo); 0 when a joint has none.
-double DeclaredSpeedLimit(const mjModel* m, const Chain& chain);
-/// The joint speed limit of a model that declares none (rad/s): a typical servo's.
-constexpr double kDefaultSpeedLimit = 3.0;
-/// The joint speed limit targets keep to on `m` (rad/s): DeclaredSpeedLimit, else kDefaultSpeedLimit.
-double JointSpeedLimit(const mjModel* m, const Chain& chain);
-
 /// The MuJoCo joint of each chain joint and the position servo driving it (found through
 /// actuator_trnid, in any order; a rate motor is not a servo). Throws std::invalid_argument for a joint without an actuator.
 void FindServos(const mjModel* m, const Chain& chain, std::vector<int>* joint_id, std::vector<int>* actuator);

@@ -196,6 +196,16 @@ int WholeBodySolver::Iterate(const Backbone& curve, int rounds, std::vector<Shoo
 
 void WholeBodySolver::ExactTip(const Backbone& curve, std::vector<ShootingState>* s) {
   if (modules_.empty()) return;
+  // the last module starts where the modules before it reach (the nodes may still hold a gap
+  // after a bounded number of rounds), so that the tip is exact on the robot as assembled
+  const int nm = params_.module_joints, last = static_cast<int>(s->size()) - 1;
+  if (last > 0) {
+    std::vector<double> q(chain_.joints(), 0.0);
+    for (int j = 0; j < last; ++j)
+      for (int i = 0; i < tasks_[j].active; ++i) q[j * nm + i] = (*s)[j].q(i);
+    ForwardKinematics(chain_, X_WB_, q.data(), &full_data_);
+    s->back().start = full_data_.frames[last * nm];
+  }
   // the last module controller's own work
   const double t0 = ThreadCpuSeconds();
   modules_.back().PlaceTip(curve, params_.tip_tolerance, &s->back());
