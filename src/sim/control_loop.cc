@@ -60,13 +60,15 @@ ControlLoop::ControlLoop(const mjModel* model, const Chain& chain, const Motion&
   insertion0_ = sample_.insertion;
   model_ = SimulationModel(model, chain_, base0_, sim_.gravity, "ControlLoop");
   data_.reset(mj_makeData(model_.get()));
-  if (!data_) throw std::runtime_error("ControlLoop: cannot allocate mjData");
+  scratch_.reset(mj_makeData(model_.get()));
+  if (!data_ || !scratch_) throw std::runtime_error("ControlLoop: cannot allocate mjData");
   state_ = RobotState(model_.get(), data_.get(), chain_, nm_);
   if (chain_.insertion_joint() >= 0 && !state_.has_insertion())
     throw std::invalid_argument("ControlLoop: the insertion axis has no actuator");
   // at rest on the first solution
   controller_ = std::make_unique<Controller>(scheme_, ControllerOf(control_, model_.get(), chain_), first);
   q_ = first.q;
+  qdot_.assign(n, 0.0);
   covered0_ = first.segmentation.covered_length;
   for (int i = 0; i < n; ++i) state_.set_qpos(i, q_[i]);
   if (state_.has_insertion()) state_.set_insertion(insertion0_);
@@ -122,6 +124,13 @@ void ControlLoop::Tick(double t) {
 }
 
 void ControlLoop::SetTargets(const ControlStep& step, double insertion_rate) {
+  // the targets' accelerations over the tick: the inertial feed-forward
+  std::vector<double> acc(step.qdot.size());
+  for (size_t i = 0; i < acc.size(); ++i) acc[i] = (step.qdot[i] - qdot_[i]) * control_.rate_hz;
+  const double insertion_acc = (insertion_rate - insertion_rate_) * control_.rate_hz;
+  state_.SetInertialFeedForward(scratch_.get(), step.q, acc, sample_.insertion, insertion_acc);
+  qdot_ = step.qdot;
+  insertion_rate_ = insertion_rate;
   q_ = step.q;
   for (int i = 0; i < chain_.joints(); ++i) {
     state_.set_command(i, q_[i]);
@@ -190,6 +199,8 @@ std::vector<double> ControlLoop::Row() const {
 bool ControlLoop::StepTick(int steps, double t, SimLog* log) {
   const double dt = model_->opt.timestep;
   for (int k = 0; k < steps; ++k) {
+    // the servo drive interpolates: between ticks its position command moves at the target rate
+    for (int i = 0; i < chain_.joints(); ++i) state_.set_command(i, q_[i] + qdot_[i] * k * dt);
     const StepHealth health = state_.Step(sim_.gravity_compensation);
     ++log->steps;
     if (health == StepHealth::kOk) continue;

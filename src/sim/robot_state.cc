@@ -119,10 +119,31 @@ void RobotState::set_insertion_rate(double v) {
 
 double RobotState::LogTime() const { return std::round(d_->time * 1e9) * 1e-9; }
 
+void RobotState::SetInertialFeedForward(mjData* scratch, const std::vector<double>& q,
+                                        const std::vector<double>& qacc, double insertion, double insertion_acc) {
+  mju_copy(scratch->qpos, d_->qpos, m_->nq);
+  std::vector<double> acc(m_->nv, 0.0);
+  for (size_t i = 0; i < qpos_adr_.size(); ++i) {
+    scratch->qpos[qpos_adr_[i]] = q[i];
+    acc[dof_adr_[i]] = qacc[i];
+  }
+  if (insertion_dof_ >= 0) {
+    scratch->qpos[insertion_qpos_] = insertion;
+    acc[insertion_dof_] = insertion_acc;
+  }
+  mj_fwdPosition(m_, scratch);  // the joint-space mass matrix at the targets
+  feed_forward_.assign(m_->nv, 0.0);
+  mj_mulM(m_, scratch, feed_forward_.data(), acc.data());
+}
+
 StepHealth RobotState::Step(bool gravity_compensation) {
   const int bad_before = BadStateWarnings(d_);
   mj_step1(m_, d_);
   if (gravity_compensation) mju_copy(d_->qfrc_applied, d_->qfrc_bias, m_->nv);
+  if (!feed_forward_.empty()) {
+    if (!gravity_compensation) mju_zero(d_->qfrc_applied, m_->nv);
+    mju_addTo(d_->qfrc_applied, feed_forward_.data(), m_->nv);
+  }
   mj_step2(m_, d_);
   bool finite = std::isfinite(d_->time);
   for (int k = 0; k < m_->nq && finite; ++k) finite = std::isfinite(d_->qpos[k]);

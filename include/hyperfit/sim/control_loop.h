@@ -94,6 +94,7 @@ class ControlLoop {
 
   MjModelPtr model_;
   MjDataPtr data_;
+  MjDataPtr scratch_;  // the targets' configuration, for the inertial feed-forward
   Chain chain_;
   const Motion& motion_;
   Scheme* scheme_;
@@ -107,6 +108,8 @@ class ControlLoop {
   Motion::Sample sample_;
   std::unique_ptr<Controller> controller_;  // the ticks' solutions, targets and rates
   std::vector<double> q_;           // the current targets
+  std::vector<double> qdot_;        // their rates (the last tick's)
+  double insertion_rate_ = 0;       // the slide's target rate (the last tick's)
   bool overrun_ = false;
   int overruns_ = 0, cold_on_tick_ = 0;
   bool ran_ = false;

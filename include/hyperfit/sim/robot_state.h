@@ -91,6 +91,12 @@ class RobotState {
   /// when the model has one (the generated models do; MuJoCo clamps it to the motor's range).
   void set_rate(int i, double v);
   void set_insertion_rate(double v);
+  /// The inertial feed-forward of the next steps: the generalized forces M(q) qacc that give the
+  /// targets' accelerations `qacc` (chain order; `insertion_acc` the slide's) at the target
+  /// configuration `q` (`insertion` the slide's), computed on `scratch` (an mjData of the same
+  /// model, overwritten). Step applies them with the gravity compensation.
+  void SetInertialFeedForward(mjData* scratch, const std::vector<double>& q, const std::vector<double>& qacc,
+                              double insertion, double insertion_acc);
 
   /// The simulated time rounded to 1 ns, as the logs have it (no accumulated round-off).
   double LogTime() const;
@@ -106,6 +112,7 @@ class RobotState {
   int tip_site_ = -1, nm_ = 1, modules_ = 0;
   std::vector<int> joint_id_, actuator_, qpos_adr_, dof_adr_, rate_motor_;  // per chain joint
   int insertion_actuator_ = -1, insertion_qpos_ = -1, insertion_dof_ = -1, insertion_rate_motor_ = -1;
+  std::vector<double> feed_forward_;  // per dof: the inertial feed-forward (empty: none)
 };
 
 /// How far a robot is from a curve: over its first `links` link ends, the RMS and the
