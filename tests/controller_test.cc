@@ -68,6 +68,9 @@ TEST(Controller, APlanThatIsNotReadyNeverBlocksATick) {
     }
   }
   EXPECT_EQ(controller.asked(), 1);  // one request at a time
+  // the planner thread took it (it may not have woken yet when the ticks ran)
+  for (int k = 0; k < 10000 && gate.started.load() == 0; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   EXPECT_EQ(gate.started.load(), 1);
   // opened: the plan takes effect on a later tick, without the tick waiting for it
   gate.open.set_value();
