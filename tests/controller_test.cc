@@ -40,23 +40,30 @@ struct Gate {
 // be kept (a bounded tick holds its answer, misses, and asks the planner)
 Backbone OtherCurve(const Backbone& c) { return c.Slice(0, c.IndexAtArc(0.6 * c.length())); }
 
+// The 24-joint snake bolted at the paper's swaying 3-D curve, its first cold solve, and a curve
+// the kept junctions cannot follow.
+class ControllerTest : public ::testing::Test {
+ protected:
+  const Chain chain = Snake24();
+  Scheme scheme{chain, BoltedParams(1)};
+  const Backbone c0 = SwayingCurve(0);
+  const Pose base = TangentBase(c0);
+  const Backbone other = OtherCurve(c0);
+  SchemeResult First() { return scheme.Solve(c0, base); }
+};
+
 double LargestStep(const std::vector<double>& a, const std::vector<double>& b) {
   double m = 0;
   for (size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i] - b[i]));
   return m;
 }
 
-TEST(Controller, APlanThatIsNotReadyNeverBlocksATick) {
-  const Chain chain = Snake24();
-  Scheme scheme(chain, BoltedParams(1));
-  const Backbone c0 = SwayingCurve(0);
-  const Pose base = TangentBase(c0);
+TEST_F(ControllerTest, APlanThatIsNotReadyNeverBlocksATick) {
   ControllerParams p;
   p.replan_ticks = 2;
   p.wait_for_plans = false;
   Gate gate;
-  Controller controller(&scheme, p, scheme.Solve(c0, base), gate.Solve());
-  const Backbone other = OtherCurve(c0);
+  Controller controller(&scheme, p, First(), gate.Solve());
   // the gate stays shut: every tick returns (a blocked tick would hang the test), with the
   // warm solution's targets, the plan late from its due tick on, no cold solve on the tick
   for (int k = 0; k < 20; ++k) {
@@ -83,17 +90,12 @@ TEST(Controller, APlanThatIsNotReadyNeverBlocksATick) {
   EXPECT_TRUE(controller.solution().all_met);
 }
 
-TEST(Controller, ALatePlanIsWaitedForWhenTheRunMustNotDependOnTheMachine) {
-  const Chain chain = Snake24();
-  Scheme scheme(chain, BoltedParams(1));
-  const Backbone c0 = SwayingCurve(0);
-  const Pose base = TangentBase(c0);
+TEST_F(ControllerTest, ALatePlanIsWaitedForWhenTheRunMustNotDependOnTheMachine) {
   ControllerParams p;
   p.replan_ticks = 3;
   p.wait_for_plans = true;
   Gate gate;
-  Controller controller(&scheme, p, scheme.Solve(c0, base), gate.Solve());
-  const Backbone other = OtherCurve(c0);
+  Controller controller(&scheme, p, First(), gate.Solve());
   for (int k = 0; k < p.replan_ticks; ++k) EXPECT_FALSE(controller.Tick(other, base).plan_late);
   std::atomic<bool> released{false};
   std::thread opener([&] {
@@ -110,16 +112,11 @@ TEST(Controller, ALatePlanIsWaitedForWhenTheRunMustNotDependOnTheMachine) {
   opener.join();
 }
 
-TEST(Controller, TargetsReachANewSolutionWithinTheSpeedLimit) {
-  const Chain chain = Snake24();
-  Scheme scheme(chain, BoltedParams(1));
-  const Backbone c0 = SwayingCurve(0);
-  const Pose base = TangentBase(c0);
+TEST_F(ControllerTest, TargetsReachANewSolutionWithinTheSpeedLimit) {
   ControllerParams p;
   p.speed_limit = 1.0;
   p.replan_ticks = 1;
-  Controller controller(&scheme, p, scheme.Solve(c0, base));
-  const Backbone other = OtherCurve(c0);
+  Controller controller(&scheme, p, First());
   std::vector<double> before = controller.step().q;
   int k = 0;
   for (; k < 3000; ++k) {
