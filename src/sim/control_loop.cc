@@ -160,7 +160,9 @@ std::vector<double> ControlLoop::Row() const {
   const Pose base = BaseAt(sample_);
   ForwardKinematics(chain_, base, q_.data(), &kin);
   const Backbone& curve = sample_.curve;
-  const int links = sample_.has_tip ? n : std::min(n, result.segmentation.controlled() * nm_);
+  // a tip path's last module leaves the curve for the tip (paper section 2.4): the shape is the
+  // body's that holds it
+  const int links = sample_.has_tip ? (modules_ - 1) * nm_ : std::min(n, result.segmentation.controlled() * nm_);
   const double covered = sample_.has_tip ? covered0_ : result.segmentation.covered_length;
   const CurveDistances k = DistancesToCurve(curve, covered, links, [&](int c) { return kin.frames[c + 1].p; });
   if (sample_.has_tip) {
