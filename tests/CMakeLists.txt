@@ -191,3 +191,11 @@ endif()
 hyperfit_test(wholebody_test hyperfit hyperfit_io)
 # ... and as the scheme's method `wholebody` (Scheme::Solve, Scheme::Track)
 hyperfit_test(wholebody_method_test hyperfit hyperfit_io)
+
+# straight-then-bend windows of an insertion-like path: every whole-body module converges
+if(TARGET hyperfit_app AND HYPERFIT_TEST_PYTHON)
+  add_test(NAME straight_bend_windows
+           COMMAND ${HYPERFIT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/straight_bend_check.py $<TARGET_FILE:hyperfit_app>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/straight_bend)
+  set_tests_properties(straight_bend_windows PROPERTIES TIMEOUT 300)
+endif()
