@@ -554,7 +554,7 @@ class PyController {
     scheme_ = std::make_unique<hyperfit::Scheme>(problem_.chain, s.scheme);
     const hyperfit::SchemeResult first = hyperfit::SolveProblem(problem_, scheme_.get());
     base0_ = first.base;
-    insertion0_ = motion_->At(0).insertion;
+    insertion0_ = motion_->Insertion(0);
     controller_ = std::make_unique<hyperfit::Controller>(
         scheme_.get(), hyperfit::ControllerOf(s.control, problem_.model.get(), problem_.chain), first);
   }
@@ -583,7 +583,7 @@ class PyController {
       py::gil_scoped_release release;
       hyperfit::Backbone curve = MakeCurve(std::move(pts), std::move(tan));
       // the bolted base slid by the scenario's insertion since t = 0 unless given
-      const hyperfit::Pose X_WB = X ? *X : hyperfit::SlidBase(base0_, motion_->At(t).insertion - insertion0_);
+      const hyperfit::Pose X_WB = X ? *X : hyperfit::SlidBase(base0_, motion_->Insertion(t) - insertion0_);
       step = controller_->Tick(curve, X_WB);
     }
     return py::make_tuple(Vector(step.q), Vector(step.qdot));
@@ -611,18 +611,8 @@ class PyController {
   double insertion0_ = 0;
 };
 
-}  // namespace
-
-PYBIND11_MODULE(hyperfit, m) {
-  using namespace py::literals;
-  m.doc() =
-      "hyperfit: the modular control scheme for hyper-redundant robots (MuJoCo).\n\n"
-      "Scheme(model_path, **settings).solve(points, base=None) fits the model's joints to a curve;\n"
-      "solve_scenario(path, **overrides) is `hyperfit solve`, run_scenario(path, out, render) is\n"
-      "`hyperfit run`. Bad input raises ValueError with the CLI's one-line message.";
-  m.attr("__version__") = HYPERFIT_VERSION;
-
-  // bad input: ValueError with the CLI's message (other failures stay RuntimeError)
+// bad input: ValueError with the CLI's message (other failures stay RuntimeError)
+void BindErrors() {
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -634,7 +624,11 @@ PYBIND11_MODULE(hyperfit, m) {
       PyErr_SetString(PyExc_ValueError, OneLine(e.what()).c_str());
     }
   });
+}
 
+// hyperfit.Result: a solve's report
+void BindResult(py::module_& m) {
+  using namespace py::literals;
   py::class_<Result>(m, "Result",
                      "A solve's report: the keys of `hyperfit solve`'s JSON as attributes (q as a float64 "
                      "array), e.g. q, base, modules, shape, tip_error, all_constraints_met, load, time.")
@@ -668,7 +662,11 @@ PYBIND11_MODULE(hyperfit, m) {
           << ">";
         return o.str();
       });
+}
 
+// hyperfit.Scheme: a model and the scheme's settings
+void BindScheme(py::module_& m) {
+  using namespace py::literals;
   py::class_<PyScheme>(m, "Scheme",
                        "Scheme(model_path, **settings): the scheme for an MJCF model. settings are a scenario's "
                        "`scheme` keys (method, module_joints, epsilon, k, commit, grid={min_deg, max_deg, step_deg}, "
@@ -698,7 +696,11 @@ PYBIND11_MODULE(hyperfit, m) {
         return "<hyperfit.Scheme model='" + s.model_path() + "' joints=" + std::to_string(s.chain().joints()) +
                " method=" + hyperfit::ToString(s.params().method) + " k=" + std::to_string(s.params().fit.k) + ">";
       });
+}
 
+// hyperfit.Controller: a moving scenario's real-time controller
+void BindController(py::module_& m) {
+  using namespace py::literals;
   py::class_<PyController>(m, "Controller",
                            "Controller(path): the real-time controller of a moving scenario (its model, scheme and "
                            "control settings), started from the cold solve of its curve at t = 0. Each tick is bounded "
@@ -719,6 +721,11 @@ PYBIND11_MODULE(hyperfit, m) {
       .def_property_readonly("joints", [](const PyController& c) { return c.problem().chain.joints(); })
       .def_property_readonly("targets", [](const PyController& c) { return Vector(c.controller().step().q); },
                              "the last tick's joint targets (rad); before the first tick, the cold solve's");
+}
+
+// solve_scenario and run_scenario: the CLI's solve and run
+void BindRuns(py::module_& m) {
+  using namespace py::literals;
   m.def("solve_scenario", &SolveScenario, "path"_a,
         "`hyperfit solve PATH`: overrides method, k, threads, junctions, shifts, rolls, tip=(x, y, z), bound as the "
         "CLI's options. Returns a Result with the keys of its JSON.");
@@ -727,4 +734,21 @@ PYBIND11_MODULE(hyperfit, m) {
         "scenario and writes log.csv, summary.json and timing.json (the wall times, not in the summary) (and, "
         "rendering, the pictures) to out (default renders/<scenario>), printing the CLI's status line. Returns "
         "(summary dict, path of log.csv); a diverged run warns (RuntimeWarning).");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(hyperfit, m) {
+  m.doc() =
+      "hyperfit: the modular control scheme for hyper-redundant robots (MuJoCo).\n\n"
+      "Scheme(model_path, **settings).solve(points, base=None) fits the model's joints to a curve;\n"
+      "solve_scenario(path, **overrides) is `hyperfit solve`, run_scenario(path, out, render) is\n"
+      "`hyperfit run`. Bad input raises ValueError with the CLI's one-line message.";
+  m.attr("__version__") = HYPERFIT_VERSION;
+
+  BindErrors();
+  BindResult(m);
+  BindScheme(m);
+  BindController(m);
+  BindRuns(m);
 }

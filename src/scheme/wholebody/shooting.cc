@@ -163,6 +163,45 @@ void ShootingModule::Linearise(const Backbone& curve, ShootingState* s, ModuleMo
 
 namespace {
 
+// the joints' step k and gain K of min 1/2 dq'Qqq dq + dq'(qq + Qqx xi), with an active set: a
+// joint at a bound whose step would pass it is frozen (its row and column made the identity's,
+// its step 0) and the system solved again
+template <typename QA, typename XA, typename VA>
+void ActiveSetStep(const QA& Qqq, const VA& qq, const XA& Qqx, const ShootingTask& task, const ModuleVector& q,
+                   XA* K, VA* k) {
+  const int a = task.active;
+  bool frozen[kMaxModuleJoints] = {};
+  for (int pass = 0; pass <= a; ++pass) {
+    QA Qf = Qqq;
+    VA qf = qq;
+    XA Xf = Qqx;
+    for (int i = 0; i < a; ++i) {
+      if (!frozen[i]) continue;
+      Qf.row(i).setZero();
+      Qf.col(i).setZero();
+      Qf(i, i) = 1;
+      qf(i) = 0;
+      Xf.row(i).setZero();
+    }
+    const Eigen::LLT<QA> llt(Qf);  // positive definite but for rounding (mu > 0)
+    if (llt.info() == Eigen::Success) {
+      *k = -llt.solve(qf);
+      *K = -llt.solve(Xf);
+    } else {
+      const Eigen::LDLT<QA> ldlt(Qf);
+      *k = -ldlt.solve(qf);
+      *K = -ldlt.solve(Xf);
+    }
+    bool froze = false;
+    for (int i = 0; i < a; ++i) {
+      const bool out = (q(i) <= task.chain.lower(i) + kBoundTolerance && (*k)(i) < 0) ||
+                       (q(i) >= task.chain.upper(i) - kBoundTolerance && (*k)(i) > 0);
+      if (out && !frozen[i]) frozen[i] = froze = true;
+    }
+    if (!froze) return;
+  }
+}
+
 // module j's backward step: its joints' gains and its start node's value, from the value of its
 // end node (P, v; none for the last module). A: the module's joints at compile time (Dynamic:
 // any), so that the shipped modules' small products are unrolled
@@ -193,39 +232,9 @@ void Backward(const ModuleModel& m, const NodeMatrix* P, const NodeVector* v, do
     qx.noalias() += m.F.transpose() * Pg;
     qq.noalias() += G.transpose() * Pg;
   }
-  // the active set: a frozen joint's row and column made the identity's, its step 0
   XA K;
   VA k;
-  bool frozen[kMaxModuleJoints] = {};
-  for (int pass = 0; pass <= a; ++pass) {
-    QA Qf = Qqq;
-    VA qf = qq;
-    XA Xf = Qqx;
-    for (int i = 0; i < a; ++i) {
-      if (!frozen[i]) continue;
-      Qf.row(i).setZero();
-      Qf.col(i).setZero();
-      Qf(i, i) = 1;
-      qf(i) = 0;
-      Xf.row(i).setZero();
-    }
-    const Eigen::LLT<QA> llt(Qf);  // positive definite but for rounding (mu > 0)
-    if (llt.info() == Eigen::Success) {
-      k = -llt.solve(qf);
-      K = -llt.solve(Xf);
-    } else {
-      const Eigen::LDLT<QA> ldlt(Qf);
-      k = -ldlt.solve(qf);
-      K = -ldlt.solve(Xf);
-    }
-    bool froze = false;
-    for (int i = 0; i < a; ++i) {
-      const bool out = (q(i) <= task.chain.lower(i) + kBoundTolerance && k(i) < 0) ||
-                       (q(i) >= task.chain.upper(i) - kBoundTolerance && k(i) > 0);
-      if (out && !frozen[i]) frozen[i] = froze = true;
-    }
-    if (!froze) break;
-  }
+  ActiveSetStep(Qqq, qq, Qqx, task, q, &K, &k);
   *K_out = K;
   *k_out = k;
   *predicted += k.dot(qq) + 0.5 * k.dot(Qqq * k);
