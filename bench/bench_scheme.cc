@@ -23,6 +23,7 @@ struct Variant {
 };
 std::vector<Variant> Variants() {
   return {Variant{"modular_serial", Method::kModular, 1}, Variant{"modular_parallel", Method::kModular, Cores()},
+          Variant{"wholebody_serial", Method::kWholeBody, 1}, Variant{"wholebody_parallel", Method::kWholeBody, Cores()},
           Variant{"single", Method::kSingle, 1}};
 }
 
@@ -153,7 +154,8 @@ void RegisterSchemeBenchmarks() {
     if (k >= 3) b->MinTime(0.3);
   }
 
-  // the scheme on the paper curves: modular serial / parallel (threads = cores) / single
+  // the scheme on the paper curves: modular and whole-body serial / parallel (threads = cores),
+  // single
   for (int curve : {2, 3}) {
     for (int k = 1; k <= 3; ++k) {
       for (const Variant& v : Variants()) {

@@ -12,7 +12,8 @@
 #   build-baseline/<commit>/build; both reused when they exist) and the current one, runs the
 #   k = 2 paper-curve solves (HYPERFIT_BASELINE_FILTER) of both binaries interleaved, ROUNDS
 #   rounds (default 5), and writes the median real times and their ratio to $build/baseline.md
-#   (scripts/bench_baseline.py). docs/performance.md is not touched.
+#   (scripts/bench_baseline.py), the whole-body method's also beside the baseline's modular one.
+#   docs/performance.md is not touched.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
@@ -57,7 +58,7 @@ if [ "${1:-}" = "--baseline" ]; then
   build_bench . "$build"
   cur_bin="$build/hyperfit_bench"
   base_bin="$base_root/build/hyperfit_bench"
-  filter=${HYPERFIT_BASELINE_FILTER:-'^scheme/(2|3)d/modular_(serial|parallel)/k:2/'}
+  filter=${HYPERFIT_BASELINE_FILTER:-'^scheme/(2|3)d/(modular|wholebody)_(serial|parallel)/k:2/'}
   out_dir="$build/baseline"
   rm -rf "$out_dir"
   mkdir -p "$out_dir"
@@ -76,7 +77,7 @@ if [ "${1:-}" = "--baseline" ]; then
   uptime >> "$out_dir/load.txt"
   python3 scripts/bench_baseline.py --current "$out_dir"/current-*.json --baseline "$out_dir"/baseline-*.json \
     --current-label "$(git rev-parse --short HEAD) + work tree" --baseline-label "$short" \
-    --load "$out_dir/load.txt" > "$build/baseline.md.tmp"
+    --load "$out_dir/load.txt" --pair wholebody=modular > "$build/baseline.md.tmp"
   mv "$build/baseline.md.tmp" "$build/baseline.md"
   cat "$build/baseline.md"
   echo "bench: wrote $build/baseline.md in $(( $(date +%s) - start )) s"

@@ -4,6 +4,10 @@
 
 Usage: bench_baseline.py --current A1.json A2.json ... --baseline B1.json B2.json ...
                          [--current-label L] [--baseline-label L] [--load LOAD.txt]
+                         [--pair CURRENT=BASELINE ...]
+
+--pair wholebody=modular also sets each current benchmark whose name has /wholebody_ beside the
+baseline's of the same name with /modular_: the new default method against the old one.
 
 Each JSON is one round of one binary (Google Benchmark --benchmark_out). No packages beyond the
 standard library.
@@ -43,6 +47,8 @@ def main():
     ap.add_argument("--current-label", default="current")
     ap.add_argument("--baseline-label", default="baseline")
     ap.add_argument("--load", help="uptime before and after the run")
+    ap.add_argument("--pair", action="append", default=[], metavar="CURRENT=BASELINE",
+                    help="also compare current /CURRENT_ benchmarks with the baseline's /BASELINE_ ones")
     args = ap.parse_args()
     cur, cur_cpu = times(args.current)
     base, base_cpu = times(args.baseline)
@@ -70,6 +76,23 @@ def main():
         ratio = f"{c / b:.3g}" if c is not None and b else "n/a"
         cratio = f"{cc / bc:.3g}" if cc is not None and bc else "n/a"
         w(f"| {n} | {us(c)} | {spread(cur)} | {us(b)} | {spread(base)} | {ratio} | {cratio} |")
+    for pair in args.pair:
+        new, old = pair.split("=", 1)
+        rows = []
+        for n in sorted(cur):
+            if f"/{new}_" not in n:
+                continue
+            o = n.replace(f"/{new}_", f"/{old}_")
+            c, b = med(cur, n), med(base, o)
+            ratio = f"{c / b:.3g}" if c is not None and b else "n/a"
+            rows.append(f"| {n} | {us(c)} | {o} | {us(b)} | {ratio} |")
+        if rows:
+            w("")
+            w(f"The current {new} method against the baseline's {old} (median real time):")
+            w("")
+            w(f"| current benchmark | current us | baseline benchmark | baseline us | current / baseline |")
+            w("|---|---|---|---|---|")
+            out.extend(rows)
     # speed-up of the parallel solve over the serial one, per binary
     rows = []
     for n in sorted(cur):

@@ -108,12 +108,20 @@ if(TARGET hyperfit_app AND PYTHON3)
 endif()
 
 if(TARGET hyperfit_app AND HYPERFIT_TEST_PYTHON)
-  # the whole-body method on the paper's 3-D curve (0.1382 measured): below the RMS bar, the tip
-  # on the curve anywhere along it, the module ends free (link ends like the others), and a local
+  # the whole-body method on the paper's curves (0.0725 and 0.1382 measured): below the RMS bars,
+  # the tip on the curve anywhere along it (on the smooth curve through the samples: within the
+  # check's own polyline's 1e-7), the module ends free (link ends like the others), and a local
   # optimum: an independent whole-body polish gains at most 3 % (Debian's Python: numpy, scipy)
-  add_test(NAME independent_check_wholebody_paper_3d
-           COMMAND sh -c "$<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_3d.yaml --method wholebody > wholebody_paper_3d.json && ${HYPERFIT_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_solution.py ${PROJECT_SOURCE_DIR}/models/snake24.xml wholebody_paper_3d.json paper_3d --rms 0.165 --tip-on-curve --free-junctions --optimality 0.03"
-           WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  foreach(curve 2d 3d)
+    if(curve STREQUAL "2d")
+      set(rms 0.078)
+    else()
+      set(rms 0.165)
+    endif()
+    add_test(NAME independent_check_wholebody_paper_${curve}
+             COMMAND sh -c "$<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_${curve}.yaml --method wholebody > wholebody_paper_${curve}.json && ${HYPERFIT_TEST_PYTHON} ${PROJECT_SOURCE_DIR}/scripts/check_solution.py ${PROJECT_SOURCE_DIR}/models/snake24.xml wholebody_paper_${curve}.json paper_${curve} --rms ${rms} --tip-on-curve --free-junctions --optimality 0.03"
+             WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  endforeach()
 endif()
 
 # the module controllers in MPI ranks (hyperfit --mpi, tests/mpi/check_mpi.py): the same q and
@@ -121,7 +129,7 @@ endif()
 # the reason) when the build has no MPI
 if(TARGET hyperfit_app AND PYTHON3)
   if(TARGET hyperfit_dist AND MPIEXEC_EXECUTABLE)
-    set(_mpi_checks solve moving late killed study)
+    set(_mpi_checks solve moving wholebody late killed study)
     if(HYPERFIT_SANITIZE)
       # Open MPI's own allocations at exit are not ours: LeakSanitizer off for these runs only
       # (AddressSanitizer and UBSan still check every rank)

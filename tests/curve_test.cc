@@ -138,6 +138,40 @@ TEST(Curve, NearestFromAStepAwayIsTheNearest) {
   EXPECT_EQ(clamped.segment, 49);
 }
 
+// a circle of radius 5 sampled every 0.25: a chord sags 1.6e-3 below it; the smooth curve through
+// the samples and their tangents is on the circle to 1e-6, with the circle's tangent there
+TEST(Curve, NearestSmoothIsOnTheCurveNotOnAChord) {
+  constexpr double kR = 5, kStep = 0.25 / kR;
+  std::vector<Eigen::Vector3d> pts, tans;
+  std::vector<double> arcs;
+  for (int i = 0; i * kStep <= 3.0; ++i) {
+    const double a = i * kStep;
+    pts.emplace_back(kR * std::cos(a), kR * std::sin(a), 0);
+    tans.emplace_back(-std::sin(a), std::cos(a), 0);
+    arcs.push_back(kR * a);
+  }
+  const Backbone b = Backbone::FromParts(pts, tans, arcs);
+  double worst_chord = 0, worst_smooth = 0;
+  for (int k = 1; k < 200; ++k) {
+    const double a = 2.9 * k / 200;
+    const Eigen::Vector3d on(kR * std::cos(a), kR * std::sin(a), 0);
+    const Eigen::Vector3d p = on * (1 + 0.01 * std::sin(7.0 * k));  // a little off the circle
+    const NearestPoint np = b.Nearest(p);
+    const SmoothPoint sp = b.NearestSmooth(p, np);
+    worst_chord = std::max(worst_chord, std::abs(np.point.norm() - kR));
+    worst_smooth = std::max(worst_smooth, std::abs(sp.point.norm() - kR));
+    EXPECT_NEAR(std::abs(sp.tangent.dot(Eigen::Vector3d(-std::sin(a), std::cos(a), 0))), 1, 1e-6);
+    EXPECT_NEAR(sp.distance, std::abs(p.norm() - kR), 1e-6);  // the distance to the circle
+    EXPECT_FALSE(sp.end);
+  }
+  EXPECT_GT(worst_chord, 1e-3);
+  EXPECT_LT(worst_smooth, 1e-6);
+  // beyond the ends: the end points themselves
+  const SmoothPoint before = b.NearestSmooth(Eigen::Vector3d(kR, -1, 0), b.Nearest(Eigen::Vector3d(kR, -1, 0)));
+  EXPECT_TRUE(before.end);
+  EXPECT_LT((before.point - pts.front()).norm(), 1e-12);
+}
+
 TEST(Curve, TransformAndSlice) {
   const Backbone b = BezierBackbone(kPaper2d, 0.05);
   Pose X;

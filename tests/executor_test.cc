@@ -41,10 +41,53 @@ class BytesExecutor : public ModuleExecutor {
     }
     return replies;
   }
+  // the whole-body method's: the setup through bytes once, every call and answer through bytes
+  void Shoot(const wholebody::ShootingSetup& setup, const std::vector<wholebody::ShootingCall>& calls,
+             std::vector<wholebody::ShootingReply>* replies) override {
+    if (!setup_ || setup_->id != setup.id)
+      setup_ = std::make_unique<wholebody::ShootingSetup>(wholebody::DecodeSetup(wholebody::Encode(setup)));
+    replies->clear();
+    for (const wholebody::ShootingCall& c : calls) {
+      ++shooting_calls;
+      wholebody::ShootingWorker worker(*setup_, c.module);  // a fresh one every call
+      replies->push_back(wholebody::DecodeReply(wholebody::Encode(worker.Answer(wholebody::DecodeCall(wholebody::Encode(c))))));
+    }
+  }
+  std::unique_ptr<wholebody::ShootingSetup> setup_;
+  long shooting_calls = 0;
   std::atomic<long> calls[2] = {{0}, {0}};
   int silent_module = -1;
   bool lose = false;
 };
+
+// the whole-body method: its setup, calls and answers through bytes, a fresh module controller
+// per call, give the threads' q bit for bit, cold and on ticks; every module step goes through
+TEST(Executor, WholeBodyCallsThroughBytesGiveTheThreadsResultsBitForBit) {
+  const Chain chain = Snake24();
+  SchemeParams sp = BoltedParams(2);
+  sp.method = Method::kWholeBody;
+  Scheme threads(chain, sp), remote(chain, sp);
+  auto bytes = std::make_shared<BytesExecutor>();
+  remote.UseExecutor(bytes);
+  const Backbone c0 = SwayingCurve(0);
+  const Pose base = TangentBase(c0);
+  SchemeResult a = threads.Solve(c0, base), b = remote.Solve(c0, base);
+  ASSERT_TRUE(a.all_met);
+  EXPECT_EQ(a.q, b.q);
+  EXPECT_EQ(bytes->calls[0] + bytes->calls[1], 0);  // no call of the modular kind
+  const long cold = bytes->shooting_calls;
+  EXPECT_GT(cold, 3 * 10);  // fits, rounds, backward steps: all of them module calls
+  for (int t = 1; t <= 5; ++t) {
+    a = threads.Track(SwayingCurve(t), base, a);
+    b = remote.Track(SwayingCurve(t), base, b);
+    ASSERT_EQ(a.q, b.q) << "tick " << t;
+  }
+  EXPECT_GE(bytes->shooting_calls - cold, 5 * 3 * 3);  // every tick's rounds too
+  // the load is the module controllers': the main controller only coordinates
+  double modules = 0;
+  for (const Load& l : a.load.modules) modules += l.cpu_seconds;
+  EXPECT_GT(modules, 0);
+}
 
 TEST(Executor, BytesToFreshControllersGiveTheThreadsResultsBitForBit) {
   const Chain chain = Snake24();

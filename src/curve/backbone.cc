@@ -184,6 +184,65 @@ NearestPoint Backbone::Nearest(const Eigen::Vector3d& p, int first, int last) co
   return best;
 }
 
+namespace {
+
+// piece i of the Hermite curve at u: its point and its first and second derivatives in u
+struct HermitePiece {
+  Eigen::Vector3d p0, p1, m0, m1;
+  void At(double u, Eigen::Vector3d* x, Eigen::Vector3d* dx, Eigen::Vector3d* ddx) const {
+    const double u2 = u * u, u3 = u2 * u;
+    *x = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * m1;
+    *dx = (6 * u2 - 6 * u) * p0 + (3 * u2 - 4 * u + 1) * m0 + (-6 * u2 + 6 * u) * p1 + (3 * u2 - 2 * u) * m1;
+    *ddx = (12 * u - 6) * p0 + (6 * u - 4) * m0 + (-12 * u + 6) * p1 + (6 * u - 2) * m1;
+  }
+};
+
+}  // namespace
+
+SmoothPoint Backbone::NearestSmooth(const Eigen::Vector3d& p, const NearestPoint& near) const {
+  SmoothPoint best;
+  if (size() < 2) {
+    best.point = size() ? points_[0] : Eigen::Vector3d::Zero();
+    best.distance = (p - best.point).norm();
+    best.end = true;
+    return best;
+  }
+  constexpr int kNewton = 8;  // Newton steps on one piece (quadratic from the chord's answer)
+  constexpr int kHops = 4;    // pieces walked when the answer leaves one at an end
+  int i = std::clamp(near.segment, 0, size() - 2);
+  const Eigen::Vector3d chord = points_[i + 1] - points_[i];
+  double u = chord.squaredNorm() > 0 ? std::clamp((near.point - points_[i]).dot(chord) / chord.squaredNorm(), 0.0, 1.0) : 0;
+  Eigen::Vector3d x, dx, ddx;
+  for (int hop = 0; hop < kHops; ++hop) {
+    const double L = (points_[i + 1] - points_[i]).norm();
+    const HermitePiece h{points_[i], points_[i + 1], L * tangent_[i], L * tangent_[i + 1]};
+    for (int it = 0; it < kNewton; ++it) {
+      h.At(u, &x, &dx, &ddx);
+      const double g = (x - p).dot(dx), H = dx.squaredNorm() + (x - p).dot(ddx);
+      const double step = H > 0 ? -g / H : (g > 0 ? -0.5 : 0.5);
+      u = std::clamp(u + step, 0.0, 1.0);
+      if (std::abs(step) < 1e-14) break;
+    }
+    h.At(u, &x, &dx, &ddx);
+    const double g = (x - p).dot(dx);
+    // at a piece's end with the distance still falling beyond it: the next piece
+    if (u <= 0 && g > 0 && i > 0) {
+      --i, u = 1;
+    } else if (u >= 1 && g < 0 && i + 2 < size()) {
+      ++i, u = 0;
+    } else {
+      break;
+    }
+  }
+  best.segment = i;
+  best.u = u;
+  best.point = x;
+  best.tangent = dx.norm() > 0 ? Eigen::Vector3d(dx.normalized()) : tangent_[i];
+  best.distance = (p - x).norm();
+  best.end = (i == 0 && u <= 0) || (i + 2 == size() && u >= 1);
+  return best;
+}
+
 NearestPoint Backbone::NearestFrom(const Eigen::Vector3d& p, int from, int first, int last) const {
   if (last < 0 || last >= size()) last = size() - 1;
   first = std::clamp(first, 0, last);

@@ -29,10 +29,13 @@ enum Kind : std::uint32_t {
   kSolveCall = 2,
   kPing = 3,
   kStop = 4,
+  kShootingSetup = 5,  // the whole-body method's setup: tasks and curve (no answer)
+  kShootingCall = 6,
   kSurveyAnswer = 11,
   kSolutionAnswer = 12,
   kErrorAnswer = 13,
   kPong = 14,
+  kShootingAnswer = 15,
 };
 
 struct RequestHeader {
@@ -195,11 +198,69 @@ std::shared_ptr<MpiExecutor> MpiSession::Executor(int modules, const MpiOptions&
   return executor_;
 }
 
+namespace {
+
+// A module rank's controllers: the modular method's (one for any task) and the whole-body
+// method's (one per module of this rank, for the setup it was last sent)
+class RankControllers {
+ public:
+  RankControllers(int rank, int ranks) : rank_(rank), ranks_(ranks) {}
+  // the answer's kind and payload to a call
+  std::uint32_t Answer(std::uint32_t kind, const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>* out) {
+    try {
+      return kind == kShootingCall ? Shoot(in, out) : Module(kind == kSurveyCall, in, out);
+    } catch (const std::exception& e) {
+      const std::string why = "module rank " + std::to_string(rank_) + ": " + e.what();
+      out->assign(why.begin(), why.end());
+      return kErrorAnswer;
+    }
+  }
+  // a new whole-body setup: the workers of this rank's modules
+  void Setup(const std::vector<std::uint8_t>& in) {
+    setup_ = std::make_unique<wholebody::ShootingSetup>(wholebody::DecodeSetup(in));
+    workers_.clear();
+    for (int j = 0; j < static_cast<int>(setup_->tasks.size()); ++j)
+      workers_.push_back(Mine(j) ? std::make_unique<wholebody::ShootingWorker>(*setup_, j) : nullptr);
+  }
+  double controller_cpu = 0;
+
+ private:
+  bool Mine(int module) const { return 1 + module % (ranks_ - 1) == rank_; }
+  std::uint32_t Module(bool survey, const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>* out) {
+    const ModuleTask task = DecodeTask(in);
+    if (!Mine(task.index)) throw std::invalid_argument("module " + std::to_string(task.index) + " is not this rank's");
+    const double c0 = ThreadCpuSeconds();
+    const ModuleReply reply = RunModuleCall(controller_, survey ? ModuleCall::kSurvey : ModuleCall::kSolve, task);
+    controller_cpu += ThreadCpuSeconds() - c0;
+    if (!reply.ok) {
+      out->assign(reply.error.begin(), reply.error.end());  // the controller's own words
+      return kErrorAnswer;
+    }
+    *out = survey ? Encode(reply.survey) : Encode(reply.solution);
+    return survey ? kSurveyAnswer : kSolutionAnswer;
+  }
+  std::uint32_t Shoot(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>* out) {
+    const wholebody::ShootingCall call = wholebody::DecodeCall(in);
+    const int j = call.module;
+    if (!setup_ || j < 0 || j >= static_cast<int>(workers_.size()) || !workers_[j])
+      throw std::invalid_argument("module " + std::to_string(j) + " is not this rank's in its setup");
+    const wholebody::ShootingReply reply = workers_[j]->Answer(call);
+    controller_cpu += reply.load.cpu_seconds;
+    *out = wholebody::Encode(reply);
+    return kShootingAnswer;
+  }
+  const int rank_, ranks_;
+  ModuleController controller_;
+  std::unique_ptr<wholebody::ShootingSetup> setup_;
+  std::vector<std::unique_ptr<wholebody::ShootingWorker>> workers_;
+};
+
+}  // namespace
+
 int MpiSession::Serve() {
-  ModuleController controller;
+  RankControllers controllers(rank_, size_);
   const Fault fault = FaultFor(rank_);
   long calls = 0;
-  double controller_cpu = 0;
   std::int64_t messages_sent = 0, bytes_sent = 0;
   std::vector<std::uint8_t> in;
   Clock::time_point last = Clock::now();
@@ -227,6 +288,13 @@ int MpiSession::Serve() {
       // id 1: a rank is gone, and MPI_Finalize would wait for it
       if (rq.id == 1) abandoned_ = true;
       return 0;
+    } else if (rq.kind == kShootingSetup) {
+      try {
+        controllers.Setup(std::vector<std::uint8_t>(in.begin() + sizeof rq, in.end()));
+      } catch (const std::exception&) {
+        // the calls of this setup will say so
+      }
+      continue;
     } else if (rq.kind == kPing) {
       rp.kind = kPong;
     } else {
@@ -234,34 +302,11 @@ int MpiSession::Serve() {
       if (fault.what == Fault::kKill && calls == fault.call) ::kill(::getpid(), SIGKILL);
       if (fault.what == Fault::kDelay && calls == fault.call)
         std::this_thread::sleep_for(std::chrono::duration<double>(fault.seconds));
-      ModuleReply reply;
-      const bool survey = rq.kind == kSurveyCall;
-      try {
-        const std::vector<std::uint8_t> task_bytes(in.begin() + sizeof rq, in.end());
-        const ModuleTask task = DecodeTask(task_bytes);
-        if (1 + task.index % (size_ - 1) != rank_)
-          throw std::invalid_argument("module " + std::to_string(task.index) + " is not this rank's");
-        const double c0 = ThreadCpuSeconds();
-        reply = RunModuleCall(controller, survey ? ModuleCall::kSurvey : ModuleCall::kSolve, task);
-        controller_cpu += ThreadCpuSeconds() - c0;
-      } catch (const std::exception& e) {
-        reply.ok = false;
-        reply.error = std::string("module rank ") + std::to_string(rank_) + ": " + e.what();
-      }
-      if (!reply.ok) {
-        rp.kind = kErrorAnswer;
-        payload.assign(reply.error.begin(), reply.error.end());
-      } else if (survey) {
-        rp.kind = kSurveyAnswer;
-        payload = Encode(reply.survey);
-      } else {
-        rp.kind = kSolutionAnswer;
-        payload = Encode(reply.solution);
-      }
+      rp.kind = controllers.Answer(rq.kind, std::vector<std::uint8_t>(in.begin() + sizeof rq, in.end()), &payload);
     }
     rp.id = rq.id;
     rp.cpu_seconds = ProcessCpuSeconds();
-    rp.controller_cpu_seconds = controller_cpu;
+    rp.controller_cpu_seconds = controllers.controller_cpu;
     rp.service_seconds = Since(t0);
     ++messages_sent;
     bytes_sent += static_cast<std::int64_t>(sizeof rp + payload.size());
@@ -413,79 +458,41 @@ void MpiExecutor::CheckLost() {
       Lose("module rank " + std::to_string(r) + " is gone (its process " + std::to_string(pids_[r]) + " has ended)");
 }
 
-std::vector<ModuleReply> MpiExecutor::Run(ModuleCall call, const std::vector<const ModuleTask*>& tasks, int) {
-  std::vector<ModuleReply> replies(tasks.size());
-  std::vector<std::pair<size_t, std::uint64_t>> want;
-  std::unique_lock<std::mutex> lock(mutex_);
-  if (!lost_.empty()) throw ModuleControllerLost(lost_);
-  for (size_t i = 0; i < tasks.size(); ++i) {
-    const int module = tasks[i]->index;
+std::vector<MpiExecutor::Answer> MpiExecutor::Exchange(std::uint32_t kind, const std::vector<Request>& requests,
+                                                      std::unique_lock<std::mutex>& lock) {
+  std::vector<Answer> answers(requests.size());
+  std::vector<std::uint64_t> want(requests.size(), 0);
+  size_t left = 0;
+  for (size_t i = 0; i < requests.size(); ++i) {
+    const int module = requests[i].module;
     if (module < 0 || module >= modules_) {
-      replies[i].error = "module " + std::to_string(module) + " has no rank";
+      answers[i].error = "module " + std::to_string(module) + " has no rank";
       continue;
     }
     const int rank = RankOf(module);
     if (late_open_[rank] > 0) {
       // its earlier answer is still out: this one would be as late
-      replies[i].error = "module rank " + std::to_string(rank) + " is late (an earlier answer missed its deadline)";
-      ++stats_[rank].late;
-      ++tick_late_calls_;
-      tick_late_[module] = 1;
+      answers[i].error = "module rank " + std::to_string(rank) + " is late (an earlier answer missed its deadline)";
+      MarkLate(rank, module);
       continue;
     }
     RequestHeader h;
-    h.kind = call == ModuleCall::kSurvey ? kSurveyCall : kSolveCall;
+    h.kind = kind;
     h.id = next_id_++;
     open_[h.id] = {rank, module, Clock::now(), false};
-    Post(rank, WithHeader(h, Encode(*tasks[i])));
+    Post(rank, WithHeader(h, requests[i].bytes));
     ++stats_[rank].requests;
-    want.emplace_back(i, h.id);
+    want[i] = h.id;
+    ++left;
   }
   const Clock::time_point t0 = Clock::now();
-  size_t left = want.size();
   while (left > 0) {
     bool progressed = PollOnce();
-    for (auto& [i, id] : want) {
-      if (id == 0) continue;
-      auto a = arrived_.find(id);
-      if (a != arrived_.end()) {
-        ReplyHeader h;
-        ReadHeader(a->second, &h);
-        const std::vector<std::uint8_t> payload(a->second.begin() + sizeof h, a->second.end());
-        ModuleReply& r = replies[i];
-        try {
-          if (h.kind == kSurveyAnswer) {
-            r.survey = DecodeSurvey(payload);
-            r.ok = true;
-          } else if (h.kind == kSolutionAnswer) {
-            r.solution = DecodeSolution(payload);
-            r.ok = true;
-          } else {
-            r.error.assign(payload.begin(), payload.end());
-          }
-        } catch (const std::exception& e) {
-          r.error = std::string("module rank answer: ") + e.what();
-        }
-        arrived_.erase(a);
-        id = 0;
-        --left;
-        progressed = true;
-        continue;
-      }
-      auto o = open_.find(id);
-      if (o != open_.end() && Since(o->second.sent) > options_.deadline_seconds) {
-        o->second.abandoned = true;
-        const int rank = o->second.rank;
-        ++late_open_[rank];
-        ++stats_[rank].late;
-        ++tick_late_calls_;
-        tick_late_[o->second.module] = 1;
-        replies[i].error = "module rank " + std::to_string(rank) + " missed its deadline (" +
-                           std::to_string(options_.deadline_seconds) + " s)";
-        id = 0;
-        --left;
-        progressed = true;
-      }
+    for (size_t i = 0; i < want.size(); ++i) {
+      if (want[i] == 0 || !Collect(want[i], &answers[i])) continue;
+      want[i] = 0;
+      --left;
+      progressed = true;
     }
     if (left == 0) break;
     ReapSends();
@@ -497,7 +504,97 @@ std::vector<ModuleReply> MpiExecutor::Run(ModuleCall call, const std::vector<con
     }
   }
   ReapSends();
+  return answers;
+}
+
+bool MpiExecutor::Collect(std::uint64_t id, Answer* answer) {
+  const auto a = arrived_.find(id);
+  if (a != arrived_.end()) {
+    ReplyHeader h;
+    ReadHeader(a->second, &h);
+    answer->kind = h.kind;
+    answer->payload.assign(a->second.begin() + sizeof h, a->second.end());
+    if (h.kind == kErrorAnswer) answer->error.assign(answer->payload.begin(), answer->payload.end());
+    arrived_.erase(a);
+    return true;
+  }
+  const auto o = open_.find(id);
+  if (o == open_.end() || Since(o->second.sent) <= options_.deadline_seconds) return false;
+  o->second.abandoned = true;
+  const int rank = o->second.rank;
+  ++late_open_[rank];
+  MarkLate(rank, o->second.module);
+  answer->error = "module rank " + std::to_string(rank) + " missed its deadline (" +
+                  std::to_string(options_.deadline_seconds) + " s)";
+  return true;
+}
+
+void MpiExecutor::MarkLate(int rank, int module) {
+  ++stats_[rank].late;
+  ++tick_late_calls_;
+  tick_late_[module] = 1;
+}
+
+std::vector<ModuleReply> MpiExecutor::Run(ModuleCall call, const std::vector<const ModuleTask*>& tasks, int) {
+  std::vector<Request> requests;
+  for (const ModuleTask* t : tasks) requests.push_back({t->index, Encode(*t)});
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (!lost_.empty()) throw ModuleControllerLost(lost_);
+  const std::vector<Answer> answers = Exchange(call == ModuleCall::kSurvey ? kSurveyCall : kSolveCall, requests, lock);
+  std::vector<ModuleReply> replies(tasks.size());
+  for (size_t i = 0; i < answers.size(); ++i) {
+    const Answer& a = answers[i];
+    ModuleReply& r = replies[i];
+    r.error = a.error;
+    if (!a.error.empty()) continue;
+    try {
+      if (a.kind == kSurveyAnswer) {
+        r.survey = DecodeSurvey(a.payload);
+        r.ok = true;
+      } else if (a.kind == kSolutionAnswer) {
+        r.solution = DecodeSolution(a.payload);
+        r.ok = true;
+      } else {
+        r.error = "module rank answer: not a survey or a solution";
+      }
+    } catch (const std::exception& e) {
+      r.error = std::string("module rank answer: ") + e.what();
+    }
+  }
   return replies;
+}
+
+void MpiExecutor::Shoot(const wholebody::ShootingSetup& setup, const std::vector<wholebody::ShootingCall>& calls,
+                        std::vector<wholebody::ShootingReply>* replies) {
+  std::vector<Request> requests;
+  for (const wholebody::ShootingCall& c : calls) requests.push_back({c.module, wholebody::Encode(c)});
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (!lost_.empty()) throw ModuleControllerLost(lost_);
+  if (setup.id != setup_sent_) {
+    // every rank gets the setup once, before its calls (MPI keeps one sender's order): no answer
+    RequestHeader h;
+    h.kind = kShootingSetup;
+    const std::vector<std::uint8_t> bytes = wholebody::Encode(setup);
+    for (int r = 1; r < ranks_; ++r) {
+      h.id = next_id_++;
+      Post(r, WithHeader(h, bytes));
+    }
+    setup_sent_ = setup.id;
+  }
+  const std::vector<Answer> answers = Exchange(kShootingCall, requests, lock);
+  replies->assign(calls.size(), wholebody::ShootingReply{});
+  for (size_t i = 0; i < answers.size(); ++i) {
+    wholebody::ShootingReply& r = (*replies)[i];
+    r.error = answers[i].error;
+    if (!r.error.empty()) continue;
+    try {
+      if (answers[i].kind != kShootingAnswer) throw std::invalid_argument("not a whole-body answer");
+      r = wholebody::DecodeReply(answers[i].payload);
+    } catch (const std::exception& e) {
+      r.ok = false;
+      r.error = std::string("module rank answer: ") + e.what();
+    }
+  }
 }
 
 void MpiExecutor::Stop() {

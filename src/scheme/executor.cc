@@ -30,4 +30,30 @@ std::vector<ModuleReply> LocalExecutor::Run(ModuleCall call, const std::vector<c
   return replies;
 }
 
+void LocalExecutor::Shoot(const wholebody::ShootingSetup& setup, const std::vector<wholebody::ShootingCall>& calls,
+                          std::vector<wholebody::ShootingReply>* replies) {
+  // the workers read the setup's curve at each call: only new tasks need new workers
+  if (setup.tasks_id != setup_id_ || shooting_.size() != setup.tasks.size()) {
+    shooting_.clear();
+    for (size_t j = 0; j < setup.tasks.size(); ++j)
+      shooting_.push_back(std::make_unique<wholebody::ShootingWorker>(setup, static_cast<int>(j)));
+    setup_id_ = setup.tasks_id;
+  }
+  replies->resize(calls.size());
+  const auto answer = [&](int, int i) {
+    const wholebody::ShootingCall& c = calls[i];
+    if (c.module < 0 || c.module >= static_cast<int>(shooting_.size())) {
+      (*replies)[i].ok = false;
+      (*replies)[i].error = "module " + std::to_string(c.module + 1) + " is not part of the solve";
+      return;
+    }
+    (*replies)[i] = shooting_[c.module]->Answer(c);
+  };
+  if (calls.size() <= 1) {
+    for (size_t i = 0; i < calls.size(); ++i) answer(0, static_cast<int>(i));
+    return;
+  }
+  pool_->Run(static_cast<int>(calls.size()), answer);
+}
+
 }  // namespace hyperfit

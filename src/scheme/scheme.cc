@@ -38,13 +38,14 @@ Scheme::Scheme(Chain chain, SchemeParams params)
   pool_ = std::make_unique<ThreadPool>(threads);
   executor_ = std::make_shared<LocalExecutor>(pool_.get());
   if (pipeline_.wholebody)
-    wholebody_ = std::make_unique<wholebody::WholeBodySolver>(chain_, WholeBodyParamsOf(params_), pool_.get());
+    wholebody_ = std::make_unique<wholebody::WholeBodySolver>(chain_, WholeBodyParamsOf(params_), executor_.get());
 }
 
 Scheme::~Scheme() = default;
 
 void Scheme::UseExecutor(std::shared_ptr<ModuleExecutor> executor) {
   executor_ = executor ? std::move(executor) : std::make_shared<LocalExecutor>(pool_.get());
+  if (wholebody_) wholebody_->UseExecutor(executor_.get());
 }
 
 ModuleSettings Scheme::Settings(SolveMode mode) const {

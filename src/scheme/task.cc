@@ -1,5 +1,7 @@
 #include "hyperfit/scheme/task.h"
 
+#include "hyperfit/scheme/wholebody/call.h"
+
 #include <time.h>
 
 #include <cstring>
@@ -40,6 +42,7 @@ namespace {
 
 // a tag per value type, so bytes of one are never read as another
 constexpr std::uint32_t kTaskTag = 0x68667431, kSurveyTag = 0x68667332, kSolutionTag = 0x68667333;
+constexpr std::uint32_t kSetupTag = 0x68667734, kCallTag = 0x68667735, kReplyTag = 0x68667736;
 constexpr int kMaxItems = 1 << 24;  // a sanity bound on any list in a message
 
 // Every value's fields, listed once for both directions: `a(x)` writes x, or reads into it.
@@ -79,6 +82,45 @@ void Fields(A& a, ModuleSolution& s) {
   a(s.near_arcs), a(s.message), a(s.load);
 }
 
+template <class A>
+void Fields(A& a, FitParams& f) {
+  a(f.k), a(f.commit), a(f.q_min), a(f.q_max), a(f.step), a(f.prune);
+}
+template <class A>
+void Fields(A& a, wholebody::ShootingTask& t) {
+  a(t.index), a(t.chain), a(t.active), a(t.last), a(t.tip_scale);
+}
+template <class A>
+void Fields(A& a, wholebody::ShootingState& s) {
+  a(s.start), a(s.end), a(s.q), a(s.q_prev), a(s.proximal);
+  for (int& n : s.near) a(n);
+}
+template <class A>
+void Fields(A& a, wholebody::ModuleModel& m) {
+  a(m.cost), a(m.shape), a(m.H), a(m.b), a(m.F), a(m.G), a(m.gap), a(m.tip_distance);
+}
+template <class A>
+void Fields(A& a, wholebody::NodeValue& v) {
+  a(v.Vxx), a(v.vx);
+}
+template <class A>
+void Fields(A& a, wholebody::ModuleStep& s) {
+  a(s.K), a(s.k), a(s.start), a(s.predicted);
+}
+template <class A>
+void Fields(A& a, wholebody::ShootingSetup& s) {
+  a(s.id), a(s.tasks_id), a(s.tasks), a(s.curve);
+}
+template <class A>
+void Fields(A& a, wholebody::ShootingCall& c) {
+  a(c.kind), a(c.module), a(c.state), a(c.first), a(c.last), a(c.fit), a(c.fit_joints), a(c.alpha), a(c.dq);
+  a(c.dx_start), a(c.dx_end), a(c.model), a(c.has_end), a(c.end), a(c.mu), a(c.tolerance);
+}
+template <class A>
+void Fields(A& a, wholebody::ShootingReply& r) {
+  a(r.ok), a(r.error), a(r.state), a(r.model), a(r.step), a(r.fit_end), a(r.fit_next), a(r.load);
+}
+
 class Writer {
  public:
   template <typename T>
@@ -101,6 +143,12 @@ class Writer {
   void operator()(const ModuleVector& v) {
     (*this)(static_cast<int>(v.size()));
     Doubles(v.data(), static_cast<int>(v.size()));
+  }
+  // any other matrix: its shape, then its elements in storage order
+  template <int R, int C, int O, int MR, int MC>
+  void operator()(const Eigen::Matrix<double, R, C, O, MR, MC>& m) {
+    (*this)(static_cast<int>(m.rows())), (*this)(static_cast<int>(m.cols()));
+    Doubles(m.data(), static_cast<int>(m.size()));
   }
   void operator()(const std::string& s) {
     (*this)(static_cast<int>(s.size()));
@@ -146,8 +194,12 @@ class Reader {
       v = Raw<std::uint8_t>() != 0;
     } else if constexpr (std::is_integral_v<T>) {
       const std::int64_t x = Raw<std::int64_t>();
-      if (x < std::numeric_limits<T>::min() || x > std::numeric_limits<T>::max())
-        throw std::invalid_argument("module message: an integer out of range");
+      bool in_range = x >= 0;  // (an unsigned value of 64 bits travels as its signed bits' value)
+      if constexpr (std::is_signed_v<T>)
+        in_range = x >= std::numeric_limits<T>::min() && x <= std::numeric_limits<T>::max();
+      else if constexpr (sizeof(T) < sizeof(std::int64_t))
+        in_range = in_range && x <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
+      if (!in_range) throw std::invalid_argument("module message: an integer out of range");
       v = static_cast<T>(x);
     } else if constexpr (std::is_floating_point_v<T>) {
       v = Raw<double>();
@@ -163,6 +215,15 @@ class Reader {
   void operator()(ModuleVector& v) {
     v.resize(Count(kMaxModuleJoints));
     Doubles(v.data(), static_cast<int>(v.size()));
+  }
+  template <int R, int C, int O, int MR, int MC>
+  void operator()(Eigen::Matrix<double, R, C, O, MR, MC>& m) {
+    const int rows = Count(MR == Eigen::Dynamic ? kMaxItems : MR), cols = Count(MC == Eigen::Dynamic ? kMaxItems : MC);
+    if ((R != Eigen::Dynamic && rows != R) || (C != Eigen::Dynamic && cols != C) ||
+        static_cast<long>(rows) * cols > kMaxItems)
+      throw std::invalid_argument("module message: a matrix of the wrong shape");
+    m.resize(rows, cols);
+    Doubles(m.data(), rows * cols);
   }
   void operator()(std::string& s) {
     const int n = Count(1 << 20);
@@ -238,6 +299,34 @@ T DecodeTagged(std::uint32_t tag, const std::vector<std::uint8_t>& bytes) {
 }
 
 }  // namespace
+
+namespace wholebody {
+
+std::vector<std::uint8_t> Encode(const ShootingSetup& setup) { return EncodeTagged(kSetupTag, setup); }
+std::vector<std::uint8_t> Encode(const ShootingCall& call) { return EncodeTagged(kCallTag, call); }
+std::vector<std::uint8_t> Encode(const ShootingReply& reply) { return EncodeTagged(kReplyTag, reply); }
+
+ShootingSetup DecodeSetup(const std::vector<std::uint8_t>& bytes) {
+  ShootingSetup s = DecodeTagged<ShootingSetup>(kSetupTag, bytes);
+  for (size_t j = 0; j < s.tasks.size(); ++j) {
+    const ShootingTask& t = s.tasks[j];
+    if (t.index != static_cast<int>(j) || t.active < 1 || t.active > t.chain.joints())
+      throw std::invalid_argument("module message: a whole-body task out of order or of no joints");
+  }
+  if (s.curve.size() < 2) throw std::invalid_argument("module message: a curve of fewer than 2 points");
+  return s;
+}
+
+ShootingCall DecodeCall(const std::vector<std::uint8_t>& bytes) {
+  ShootingCall c = DecodeTagged<ShootingCall>(kCallTag, bytes);
+  if (static_cast<int>(c.kind) < 0 || c.kind > ShootingKind::kPlaceTip) throw std::invalid_argument("module message: bad call");
+  c.fit.Check();
+  return c;
+}
+
+ShootingReply DecodeReply(const std::vector<std::uint8_t>& bytes) { return DecodeTagged<ShootingReply>(kReplyTag, bytes); }
+
+}  // namespace wholebody
 
 std::vector<std::uint8_t> Encode(const ModuleTask& task) { return EncodeTagged(kTaskTag, task); }
 std::vector<std::uint8_t> Encode(const Survey& survey) { return EncodeTagged(kSurveyTag, survey); }

@@ -77,8 +77,9 @@ SchemeResult Scheme::FromWholeBody(const Backbone& curve, const wholebody::Whole
   if (seg.full > 0) {
     const Pose& tip = wb.junctions[seg.full];
     const NearestPoint n = curve.Nearest(tip.p, r.junctions[seg.full - 1].index, -1);
-    r.tip_error = n.distance;
-    r.tip_angle_error = std::acos(std::clamp(tip.R.col(0).dot(curve.TangentAt(n.arc)), -1.0, 1.0));
+    const SmoothPoint on = curve.NearestSmooth(tip.p, n);  // where the tip was placed
+    r.tip_error = on.distance;
+    r.tip_angle_error = std::acos(std::clamp(tip.R.col(0).dot(on.tangent), -1.0, 1.0));
     // the robot covers the curve up to where its tip lies, not up to Eq. 1's last point
     if (wb.moving == seg.full) r.segmentation.covered_length = n.arc;
   }

@@ -8,6 +8,8 @@ CHECK is one of:
   solve      the paper's curves (2-D, 3-D): `q` of `mpirun -n 4 ... solve --mpi` equals the
              threaded solve's bit for bit; the mpi block counts every rank's calls and messages
   moving     the short serpenoid run: every target_ column of the log equals the threaded run's
+  wholebody  the same with --method wholebody: the paper curves' q and the short run's targets
+             and summary equal the threads' bit for bit, every module rank answering calls
   late       a module rank delayed past its deadline: the run goes on, exit 0, the log flags
              the module on that tick and its targets there are the previous tick's
   killed     a module rank killed mid-run: rank 0 says so in one line and ends the job with
@@ -151,6 +153,38 @@ def main():
             fail("summary.json differs from the threaded run's: " + p.stdout[-1500:])
         print("moving: %d ticks, %d target columns equal; %g messages per tick (median)" %
               (len(tb), len(nb), sorted(msgs)[len(msgs) // 2]))
+
+    elif check == "wholebody":
+        # the whole-body method's module controllers in the ranks: the threads' q bit for bit,
+        # every module rank answering, cold solves and a moving run alike
+        for curve in ("paper_2d", "paper_3d"):
+            scenario = os.path.join(src, "scenarios", curve + ".yaml")
+            cmd = ["solve", scenario, "--method", "wholebody"]
+            threaded = solve_json([hyperfit] + cmd, curve + " wholebody threaded")
+            ranked = solve_json(mpirun_cmd(mpirun, 4) + [hyperfit] + cmd + ["--mpi"], curve + " wholebody --mpi")
+            if json.dumps(threaded["q"]) != json.dumps(ranked["q"]):
+                fail(curve + ": the whole-body q differs between the threads and 4 ranks")
+            check_mpi_block(ranked, 4, curve + " wholebody")
+            calls = [r.get("calls", 0) for r in ranked["mpi"]["per_rank"][1:]]
+            if min(calls) <= 0:
+                fail(curve + ": a module rank answered no whole-body call: %s" % calls)
+            print("%s wholebody: q equal, calls per rank %s" % (curve, calls))
+        a, b = os.path.join(work, "wholebody_threads"), os.path.join(work, "wholebody_mpi")
+        args = [short, "--no-render", "--method", "wholebody", "--out"]
+        p = run([hyperfit, "run"] + args + [a])
+        if p.returncode != 0:
+            fail("threaded whole-body run: exit %d: %s" % (p.returncode, p.stderr))
+        p = run(mpirun_cmd(mpirun, 4) + [hyperfit, "run"] + args + [b, "--mpi"])
+        if p.returncode != 0:
+            fail("--mpi whole-body run: exit %d: %s" % (p.returncode, p.stderr))
+        ha, ra = read_log(os.path.join(a, "log.csv"))
+        hb, rb = read_log(os.path.join(b, "log.csv"))
+        if targets(ha, ra) != targets(hb, rb) or len(ra) != 101:
+            fail("the whole-body run's targets differ between the threads and the ranks")
+        p = run([hyperfit, "compare", os.path.join(a, "summary.json"), os.path.join(b, "summary.json"), "--tol", "0"])
+        if p.returncode != 0:
+            fail("the whole-body summary.json differs from the threaded run's: " + p.stdout[-1500:])
+        print("wholebody moving: %d ticks, targets equal" % len(rb))
 
     elif check == "late":
         out = os.path.join(work, "late")

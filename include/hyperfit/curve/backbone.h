@@ -20,6 +20,16 @@ struct NearestPoint {
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
 };
 
+/// The nearest point on the smooth curve through the points (Backbone::NearestSmooth).
+struct SmoothPoint {
+  double distance = 0.0;
+  int segment = 0;    // the piece [point(i), point(i+1)] it lies on
+  double u = 0.0;     // where on it, 0..1
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d tangent = Eigen::Vector3d::UnitX();  // unit
+  bool end = false;   // the curve's first or last point (the distance is to the point itself)
+};
+
 /// Read-only 3-vectors that a curve shares with its slices: a slice views its parent's store
 /// (copying a module's stretch into every task would cost a control tick a sixth of its time).
 class SharedPoints {
@@ -109,6 +119,11 @@ class Backbone {
   /// Nearest's answer when p moved little since `from` was its nearest segment and the
   /// polyline does not come back within reach.
   NearestPoint NearestFrom(const Eigen::Vector3d& p, int from, int first, int last) const;
+  /// The nearest point to p on the C1 curve through the points with their tangents (a cubic
+  /// Hermite piece per segment, its end slopes the tangents times the chord), found from the
+  /// polyline's nearest point `near` (near p): where a point must lie on the curve itself, not
+  /// on a chord (the sampling's sag, about spacing^2 x curvature / 8, is gone to O(spacing^4)).
+  SmoothPoint NearestSmooth(const Eigen::Vector3d& p, const NearestPoint& near) const;
   /// Point and tangent at arc length s (clamped to [0, length]), linearly interpolated.
   Eigen::Vector3d PointAt(double s) const;
   Eigen::Vector3d TangentAt(double s) const;

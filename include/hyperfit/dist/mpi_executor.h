@@ -84,6 +84,8 @@ class MpiExecutor : public ModuleExecutor {
   MpiExecutor(int ranks, int modules, const MpiOptions& options);
   ~MpiExecutor() override;
   std::vector<ModuleReply> Run(ModuleCall call, const std::vector<const ModuleTask*>& tasks, int worker) override;
+  void Shoot(const wholebody::ShootingSetup& setup, const std::vector<wholebody::ShootingCall>& calls,
+             std::vector<wholebody::ShootingReply>* replies) override;
 
   int RankOf(int module) const { return 1 + module % (ranks_ - 1); }
   int ranks() const { return ranks_; }
@@ -115,6 +117,22 @@ class MpiExecutor : public ModuleExecutor {
     bool abandoned = false;  // its deadline passed: the answer is dropped when it comes
   };
   struct Send;
+  struct Request {
+    int module = 0;
+    std::vector<std::uint8_t> bytes;  // the call's payload
+  };
+  struct Answer {
+    std::uint32_t kind = 0;
+    std::vector<std::uint8_t> payload;
+    std::string error;  // not empty: no answer (late, gone, or the controller's error)
+  };
+  // posts each request to its module's rank and waits for every answer or its deadline
+  // (under mutex_, held by `lock`, released while waiting)
+  std::vector<Answer> Exchange(std::uint32_t kind, const std::vector<Request>& requests,
+                               std::unique_lock<std::mutex>& lock);
+  // the answer to request `id` when it has come or its deadline has passed (under mutex_)
+  bool Collect(std::uint64_t id, Answer* answer);
+  void MarkLate(int rank, int module);  // a call of `module` had no answer in time
   // one look for an answer (under mutex_); true if one came
   bool PollOnce();
   // frees the sends MPI is done with (under mutex_)
@@ -138,6 +156,7 @@ class MpiExecutor : public ModuleExecutor {
   std::vector<int> pids_;        // per rank: its process id, on this host (else 0)
   std::string lost_;
   bool stopped_ = false;
+  std::uint64_t setup_sent_ = 0;  // the whole-body setup the ranks have
   // the tick's counters
   std::vector<MpiRankStats> tick_base_;
   std::vector<char> tick_late_;  // per module

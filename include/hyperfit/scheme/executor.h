@@ -4,6 +4,8 @@
 // scheme's pipeline is the same either way: the same task values go in, the same answers come out.
 #pragma once
 
+#include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -11,6 +13,7 @@
 #include "hyperfit/scheme/module/controller.h"
 #include "hyperfit/scheme/task.h"
 #include "hyperfit/scheme/thread_pool.h"
+#include "hyperfit/scheme/wholebody/call.h"
 
 namespace hyperfit {
 
@@ -44,6 +47,12 @@ class ModuleExecutor {
   /// replies[i] answers tasks[i]. A controller's failure is a reply with ok = false; throws
   /// ModuleControllerLost when a controller is gone.
   virtual std::vector<ModuleReply> Run(ModuleCall call, const std::vector<const ModuleTask*>& tasks, int worker) = 0;
+  /// The whole-body method's calls, run in parallel (called by the scheme's own thread):
+  /// (*replies)[i] answers calls[i], for the modules of `setup` (handed to each controller once
+  /// per setup id). A failure is a reply with ok = false; throws ModuleControllerLost when a
+  /// controller is gone.
+  virtual void Shoot(const wholebody::ShootingSetup& setup, const std::vector<wholebody::ShootingCall>& calls,
+                     std::vector<wholebody::ShootingReply>* replies) = 0;
 };
 
 /// The module controllers on the scheme's thread pool, one controller workspace per thread.
@@ -51,10 +60,14 @@ class LocalExecutor : public ModuleExecutor {
  public:
   explicit LocalExecutor(ThreadPool* pool) : pool_(pool), controllers_(pool->threads()) {}
   std::vector<ModuleReply> Run(ModuleCall call, const std::vector<const ModuleTask*>& tasks, int worker) override;
+  void Shoot(const wholebody::ShootingSetup& setup, const std::vector<wholebody::ShootingCall>& calls,
+             std::vector<wholebody::ShootingReply>* replies) override;
 
  private:
   ThreadPool* pool_;
   std::vector<ModuleController> controllers_;
+  std::uint64_t setup_id_ = 0;  // the tasks the shooting workers are for
+  std::vector<std::unique_ptr<wholebody::ShootingWorker>> shooting_;  // per module
 };
 
 /// One call on `controller`, its exceptions turned into a failed reply (what a worker process

@@ -259,6 +259,8 @@ FitStats GridFitter::Fit(const Chain& chain, const Backbone& curve, int first, i
     }
     i += keep;
   }
+  stats.end = F;
+  stats.next = start;
   return stats;
 }
 

@@ -25,6 +25,16 @@ Eigen::Matrix3d Across(const Backbone& curve, const NearestPoint& np) {
   return N;
 }
 
+// the tip's offset from the smooth curve through the points (found from the polyline's nearest
+// point np) and the projector across that curve there (the identity at the curve's ends)
+void TipOffset(const Backbone& curve, const Eigen::Vector3d& p, const NearestPoint& np, Eigen::Vector3d* d,
+               Eigen::Matrix3d* N) {
+  const SmoothPoint sp = curve.NearestSmooth(p, np);
+  *d = p - sp.point;
+  *N = Eigen::Matrix3d::Identity();
+  if (!sp.end) *N -= sp.tangent * sp.tangent.transpose();
+}
+
 }  // namespace
 
 Pose Retract(const Pose& X, const NodeVector& xi) {
@@ -78,10 +88,12 @@ void ShootingModule::Residuals(const Backbone& curve, ShootingState* s, ModuleMo
     const Eigen::Vector3d& p = data_.frames[i + 1].p;
     const NearestPoint np = curve.NearestFrom(p, s->near[i], 0, last);
     s->near[i] = np.segment;
-    // the distance across the curve; at its ends, to the end point itself
-    const Eigen::Vector3d d = p - np.point;
-    const Eigen::Matrix3d N = Across(curve, np);
+    // the distance across the curve; at its ends, to the end point itself. The tip's to the
+    // smooth curve through the points: where it ends up, exactly on the curve
     const bool tip = task_.last && i == a - 1;
+    Eigen::Vector3d d = p - np.point;
+    Eigen::Matrix3d N = Across(curve, np);
+    if (tip) TipOffset(curve, p, np, &d, &N);
     const double w = tip ? task_.tip_scale : 1.0;
     const Eigen::Vector3d r = w * (N * d);
     m->shape += d.squaredNorm();
@@ -116,8 +128,10 @@ void ShootingModule::PlaceTip(const Backbone& curve, double tolerance, ShootingS
     const Eigen::Vector3d& p = data_.frames[a].p;
     const NearestPoint np = curve.NearestFrom(p, s->near[a - 1], 0, curve.size() - 1);
     s->near[a - 1] = np.segment;
-    if (np.distance <= tolerance) return;
-    const Eigen::Matrix3d N = Across(curve, np);
+    Eigen::Vector3d d;
+    Eigen::Matrix3d N;
+    TipOffset(curve, p, np, &d, &N);
+    if (d.norm() <= tolerance) return;
     PointJacobian(task_.chain, data_, a - 1, Jp_);
     Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxModuleJoints> NJ = N * Jp_.leftCols(a);
     for (int i = 0; i < a; ++i)
@@ -126,7 +140,7 @@ void ShootingModule::PlaceTip(const Backbone& curve, double tolerance, ShootingS
     // the direction along the curve, which N removes
     Eigen::Matrix3d S = NJ * NJ.transpose();
     S.diagonal().array() += 1e-12 * (1 + S.trace());
-    const ModuleVector dq = NJ.transpose() * S.ldlt().solve(-(N * (p - np.point)));
+    const ModuleVector dq = NJ.transpose() * S.ldlt().solve(-(N * d));
     for (int i = 0; i < a; ++i) s->q(i) = std::clamp(s->q(i) + dq(i), task_.chain.lower(i), task_.chain.upper(i));
   }
 }
@@ -203,12 +217,10 @@ void ActiveSetStep(const QA& Qqq, const VA& qq, const XA& Qqx, const ShootingTas
 }
 
 // module j's backward step: its joints' gains and its start node's value, from the value of its
-// end node (P, v; none for the last module). A: the module's joints at compile time (Dynamic:
-// any), so that the shipped modules' small products are unrolled
+// end node (none for the last module). A: the module's joints at compile time (Dynamic: any)
 template <int A>
-void Backward(const ModuleModel& m, const NodeMatrix* P, const NodeVector* v, double mu, const ShootingTask& task,
-              const ModuleVector& q, RiccatiStep::Gain* K_out, ModuleVector* k_out, NodeMatrix* Vxx, NodeVector* vx,
-              double* predicted) {
+void Backward(const ShootingTask& task, const ModuleModel& m, const ModuleVector& q, const NodeValue* end, double mu,
+              ModuleStep* out) {
   constexpr int kMax = A == Eigen::Dynamic ? kMaxModuleJoints : A;
   using QA = Eigen::Matrix<double, A, A, 0, kMax, kMax>;
   using XA = Eigen::Matrix<double, A, 6, 0, kMax, 6>;
@@ -221,11 +233,11 @@ void Backward(const ModuleModel& m, const NodeMatrix* P, const NodeVector* v, do
   Qqq.diagonal().array() += mu;
   NodeVector qx = m.b.head<6>();
   VA qq = m.b.tail(a);
-  if (P) {
+  if (end) {
     const GA G = m.G;
-    const NodeVector Pg = *P * m.gap + *v;
-    const NodeMatrix PF = *P * m.F;
-    const GA PG = *P * G;
+    const NodeVector Pg = end->Vxx * m.gap + end->vx;
+    const NodeMatrix PF = end->Vxx * m.F;
+    const GA PG = end->Vxx * G;
     Qxx.noalias() += m.F.transpose() * PF;
     Qqx.noalias() += G.transpose() * PF;
     Qqq.noalias() += G.transpose() * PG;
@@ -235,44 +247,50 @@ void Backward(const ModuleModel& m, const NodeMatrix* P, const NodeVector* v, do
   XA K;
   VA k;
   ActiveSetStep(Qqq, qq, Qqx, task, q, &K, &k);
-  *K_out = K;
-  *k_out = k;
-  *predicted += k.dot(qq) + 0.5 * k.dot(Qqq * k);
+  out->K = K;
+  out->k = k;
+  out->predicted = k.dot(qq) + 0.5 * k.dot(Qqq * k);
   const NodeMatrix V = Qxx + Qqx.transpose() * K;
-  *Vxx = 0.5 * (V + V.transpose());
-  *vx = qx + Qqx.transpose() * k;
+  out->start.Vxx = 0.5 * (V + V.transpose());
+  out->start.vx = qx + Qqx.transpose() * k;
 }
 
 }  // namespace
 
-void Riccati(const std::vector<ModuleModel>& models, const std::vector<ShootingState>& states,
-             const std::vector<ShootingTask>& tasks, double mu, RiccatiStep* step) {
+void Condense(const ShootingTask& task, const ModuleModel& m, const ShootingState& s, const NodeValue* end, double mu,
+              ModuleStep* out) {
+  // the shipped modules' joints at compile time: their small products unrolled
+  constexpr int kShipped = 8;
+  if (task.active == kShipped)
+    Backward<kShipped>(task, m, s.q, end, mu, out);
+  else
+    Backward<Eigen::Dynamic>(task, m, s.q, end, mu, out);
+}
+
+void Forward(const std::vector<ModuleModel>& models, RiccatiStep* step) {
   const int M = static_cast<int>(models.size());
-  step->K.resize(M);
-  step->k.resize(M);
-  step->Vxx.resize(M);
-  step->vx.resize(M);
   step->dq.resize(M);
   step->dx.resize(M);
   step->lambda.resize(M);
   step->predicted = 0;
-  // backward: the value of each start node, from the tip to the base
-  constexpr int kShipped = 8;  // the shipped snakes' module joints
-  for (int j = M - 1; j >= 0; --j) {
-    const NodeMatrix* P = j + 1 < M ? &step->Vxx[j + 1] : nullptr;
-    const NodeVector* v = j + 1 < M ? &step->vx[j + 1] : nullptr;
-    auto back = tasks[j].active == kShipped ? Backward<kShipped> : Backward<Eigen::Dynamic>;
-    back(models[j], P, v, mu, tasks[j], states[j].q, &step->K[j], &step->k[j], &step->Vxx[j], &step->vx[j],
-         &step->predicted);
-  }
-  // forward: the linearised junctions from the fixed base
+  for (int j = M - 1; j >= 0; --j) step->predicted += step->modules[j].predicted;  // in the recursion's order
   NodeVector dx = NodeVector::Zero();
   for (int j = 0; j < M; ++j) {
+    const ModuleStep& ms = step->modules[j];
     step->dx[j] = dx;
-    step->dq[j] = step->k[j] + step->K[j] * dx;
-    step->lambda[j] = step->Vxx[j] * dx + step->vx[j];
+    step->dq[j] = ms.k + ms.K * dx;
+    step->lambda[j] = ms.start.Vxx * dx + ms.start.vx;
     if (j + 1 < M) dx = models[j].gap + models[j].F * dx + models[j].G * step->dq[j];
   }
+}
+
+void Riccati(const std::vector<ModuleModel>& models, const std::vector<ShootingState>& states,
+             const std::vector<ShootingTask>& tasks, double mu, RiccatiStep* step) {
+  const int M = static_cast<int>(models.size());
+  step->modules.resize(M);
+  for (int j = M - 1; j >= 0; --j)
+    Condense(tasks[j], models[j], states[j], j + 1 < M ? &step->modules[j + 1].start : nullptr, mu, &step->modules[j]);
+  Forward(models, step);
 }
 
 }  // namespace hyperfit::wholebody

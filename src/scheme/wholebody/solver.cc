@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <atomic>
 #include <limits>
 #include <stdexcept>
 
-#include "hyperfit/scheme/module/fit.h"
 
 namespace hyperfit::wholebody {
 namespace {
@@ -30,14 +30,23 @@ double GapNorm(const std::vector<ModuleModel>& m) {
 
 }  // namespace
 
-WholeBodySolver::WholeBodySolver(Chain chain, WholeBodyParams params, ThreadPool* pool)
-    : chain_(std::move(chain)), params_(params), full_data_(chain_),
-      own_pool_(pool ? nullptr : std::make_unique<ThreadPool>(std::max(1, params.threads))),
-      pool_(pool ? pool : own_pool_.get()) {
+std::atomic<std::uint64_t> g_setups{0};  // setup ids: unique in the process
+
+WholeBodySolver::WholeBodySolver(Chain chain, WholeBodyParams params, ModuleExecutor* executor)
+    : chain_(std::move(chain)), params_(params), full_data_(chain_) {
   const int nm = params_.module_joints;
   if (nm < 1 || nm > kMaxModuleJoints || chain_.joints() % nm != 0)
     throw std::invalid_argument("modules of " + std::to_string(nm) + " joints do not tile a chain of " +
                                 std::to_string(chain_.joints()) + " joints");
+  UseExecutor(executor);
+}
+
+void WholeBodySolver::UseExecutor(ModuleExecutor* executor) {
+  if (!executor && !own_executor_) {
+    own_pool_ = std::make_unique<ThreadPool>(std::max(1, params_.threads));
+    own_executor_ = std::make_unique<LocalExecutor>(own_pool_.get());
+  }
+  executor_ = executor ? executor : own_executor_.get();
 }
 
 void WholeBodySolver::Setup(const Backbone& curve, const Pose& X_WB) {
@@ -47,8 +56,8 @@ void WholeBodySolver::Setup(const Backbone& curve, const Pose& X_WB) {
   seg_ = Segment(chain_, curve, X_WB, sp);
   X_WB_ = X_WB;
   const int nm = params_.module_joints;
-  tasks_.clear();
-  modules_.clear();
+  std::vector<ShootingTask>& tasks = setup_.tasks;
+  tasks.clear();
   for (int j = 0; j < seg_.controlled(); ++j) {
     ShootingTask t;
     t.index = j;
@@ -60,107 +69,153 @@ void WholeBodySolver::Setup(const Backbone& curve, const Pose& X_WB) {
     }
     if (t.active == 0) break;
     t.tip_scale = params_.tip_scale;
-    tasks_.push_back(std::move(t));
+    tasks.push_back(std::move(t));
   }
-  if (!tasks_.empty()) tasks_.back().last = true;
-  for (const ShootingTask& t : tasks_) modules_.emplace_back(t);
-  const size_t M = tasks_.size();
+  if (!tasks.empty()) tasks.back().last = true;
+  setup_.curve = curve;
+  setup_.id = setup_.tasks_id = ++g_setups;
+  const size_t M = tasks.size();
   models_.resize(M);
   trial_models_.resize(M);
   trial_.resize(M);
+  step_.modules.resize(M);
   loads_.assign(M, Load{});
   main_ = Load{};
+}
+
+const std::vector<ShootingReply>& WholeBodySolver::Call() {
+  executor_->Shoot(setup_, calls_, &replies_);
+  for (size_t i = 0; i < calls_.size(); ++i) {
+    const ShootingReply& r = replies_[i];
+    if (!r.ok) throw std::runtime_error("whole-body module controller: " + r.error);
+    loads_[calls_[i].module] += r.load;
+  }
+  return replies_;
+}
+
+ShootingCall& WholeBodySolver::NewCall(ShootingKind kind, int module, const ShootingState& state) {
+  calls_.emplace_back();
+  ShootingCall& c = calls_.back();
+  c.kind = kind;
+  c.module = module;
+  c.state = state;
+  return c;
 }
 
 void WholeBodySolver::StatesFromQ(const Backbone& curve, const std::vector<double>& q, std::vector<ShootingState>* s) {
   ChainData data(chain_);
   ForwardKinematics(chain_, X_WB_, q.data(), &data);
   const int nm = params_.module_joints;
-  s->resize(tasks_.size());
+  const std::vector<ShootingTask>& tasks = setup_.tasks;
+  s->resize(tasks.size());
   int from = 0;
-  for (size_t j = 0; j < tasks_.size(); ++j) {
+  for (size_t j = 0; j < tasks.size(); ++j) {
     ShootingState& st = (*s)[j];
     st.start = data.frames[j * nm];
     st.end = data.frames[(j + 1) * nm];
     st.q = Eigen::Map<const Eigen::VectorXd>(q.data() + j * nm, nm);
-    st.q.tail(nm - tasks_[j].active).setZero();
-    modules_[j].InitNear(curve, from, &st);
-    from = st.near[tasks_[j].active - 1];
+    st.q.tail(nm - tasks[j].active).setZero();
+    // each module's link ends are searched from where the one before it ends on the curve
+    calls_.clear();
+    NewCall(ShootingKind::kNear, static_cast<int>(j), st).first = std::min(from, curve.size() - 1);
+    st = Call()[0].state;
+    from = st.near[tasks[j].active - 1];
   }
 }
 
 void WholeBodySolver::StatesFromModuleFits(const Backbone& curve, std::vector<ShootingState>* s) {
-  const int M = static_cast<int>(tasks_.size());
+  const int M = static_cast<int>(setup_.tasks.size());
   s->resize(M);
-  std::vector<GridFitter> fitters(pool_->threads());
-  pool_->Run(M, [&](int worker, int j) {
-    const double t0 = ThreadCpuSeconds();
-    ShootingState& st = (*s)[j];
-    const ShootingTask& t = tasks_[j];
-    const int first = j == 0 ? 0 : seg_.end_index[j - 1];
-    const int last = seg_.kinds[j] == ModuleKind::kFull ? seg_.end_index[j] : curve.size() - 1;
+  calls_.clear();
+  for (int j = 0; j < M; ++j) {
+    ShootingState st;
     st.start = seg_.frames[j];
     st.end = seg_.frames[j + 1];
-    st.q.setZero(t.chain.joints());
-    const FitStats fs = fitters[worker < 0 ? 0 : worker].Fit(t.chain, curve, first, last, st.start, params_.fit,
-                                                             st.q.data(), t.active);
-    modules_[j].InitNear(curve, first, &st);
-    loads_[j].cpu_seconds += ThreadCpuSeconds() - t0;
-    loads_[j].evaluations += fs.evaluations;
-  });
+    ShootingCall& c = NewCall(ShootingKind::kFit, j, st);
+    c.first = j == 0 ? 0 : seg_.end_index[j - 1];
+    c.last = seg_.kinds[j] == ModuleKind::kFull ? seg_.end_index[j] : curve.size() - 1;
+    c.fit = params_.fit;
+  }
+  const std::vector<ShootingReply>& r = Call();
+  for (int j = 0; j < M; ++j) (*s)[j] = r[j].state;
 }
 
 std::vector<double> WholeBodySolver::SingleFit(const Backbone& curve) {
-  const double t0 = ThreadCpuSeconds();
-  const int n = chain_.joints();
+  // the single controller's grid fit of the whole chain, relayed: each module fits its own
+  // joints from the frame and the curve point where the fit of the module before it ended
+  const int n = chain_.joints(), nm = params_.module_joints;
   const int last = std::min(curve.size() - 1, curve.IndexAtArc(chain_.length()) + 1);
   const int fitted = chain_.JointsCovering(curve.arc(last));
   std::vector<double> q(n, 0.0);
-  GridFitter fitter;
-  const FitStats fs = fitter.Fit(chain_, curve, 0, last, seg_.frames[0], params_.fit, q.data(), fitted);
-  // one controller's work: the first module's
-  loads_[0].cpu_seconds += ThreadCpuSeconds() - t0;
-  loads_[0].evaluations += fs.evaluations;
+  ShootingState st;
+  st.start = seg_.frames[0];
+  int next = 0;
+  for (int j = 0; j < static_cast<int>(setup_.tasks.size()); ++j) {
+    calls_.clear();
+    ShootingCall& c = NewCall(ShootingKind::kFit, j, st);
+    c.first = next;
+    c.last = last;
+    c.fit = params_.fit;
+    c.fit_joints = std::clamp(fitted - j * nm, 0, nm);
+    const ShootingReply& r = Call()[0];
+    std::copy(r.state.q.data(), r.state.q.data() + nm, q.begin() + j * nm);
+    st.start = r.fit_end;
+    next = r.fit_next;
+  }
   return q;
 }
 
-double WholeBodySolver::LineariseAll(const Backbone& curve, std::vector<ShootingState>* s,
-                                     std::vector<ModuleModel>* m, double nu, const std::vector<ShootingState>* from,
-                                     double alpha) {
-  pool_->Run(static_cast<int>(modules_.size()), [&](int, int j) {
-    const double t0 = ThreadCpuSeconds();
-    if (from) Stepped(*from, alpha, j, &(*s)[j]);
-    modules_[j].Linearise(curve, &(*s)[j], &(*m)[j]);
-    loads_[j].cpu_seconds += ThreadCpuSeconds() - t0;
-    ++loads_[j].evaluations;
-  });
+double WholeBodySolver::LineariseAll(std::vector<ShootingState>* s, std::vector<ModuleModel>* m, double nu,
+                                     const std::vector<ShootingState>* from, double alpha) {
+  const int M = static_cast<int>(setup_.tasks.size());
+  calls_.clear();
+  for (int j = 0; j < M; ++j) {
+    ShootingCall& c = NewCall(ShootingKind::kLinearise, j, from ? (*from)[j] : (*s)[j]);
+    if (!from) continue;
+    c.alpha = alpha;
+    c.dq = step_.dq[j];
+    c.dx_start = step_.dx[j];
+    if (j + 1 < M) c.dx_end = step_.dx[j + 1];
+  }
+  const std::vector<ShootingReply>& r = Call();
+  const double c0 = ThreadCpuSeconds();
   double cost = 0;
-  for (const ModuleModel& x : *m) cost += x.cost;  // merged in module order
-  return cost + nu * GapNorm(*m);
+  for (int j = 0; j < M; ++j) {
+    (*s)[j] = r[j].state;
+    (*m)[j] = r[j].model;
+    cost += r[j].model.cost;  // merged in module order
+  }
+  const double merit = cost + nu * GapNorm(*m);
+  main_.cpu_seconds += ThreadCpuSeconds() - c0;
+  return merit;
 }
 
-void WholeBodySolver::Stepped(const std::vector<ShootingState>& s, double alpha, int j, ShootingState* x) const {
-  // a module's start node is its predecessor's end node, bit for bit: each module steps both
-  // of its own and the trial's nodes still agree
+void WholeBodySolver::Backward(const std::vector<ShootingState>& s, double mu) {
+  // the value of each start node, from the tip back: each module controller condenses its own
+  // joints given the value of its end node, which the main controller carries to it
   const int M = static_cast<int>(s.size());
-  *x = s[j];
-  const ShootingTask& task = tasks_[j];
-  for (int i = 0; i < task.active; ++i)
-    x->q(i) = std::clamp(s[j].q(i) + alpha * step_.dq[j](i), task.chain.lower(i), task.chain.upper(i));
-  if (j > 0) x->start = Retract(s[j].start, alpha * step_.dx[j]);
-  if (j + 1 < M) x->end = Retract(s[j].end, alpha * step_.dx[j + 1]);
+  for (int j = M - 1; j >= 0; --j) {
+    calls_.clear();
+    ShootingCall& c = NewCall(ShootingKind::kCondense, j, s[j]);
+    c.model = models_[j];
+    c.has_end = j + 1 < M;
+    if (c.has_end) c.end = step_.modules[j + 1].start;
+    c.mu = mu;
+    step_.modules[j] = Call()[0].step;
+  }
 }
 
-int WholeBodySolver::Iterate(const Backbone& curve, int rounds, std::vector<ShootingState>* s) {
-  if (modules_.empty()) return 0;
+int WholeBodySolver::Iterate(int rounds, std::vector<ShootingState>* s) {
+  if (setup_.tasks.empty()) return 0;
   trial_.resize(s->size());
   double nu = 1.0;  // the gaps' weight in the merit: above every multiplier's size
-  double merit = LineariseAll(curve, s, &models_, nu);
+  double merit = LineariseAll(s, &models_, nu);
   double mu = kMuStart;
   int it = 0;
   for (; it < rounds; ++it) {
+    Backward(*s, mu);
     const double c0 = ThreadCpuSeconds();
-    Riccati(models_, *s, tasks_, mu, &step_);
+    Forward(models_, &step_);
     double lam = 0;
     for (const NodeVector& l : step_.lambda) lam = std::max(lam, l.norm());
     const double gaps = GapNorm(models_);
@@ -174,7 +229,7 @@ int WholeBodySolver::Iterate(const Backbone& curve, int rounds, std::vector<Shoo
     bool accepted = false;
     double alpha = 1;
     for (; alpha >= kMinAlpha && !accepted; alpha *= 0.5) {
-      const double m = LineariseAll(curve, &trial_, &trial_models_, nu, s, alpha);
+      const double m = LineariseAll(&trial_, &trial_models_, nu, s, alpha);
       if (!(m <= merit + kArmijo * alpha * std::min(predicted, 0.0))) continue;
       accepted = true;
       const double change = merit - m;
@@ -194,33 +249,34 @@ int WholeBodySolver::Iterate(const Backbone& curve, int rounds, std::vector<Shoo
   return it;
 }
 
-void WholeBodySolver::ExactTip(const Backbone& curve, std::vector<ShootingState>* s) {
-  if (modules_.empty()) return;
+void WholeBodySolver::ExactTip(std::vector<ShootingState>* s) {
+  if (setup_.tasks.empty()) return;
   // the last module starts where the modules before it reach (the nodes may still hold a gap
   // after a bounded number of rounds), so that the tip is exact on the robot as assembled
   const int nm = params_.module_joints, last = static_cast<int>(s->size()) - 1;
   if (last > 0) {
+    const double c0 = ThreadCpuSeconds();
     std::vector<double> q(chain_.joints(), 0.0);
     for (int j = 0; j < last; ++j)
-      for (int i = 0; i < tasks_[j].active; ++i) q[j * nm + i] = (*s)[j].q(i);
+      for (int i = 0; i < setup_.tasks[j].active; ++i) q[j * nm + i] = (*s)[j].q(i);
     ForwardKinematics(chain_, X_WB_, q.data(), &full_data_);
     s->back().start = full_data_.frames[last * nm];
+    main_.cpu_seconds += ThreadCpuSeconds() - c0;
   }
-  // the last module controller's own work
-  const double t0 = ThreadCpuSeconds();
-  modules_.back().PlaceTip(curve, params_.tip_tolerance, &s->back());
-  loads_.back().cpu_seconds += ThreadCpuSeconds() - t0;
+  calls_.clear();
+  NewCall(ShootingKind::kPlaceTip, last, s->back()).tolerance = params_.tip_tolerance;
+  s->back() = Call()[0].state;
 }
 
-void WholeBodySolver::Finish(const Backbone& curve, const std::vector<ShootingState>& s, WholeBodyResult* r) {
+void WholeBodySolver::Finish(const std::vector<ShootingState>& s, WholeBodyResult* r) {
   const int n = chain_.joints(), nm = params_.module_joints;
   r->q.assign(n, 0.0);
   r->base = X_WB_;
   r->moving = static_cast<int>(s.size());
   r->links = 0;
   for (size_t j = 0; j < s.size(); ++j) {
-    for (int i = 0; i < tasks_[j].active; ++i) r->q[j * nm + i] = s[j].q(i);
-    r->links += tasks_[j].active;
+    for (int i = 0; i < setup_.tasks[j].active; ++i) r->q[j * nm + i] = s[j].q(i);
+    r->links += setup_.tasks[j].active;
   }
   ChainData& data = full_data_;
   ForwardKinematics(chain_, X_WB_, r->q.data(), &data);
@@ -242,23 +298,26 @@ void WholeBodySolver::Finish(const Backbone& curve, const std::vector<ShootingSt
   r->shape = 0;
   r->tip_distance = 0;
   r->module_shape.assign(r->moving, 0.0);
+  calls_.clear();
+  for (int j = 0; j < r->moving; ++j) NewCall(ShootingKind::kEvaluate, j, r->states[j]);
+  const std::vector<ShootingReply>& replies = r->moving > 0 ? Call() : replies_;
   for (int j = 0; j < r->moving; ++j) {
-    ModuleModel m;
-    modules_[j].Evaluate(curve, &r->states[j], &m);
+    const ModuleModel& m = replies[j].model;
+    r->states[j] = replies[j].state;
     r->module_shape[j] = m.shape;
     r->shape += m.shape;
-    if (tasks_[j].last) r->tip_distance = m.tip_distance;
+    if (setup_.tasks[j].last) r->tip_distance = m.tip_distance;
   }
   r->rms = r->links > 0 ? std::sqrt(r->shape / r->links) : 0;
   r->main = main_;
   r->modules = loads_;
 }
 
-WholeBodyResult WholeBodySolver::Run(const Backbone& curve, std::vector<ShootingState> s) {
+WholeBodyResult WholeBodySolver::Run(std::vector<ShootingState> s) {
   WholeBodyResult r;
-  r.iterations = Iterate(curve, params_.max_iterations, &s);
-  ExactTip(curve, &s);
-  Finish(curve, s, &r);
+  r.iterations = Iterate(params_.max_iterations, &s);
+  ExactTip(&s);
+  Finish(s, &r);
   return r;
 }
 
@@ -273,14 +332,14 @@ WholeBodyResult WholeBodySolver::Solve(const Backbone& curve, const Pose& X_WB) 
   double fits = -1, single = -1;
   if (params_.start != Start::kSingleFit) {
     StatesFromModuleFits(curve, &s);
-    best = Run(curve, s);
+    best = Run(s);
     best.start = Start::kModuleFits;
     fits = best.shape;
   }
   if (params_.start != Start::kModuleFits) {
     const std::vector<double> q = SingleFit(curve);
     StatesFromQ(curve, q, &s);
-    WholeBodyResult r = Run(curve, s);
+    WholeBodyResult r = Run(s);
     r.start = Start::kSingleFit;
     single = r.shape;
     if (r.shape < best.shape) best = std::move(r);
@@ -298,12 +357,18 @@ WholeBodyResult WholeBodySolver::SolveFrom(const Backbone& curve, const Pose& X_
   Setup(curve, X_WB);
   std::vector<ShootingState> s;
   StatesFromQ(curve, q0, &s);
-  WholeBodyResult r = Run(curve, s);
+  WholeBodyResult r = Run(s);
   r.seconds = Since(t0);
   return r;
 }
 
 void WholeBodySolver::Track(const Backbone& curve, const Pose& X_WB, int rounds, double proximal, WholeBodyResult* r) {
+  setup_.curve = curve;  // the same modules, a moved curve
+  setup_.id = ++g_setups;
+  TrackRounds(X_WB, rounds, proximal, r);
+}
+
+void WholeBodySolver::TrackRounds(const Pose& X_WB, int rounds, double proximal, WholeBodyResult* r) {
   const auto t0 = std::chrono::steady_clock::now();
   X_WB_ = X_WB;
   main_ = Load{};
@@ -313,10 +378,10 @@ void WholeBodySolver::Track(const Backbone& curve, const Pose& X_WB, int rounds,
     st.q_prev = st.q;
     st.proximal = proximal;
   }
-  r->iterations = Iterate(curve, rounds, &r->states);
-  ExactTip(curve, &r->states);
+  r->iterations = Iterate(rounds, &r->states);
+  ExactTip(&r->states);
   for (ShootingState& st : r->states) st.proximal = 0;
-  Finish(curve, r->states, r);
+  Finish(r->states, r);
   r->seconds = Since(t0);
 }
 
@@ -328,7 +393,7 @@ WholeBodyResult WholeBodySolver::TrackFrom(const Backbone& curve, const Pose& X_
   WholeBodyResult r;
   StatesFromQ(curve, q_previous, &r.states);
   const double setup = ThreadCpuSeconds() - c0;  // the main controller's: Track starts its clocks anew
-  Track(curve, X_WB, rounds, proximal, &r);
+  TrackRounds(X_WB, rounds, proximal, &r);
   r.main.cpu_seconds += setup;
   r.seconds = Since(t0);
   return r;

@@ -16,6 +16,8 @@ struct FitStats {
   long distance_tests = 0;  // point-to-segment distance tests run (the kernel's inner loop)
   long bound_tests = 0;     // bounding-sphere tests of bracket chunks (skip whole chunks)
   int windows = 0;        // windows fitted
+  Pose end;               // the frame after the last fitted joint, as the fit composed it
+  int next = 0;           // the curve point the next window's bracket would start from
 };
 
 /// Grid fit of a chain (based at the identity, or at a given base pose) to `curve` (same frame),

@@ -90,22 +90,44 @@ class ShootingModule {
   Eigen::MatrixXd Jp_;  // 3 x joints, a link end's
 };
 
-/// The main controller's step from the modules' models: the backward Riccati recursion over the
-/// nodes and the forward pass of the linearised junctions.
-struct RiccatiStep {
-  using Gain = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxModuleJoints, 6>;
-  std::vector<Gain> K;            // per module: dq = k + K dx (its start node's step)
-  std::vector<ModuleVector> k;
-  std::vector<NodeMatrix> Vxx;    // per module: the value function at its start node,
-  std::vector<NodeVector> vx;     // 1/2 dx'Vxx dx + vx'dx
-  std::vector<ModuleVector> dq;   // per module
-  std::vector<NodeVector> dx;     // per module: its start node's step (dx[0] = 0: the base)
-  std::vector<NodeVector> lambda;  // per module: the start node's multiplier estimate
-  double predicted = 0;            // the model's predicted cost change
+/// A node's value, 1/2 dx'Vxx dx + vx'dx for a step dx of the node: what the main controller
+/// carries back from one module controller to the one before it.
+struct NodeValue {
+  NodeMatrix Vxx = NodeMatrix::Zero();
+  NodeVector vx = NodeVector::Zero();
 };
 
-/// Solves the linearised problem with Levenberg-Marquardt damping `mu` on the joints. Joints at
-/// a bound whose step would push them out are frozen (active set, per module).
+/// A module controller's part of the backward recursion: its joints' step as a function of its
+/// start node's, dq = k + K dx, and the value of its start node.
+struct ModuleStep {
+  using Gain = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxModuleJoints, 6>;
+  Gain K;
+  ModuleVector k;
+  NodeValue start;
+  double predicted = 0;  // its part of the model's predicted cost change
+};
+
+/// Module j's backward step from its model `m` at its state `s` and the value of its end node
+/// (`end`; none for the last module), with Levenberg-Marquardt damping `mu` on its joints.
+/// Joints at a bound whose step would push them out are frozen (an active set). A module
+/// controller's work: it needs nothing but its own task, model and state.
+void Condense(const ShootingTask& task, const ModuleModel& m, const ShootingState& s, const NodeValue* end, double mu,
+              ModuleStep* out);
+
+/// The main controller's step from the modules' backward steps: the forward pass of the
+/// linearised junctions from the fixed base.
+struct RiccatiStep {
+  std::vector<ModuleStep> modules;  // per module, from Condense
+  std::vector<ModuleVector> dq;     // per module
+  std::vector<NodeVector> dx;       // per module: its start node's step (dx[0] = 0: the base)
+  std::vector<NodeVector> lambda;   // per module: the start node's multiplier estimate
+  double predicted = 0;             // the model's predicted cost change
+};
+/// The forward pass over `step->modules` (already condensed): each node's step, each module's.
+void Forward(const std::vector<ModuleModel>& models, RiccatiStep* step);
+
+/// The whole recursion in one place (a test's and a benchmark's): every module condensed from
+/// the tip back, then the forward pass.
 void Riccati(const std::vector<ModuleModel>& models, const std::vector<ShootingState>& states,
              const std::vector<ShootingTask>& tasks, double mu, RiccatiStep* step);
 

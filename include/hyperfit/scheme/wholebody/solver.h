@@ -11,7 +11,9 @@
 #include "hyperfit/scheme/params.h"
 #include "hyperfit/scheme/segment.h"
 #include "hyperfit/scheme/task.h"
+#include "hyperfit/scheme/executor.h"
 #include "hyperfit/scheme/thread_pool.h"
+#include "hyperfit/scheme/wholebody/call.h"
 #include "hyperfit/scheme/wholebody/shooting.h"
 
 namespace hyperfit::wholebody {
@@ -61,13 +63,17 @@ struct WholeBodyResult {
   double seconds = 0;          // wall time of the solve
 };
 
-/// Runs the multiple-shooting iteration on a thread pool, one module controller per module.
+/// Runs the multiple-shooting iteration: the main controller here, the module controllers
+/// wherever the executor runs them (threads or MPI ranks), each call a plain value
+/// (hyperfit/scheme/wholebody/call.h).
 class WholeBodySolver {
  public:
   /// Throws std::invalid_argument when the modules do not tile the chain. The module
-  /// controllers run on `pool` when given (it must outlive the solver; params.threads is then
-  /// not used), else on a pool of params.threads threads of the solver's own.
-  WholeBodySolver(Chain chain, WholeBodyParams params, ThreadPool* pool = nullptr);
+  /// controllers run on `executor` when given (it must outlive the solver; params.threads is
+  /// then not used), else on a pool of params.threads threads of the solver's own.
+  WholeBodySolver(Chain chain, WholeBodyParams params, ModuleExecutor* executor = nullptr);
+  /// Where the module controllers run from now on (nullptr: the solver's own threads).
+  void UseExecutor(ModuleExecutor* executor);
   const Chain& chain() const { return chain_; }
   const WholeBodyParams& params() const { return params_; }
   /// Eq. 1's segmentation of the last solve's curve (which modules move).
@@ -91,36 +97,44 @@ class WholeBodySolver {
  private:
   // the moving modules' tasks for this curve (Eq. 1's segmentation says which move)
   void Setup(const Backbone& curve, const Pose& X_WB);
+  // the calls in calls_, run by the executor; their loads charged to their modules. Throws
+  // std::runtime_error when a module controller failed
+  const std::vector<ShootingReply>& Call();
+  ShootingCall& NewCall(ShootingKind kind, int module, const ShootingState& state);  // appended to calls_
   // module starts from q: nodes from the forward kinematics, near points walked along
   void StatesFromQ(const Backbone& curve, const std::vector<double>& q, std::vector<ShootingState>* s);
   // the module grid fits from Eq. 1's frames (in parallel)
   void StatesFromModuleFits(const Backbone& curve, std::vector<ShootingState>* s);
-  // the single grid fit of the whole chain
+  // the single grid fit of the whole chain, relayed from module to module
   std::vector<double> SingleFit(const Backbone& curve);
   // Gauss-Newton rounds with the Riccati step; returns the rounds run
-  int Iterate(const Backbone& curve, int rounds, std::vector<ShootingState>* s);
+  int Iterate(int rounds, std::vector<ShootingState>* s);
   // every module's model at `s` (in parallel, merged in order), each module first stepping
   // its state from `from` by alpha times the last Riccati step when given; returns the merit
-  double LineariseAll(const Backbone& curve, std::vector<ShootingState>* s, std::vector<ModuleModel>* m, double nu,
+  double LineariseAll(std::vector<ShootingState>* s, std::vector<ModuleModel>* m, double nu,
                       const std::vector<ShootingState>* from = nullptr, double alpha = 0);
-  // module j's trial state a step of length alpha reaches from `s`
-  void Stepped(const std::vector<ShootingState>& s, double alpha, int j, ShootingState* x) const;
+  // the backward recursion: each module condenses its joints, from the tip back
+  void Backward(const std::vector<ShootingState>& s, double mu);
   // the tip onto its nearest curve point by the last module's joints
-  void ExactTip(const Backbone& curve, std::vector<ShootingState>* s);
+  void ExactTip(std::vector<ShootingState>* s);
   // q, junctions, metrics from the states
-  void Finish(const Backbone& curve, const std::vector<ShootingState>& s, WholeBodyResult* r);
+  void Finish(const std::vector<ShootingState>& s, WholeBodyResult* r);
   // one full iteration and finish from `s`
-  WholeBodyResult Run(const Backbone& curve, std::vector<ShootingState> s);
+  WholeBodyResult Run(std::vector<ShootingState> s);
+  // a tick's rounds from r's states on the current setup
+  void TrackRounds(const Pose& X_WB, int rounds, double proximal, WholeBodyResult* r);
 
   Chain chain_;
   WholeBodyParams params_;
   ChainData full_data_;  // the whole chain's frames (Finish)
-  std::unique_ptr<ThreadPool> own_pool_;  // when the caller gives none
-  ThreadPool* pool_;
+  std::unique_ptr<ThreadPool> own_pool_;  // when the caller gives no executor
+  std::unique_ptr<ModuleExecutor> own_executor_;
+  ModuleExecutor* executor_ = nullptr;
   Segmentation seg_;
   Pose X_WB_;
-  std::vector<ShootingModule> modules_;
-  std::vector<ShootingTask> tasks_;
+  ShootingSetup setup_;  // the moving modules' tasks and the curve
+  std::vector<ShootingCall> calls_;
+  std::vector<ShootingReply> replies_;
   std::vector<ModuleModel> models_, trial_models_;
   std::vector<ShootingState> trial_;
   std::vector<Load> loads_;
