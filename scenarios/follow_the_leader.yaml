@@ -18,7 +18,6 @@ base:
   align: tangent                  # no roll_deg: the slide cannot roll the base, so hyperfit picks
                                   # the roll the whole path suits (summary.json: base_roll_deg)
 scheme:
-  method: wholebody               # junction frames shared by the modules: smooth ticks (docs/moving.md)
   module_joints: 8
   epsilon: 0.05
   k: 2

@@ -11,7 +11,6 @@ curve:
 base:
   align: tangent        # root body at the curve start, x along the initial tangent
 scheme:
-  method: modular
   module_joints: 8
   epsilon: 0.05
   k: 2

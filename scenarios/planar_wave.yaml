@@ -11,7 +11,6 @@ curve:
 base:
   align: tangent
 scheme:
-  method: modular
   module_joints: 8
   epsilon: 0.05
   k: 2

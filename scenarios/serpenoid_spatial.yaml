@@ -18,7 +18,6 @@ curve:
 base:
   align: tangent
 scheme:
-  method: wholebody               # junction frames shared by the modules: smooth ticks (docs/moving.md)
   module_joints: 8
   epsilon: 0.05
   k: 2

@@ -11,7 +11,7 @@ curve:
 base:
   align: tangent
 scheme:
-  method: modular
+  method: modular                 # the tip moves to targets by the last module alone (paper section 2.4)
   module_joints: 8
   epsilon: 0.05
   k: 2

@@ -15,6 +15,7 @@ import re
 import sys
 import time
 
+METHODS = ("wholebody", "modular")  # the default first, then the fixed-junction scheme
 UNIT = {"ns": 1e-9, "us": 1e-6, "ms": 1e-3, "s": 1.0}
 
 
@@ -164,11 +165,14 @@ def main():
       + (f", bench.sh wall time {args.seconds:.0f} s" if args.seconds else ""))
     w("- robot: models/snake24.xml (24 yaw-pitch joints, links 1.5, +-70 deg), 3 modules of 8, "
       "grid +-70 deg step 5 deg, epsilon 0.05, curve spacing 0.02 (scenarios/paper_*.yaml) unless "
-      "stated; `modular` is the default method: the main controller segments the curve (Eq. 1) and "
-      "offers candidate junction frames, the module controllers survey them (grid fit per start, "
-      "reachability test per end), the main controller chooses paths through the layered candidate "
-      "graph, the module controllers solve them (WLN, null-space refinement, extra starts), and a "
-      "module whose base was not reached is repaired (docs/design.md)")
+      "stated; `wholebody` is the default method: the main controller segments the curve (Eq. 1) "
+      "and runs the Riccati recursion over the junction frames, which the module controllers share "
+      "as variables (each linearises its own stretch and condenses its own joints); `modular` is the "
+      "fixed-junction scheme: the main controller offers candidate junction frames, the module "
+      "controllers survey them (grid fit per start, reachability test per end), the main controller "
+      "chooses paths through the layered candidate graph, the module controllers solve them (WLN, "
+      "null-space refinement, extra starts), and a module whose base was not reached is repaired "
+      "(docs/design.md)")
     w("- every case ran three times, its repetitions interleaved in random order with the other "
       "cases'; each figure is from the repetition of the median time")
     w("- counters: `main CPU` is the main controller's own thread CPU time, `max module` and "
@@ -185,27 +189,30 @@ def main():
     def target_row(what, value, target, met, note=""):
         rows.append([what, value, target, "yes" if met else ("**no**" if met is not None else "n/a"), note])
 
-    for k, tgt in ((2, 1e4), (3, 1e3)):
+    for method in METHODS:
+        for k, tgt in ((2, 1e4), (3, 1e3)):
+            for c in (2, 3):
+                f = hz(f"scheme/{c}d/{method}_serial/k:{k}")
+                target_row(f"full 24-joint scheme ({method}), {c}-D curve, k = {k}, one core", f"{fmt(f)} Hz",
+                           f">= {fmt(tgt)} Hz", None if f is None else f >= tgt,
+                           "" if f is None or f >= tgt else f"{fmt(tgt / f)}x too slow")
+    for method in METHODS:
         for c in (2, 3):
-            f = hz(f"scheme/{c}d/modular_serial/k:{k}")
-            target_row(f"full 24-joint scheme, {c}-D curve, k = {k}, one core", f"{fmt(f)} Hz",
-                       f">= {fmt(tgt)} Hz", None if f is None else f >= tgt,
-                       "" if f is None or f >= tgt else f"{fmt(tgt / f)}x too slow")
-    for c in (2, 3):
-        for k in (1, 2, 3):
-            mod, sgl = f"scheme/{c}d/modular_serial/k:{k}", f"scheme/{c}d/single/k:{k}"
-            r_ = ratio(g(mod, "max_module_s"), g(sgl, "max_module_s"))
-            if r_ is None:
-                continue
-            ev = ratio(g(mod, "max_module_evals"), g(sgl, "max_module_evals"))
-            target_row(f"largest module controller / single controller (CPU), {c}-D, k = {k}", fmt(r_),
-                       f"<= 1/m + 10 % = {fmt(1.1 / m)}", r_ <= 1.1 / m,
-                       f"{fmt(r_ * m)} x 1/m; evaluations {fmt(ev)}")
-    for c in (2, 3):
-        s1, s2 = g(f"scheme/{c}d/modular_serial/k:2"), g(f"scheme/{c}d/modular_parallel/k:2")
-        if s1 and s2:
-            target_row(f"parallel speed-up ({cores} threads), {c}-D, k = 2", fmt(s1 / s2), ">= 1.9",
-                       s1 / s2 >= 1.9)
+            for k in (1, 2, 3):
+                mod, sgl = f"scheme/{c}d/{method}_serial/k:{k}", f"scheme/{c}d/single/k:{k}"
+                r_ = ratio(g(mod, "max_module_s"), g(sgl, "max_module_s"))
+                if r_ is None:
+                    continue
+                ev = ratio(g(mod, "max_module_evals"), g(sgl, "max_module_evals"))
+                target_row(f"largest module controller / single controller (CPU), {method}, {c}-D, k = {k}", fmt(r_),
+                           f"<= 1/m + 10 % = {fmt(1.1 / m)}", r_ <= 1.1 / m,
+                           f"{fmt(r_ * m)} x 1/m; evaluations {fmt(ev)}")
+    for method in METHODS:
+        for c in (2, 3):
+            s1, s2 = g(f"scheme/{c}d/{method}_serial/k:2"), g(f"scheme/{c}d/{method}_parallel/k:2")
+            if s1 and s2:
+                target_row(f"parallel speed-up ({cores} threads), {method}, {c}-D, k = 2", fmt(s1 / s2), ">= 1.9",
+                           s1 / s2 >= 1.9)
     big = [n for n in (48, 96, 192, 384) if g(f"scale/joints:{n}/modular_parallel")]
     for n in big[-2:]:
         s1, s2 = g(f"scale/joints:{n}/modular_serial"), g(f"scale/joints:{n}/modular_parallel")
@@ -236,26 +243,28 @@ def main():
     # load per controller
     w("### Load per controller")
     w()
-    w("Per curve and k, from `modular_serial` (one thread) and `single`: the main controller's share "
-      "of all controllers' CPU (main CPU / (main CPU + module CPU)); the largest module controller "
-      "over the modules' mean (max module / (module CPU / modules); 1 = evenly loaded); the largest "
-      "module controller's CPU and link-end evaluations over the single controller's (the paper's "
-      "claim for both: 1/m).")
+    w("Per method, curve and k, from `wholebody_serial` and `modular_serial` (one thread) and `single`: "
+      "the main controller's share of all controllers' CPU (main CPU / (main CPU + module CPU)); the "
+      "largest module controller over the modules' mean (max module / (module CPU / modules); 1 = evenly "
+      "loaded); the largest module controller's CPU and link-end evaluations over the single "
+      "controller's (the paper's claim for both: 1/m), and the single controller's CPU beside them.")
     w()
     lr = []
-    for c in (2, 3):
-        for k in (1, 2, 3):
-            mod, sgl = f"scheme/{c}d/modular_serial/k:{k}", f"scheme/{c}d/single/k:{k}"
-            main_cpu, cpu, mm = g(mod, "main_cpu_s"), g(mod, "cpu_s"), g(mod, "max_module_s")
-            mods = g(mod, "modules")
-            if None in (main_cpu, cpu, mm) or not mods:
-                continue
-            lr.append([f"{c}-D", k, fmt(ratio(main_cpu, main_cpu + cpu)), fmt(ratio(mm, cpu / mods)),
-                       fmt(ratio(mm, g(sgl, "max_module_s"))), fmt(ratio(g(mod, "max_module_evals"),
-                                                                         g(sgl, "max_module_evals"))),
-                       fmt(1 / mods), ms(main_cpu), ms(cpu), ms(g(sgl, "max_module_s"))])
-    R.table(["curve", "k", "main share of CPU", "largest module / mean module", "largest module / single (CPU)",
-             "largest module / single (evaluations)", "1/m", "main CPU ms", "module CPU ms", "single CPU ms"], lr)
+    for method in METHODS:
+        for c in (2, 3):
+            for k in (1, 2, 3):
+                mod, sgl = f"scheme/{c}d/{method}_serial/k:{k}", f"scheme/{c}d/single/k:{k}"
+                main_cpu, cpu, mm = g(mod, "main_cpu_s"), g(mod, "cpu_s"), g(mod, "max_module_s")
+                mods = g(mod, "modules")
+                if None in (main_cpu, cpu, mm) or not mods:
+                    continue
+                lr.append([method, f"{c}-D", k, fmt(ratio(main_cpu, main_cpu + cpu)), fmt(ratio(mm, cpu / mods)),
+                           fmt(ratio(mm, g(sgl, "max_module_s"))), fmt(ratio(g(mod, "max_module_evals"),
+                                                                             g(sgl, "max_module_evals"))),
+                           fmt(1 / mods), ms(main_cpu), ms(cpu), ms(g(sgl, "max_module_s"))])
+    R.table(["method", "curve", "k", "main share of CPU", "largest module / mean module",
+             "largest module / single (CPU)", "largest module / single (evaluations)", "1/m", "main CPU ms",
+             "module CPU ms", "single CPU ms"], lr)
 
     # ratios the issue asks for
     w("### The ratios")

@@ -2,13 +2,13 @@
 # The random-curve study of docs/robustness.md, one command: builds if needed, solves N random
 # reachable degree-6 Bezier curves (hyperfit study) and rewrites the study section of
 # docs/robustness.md (between the study:begin/end markers) with the figures and the command.
-#   scripts/study.sh [curves (1000)] [seed (1)] [method (modular)] [k (2)]
+#   scripts/study.sh [curves (1000)] [seed (1)] [method (wholebody, the default)] [k (2)]
 # Full results of every curve: $HYPERFIT_BUILD_DIR/study.json (default build/).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 curves=${1:-1000}
 seed=${2:-1}
-method=${3:-modular}
+method=${3:-wholebody}
 k=${4:-2}
 scripts/setup.sh
 build=${HYPERFIT_BUILD_DIR:-build}
@@ -34,9 +34,12 @@ lines = [
     f"robot length {st['robot_length']:g}; arc length {g['min_length']}..{g['max_length']} x robot length, "
     f"max curvature <= {g['max_curvature']} ({sm['rejected_walks']} walks rejected).",
     "",
-    f"**All junction constraints met** (every full module's end within {st['tolerances']['position']:g} "
-    f"of its junction's point and {st['tolerances']['rotation_rad']:g} rad of its frame, the tangent): "
-    f"**{sm['all_constraints_met']} / {sm['curves']} = {100 * sm['success_rate']:.1f} %**.",
+    f"**All junction constraints met** ("
+    + (f"the tip on the curve within {st['tolerances']['position']:g}; the module ends are frames the "
+       "neighbouring modules share" if st['method'] == 'wholebody' else
+       f"every full module's end within {st['tolerances']['position']:g} of its junction's point and "
+       f"{st['tolerances']['rotation_rad']:g} rad of its frame, the tangent")
+    + f"): **{sm['all_constraints_met']} / {sm['curves']} = {100 * sm['success_rate']:.1f} %**.",
     f"Non-finite results: {sm['non_finite']}; exceptions: {sm['curves'] - sm['solved']}.",
     "",
     "| failure mode (statuses of the modules that missed) | curves |",

@@ -84,7 +84,8 @@ if(TARGET hyperfit_app AND PYTHON3)
            COMMAND ${PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/study_check.py $<TARGET_FILE:hyperfit_app> ${CMAKE_CURRENT_BINARY_DIR})
 endif()
 
-# the paper's acceptance figures, checked by an independent program (its own XML parse and FK)
+# the paper's acceptance figures of the fixed-junction scheme, checked by an independent program
+# (its own XML parse and FK)
 if(TARGET hyperfit_app AND PYTHON3)
   foreach(curve 2d 3d)
     # the shape RMS the greedy junction planner reached before the survey (commit b110eb2)
@@ -94,7 +95,7 @@ if(TARGET hyperfit_app AND PYTHON3)
       set(rms 0.372)
     endif()
     add_test(NAME independent_check_paper_${curve}
-             COMMAND sh -c "$<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_${curve}.yaml --bound 50 > solve_paper_${curve}.json && $<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_${curve}.yaml --method single > single_paper_${curve}.json && ${PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_solution.py ${PROJECT_SOURCE_DIR}/models/snake24.xml solve_paper_${curve}.json paper_${curve} --rms ${rms} --junctions 1e-6 --single single_paper_${curve}.json"
+             COMMAND sh -c "$<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_${curve}.yaml --method modular --bound 50 > solve_paper_${curve}.json && $<TARGET_FILE:hyperfit_app> solve ${PROJECT_SOURCE_DIR}/scenarios/paper_${curve}.yaml --method single > single_paper_${curve}.json && ${PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_solution.py ${PROJECT_SOURCE_DIR}/models/snake24.xml solve_paper_${curve}.json paper_${curve} --rms ${rms} --junctions 1e-6 --single single_paper_${curve}.json"
              WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   endforeach()
   # 100 random reachable curves (seed 1): every junction met and the shape check passed on at
@@ -102,7 +103,7 @@ if(TARGET hyperfit_app AND PYTHON3)
   # model; their median shape RMS at most the greedy planner's before the survey (0.0865, commit
   # b110eb2: 0.0592 measured), and never worse than Eq. 1's junctions where those are all met
   add_test(NAME independent_check_random_curves
-           COMMAND sh -c "$<TARGET_FILE:hyperfit_app> study --curves 100 --seed 1 --shape 50 --json study_shape.json > study_shape.txt && ${PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_study.py ${PROJECT_SOURCE_DIR}/models/snake24.xml study_shape.json --min 99 --median-rms 0.0865 --eq1"
+           COMMAND sh -c "$<TARGET_FILE:hyperfit_app> study --curves 100 --seed 1 --method modular --shape 50 --json study_shape.json > study_shape.txt && ${PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/check_study.py ${PROJECT_SOURCE_DIR}/models/snake24.xml study_shape.json --min 99 --median-rms 0.0865 --eq1"
            WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(independent_check_random_curves PROPERTIES TIMEOUT 900)
 endif()

@@ -88,7 +88,7 @@ TEST(Degenerate, HairpinTighterThanTheLimitsGetsAStatusAndTheBestInLimitConfigur
     EXPECT_NEAR((d.frames[8].p - r.junctions[1].frame.p).norm(), r.modules[0].junction_pos_error, 1e-9);
   }
   // the bounded solver's answer is no worse than where it started (the fit): "best"
-  SchemeParams p;
+  SchemeParams p = test::ModularParams();
   p.threads = 1;
   Scheme scheme(chain, p);
   const SchemeResult r = scheme.Solve(curve, TangentBase(curve));

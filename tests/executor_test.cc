@@ -127,7 +127,7 @@ TEST(Executor, AModuleWithoutAnAnswerKeepsItsPreviousTarget) {
 
 TEST(Executor, ALostControllerStopsTheSolve) {
   const Chain chain = Snake24();
-  SchemeParams sp;
+  SchemeParams sp = test::ModularParams();
   sp.threads = 2;
   Scheme scheme(chain, sp);
   auto bytes = std::make_shared<BytesExecutor>();

@@ -115,7 +115,7 @@ TEST(Fit, AFitterReusedAcrossManyJointsFitsAsAFreshOne) {
 TEST(Scheme, MeetsEveryJunctionOnReachableCurves) {
   const Chain chain = Snake24();
   std::mt19937 rng(21);
-  SchemeParams p;
+  SchemeParams p = test::ModularParams();
   p.threads = 2;
   Scheme scheme(chain, p);
   int met = 0;
@@ -155,7 +155,7 @@ TEST(Scheme, NearlyStraightSegmentsGetRoomToBend) {
                                                 {34.52413855156025, -1.3818506722755193, 5.948860165427308},
                                                 {43.405863968669706, -1.039607140608481, 8.212156742495932}};
   const Backbone curve = BezierBackbone(control, 0.02);
-  SchemeParams p;
+  SchemeParams p = test::ModularParams();
   p.threads = 1;
   Scheme scheme(Snake24(), p);
   const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
@@ -175,7 +175,7 @@ TEST(Scheme, PaperCurvesMeetTheAcceptanceFigures) {
   const Chain chain = Snake24();
   for (const PaperCase pc : {PaperCase{&kPaper2d, 0.35}, PaperCase{&kPaper3d, 0.65}}) {
     const Backbone curve = BezierBackbone(*pc.control, 0.02);
-    Scheme scheme(chain, SchemeParams());
+    Scheme scheme(chain, test::ModularParams());
     const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
     EXPECT_LT(r.tip_error, 1e-6);
     EXPECT_LT(r.tip_angle_error, 1e-6);
@@ -191,7 +191,7 @@ TEST(Scheme, PaperCurvesMeetTheAcceptanceFigures) {
     EXPECT_LE(r.shape.rms, pc.rms_limit);
     // Eq. 1's own junctions: module 1's end frame is out of reach on both paper curves,
     // reported, not hidden
-    SchemeParams paper_junctions;
+    SchemeParams paper_junctions = test::ModularParams();
     UseEquationOneJunctions(&paper_junctions);
     Scheme plain(chain, paper_junctions);
     const SchemeResult rp = plain.Solve(curve, TangentBase(curve));
@@ -205,7 +205,7 @@ TEST(Scheme, PaperCurvesMeetTheAcceptanceFigures) {
 TEST(Scheme, PaperMethodAsWrittenMissesTheTip) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper2d, 0.02);
-  SchemeParams p;
+  SchemeParams p = test::ModularParams();
   p.method = Method::kPaper;
   const SchemeResult r = Scheme(chain, p).Solve(curve, TangentBase(curve));
   EXPECT_GT(r.tip_error, 1.0);
@@ -215,7 +215,7 @@ TEST(Scheme, PaperMethodAsWrittenMissesTheTip) {
 TEST(Scheme, ParallelEqualsSerialBitForBit) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper3d, 0.02);
-  SchemeParams serial, parallel;
+  SchemeParams serial = test::ModularParams(), parallel = test::ModularParams();
   serial.threads = 1;
   parallel.threads = 3;
   Scheme s1(chain, serial), s3(chain, parallel);
@@ -388,14 +388,14 @@ TEST(Scheme, ShortAndLongCurves) {
   // shorter than the robot: module 3 is beyond the curve and held straight
   const Backbone shortc = BezierBackbone({{0, 0, 0}, {10, 4, 0}, {20, 0, 0}}, 0.02);
   ASSERT_LT(shortc.length(), 24.5);
-  const SchemeResult s = Scheme(chain, SchemeParams()).Solve(shortc, TangentBase(shortc));
+  const SchemeResult s = Scheme(chain, test::ModularParams()).Solve(shortc, TangentBase(shortc));
   EXPECT_EQ(s.modules[0].kind, ModuleKind::kFull);
   EXPECT_EQ(s.modules[2].kind, ModuleKind::kUncontrolled);
   for (int i = 16; i < 24; ++i) EXPECT_EQ(s.q[i], 0.0);
   EXPECT_NEAR(s.segmentation.ignored_length, 0, 1e-12);
   // longer: the rest is ignored and reported
   const Backbone longc = BezierBackbone({{0, 0, 0}, {20, 10, 0}, {40, -10, 0}, {60, 0, 0}}, 0.02);
-  const SchemeResult l = Scheme(chain, SchemeParams()).Solve(longc, TangentBase(longc));
+  const SchemeResult l = Scheme(chain, test::ModularParams()).Solve(longc, TangentBase(longc));
   EXPECT_EQ(l.segmentation.controlled_modules, 3);
   EXPECT_GT(l.segmentation.ignored_length, longc.length() - 36 - 1e-9);
   for (double len : l.segmentation.segment_length) {
@@ -407,7 +407,7 @@ TEST(Scheme, ShortAndLongCurves) {
 TEST(Scheme, AFailedModuleKeepsItsPreviousTarget) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper2d, 0.02);
-  Scheme scheme(chain, SchemeParams());
+  Scheme scheme(chain, test::ModularParams());
   const std::vector<double> previous(24, 0.1);
   const SchemeResult r = scheme.Solve(curve, TangentBase(curve), &previous, 1);
   EXPECT_EQ(r.modules[1].solution.status, SolveStatus::kFailed);
@@ -418,7 +418,7 @@ TEST(Scheme, AFailedModuleKeepsItsPreviousTarget) {
 TEST(Scheme, MoveTipChangesOnlyTheLastModule) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper2d, 0.02);
-  Scheme scheme(chain, SchemeParams());
+  Scheme scheme(chain, test::ModularParams());
   const SchemeResult r = scheme.Solve(curve, TangentBase(curve));
   const Pose base = r.base;
   const Eigen::Vector3d goal = curve.point(curve.size() - 1) + Eigen::Vector3d(-1, 0.5, 0.5);

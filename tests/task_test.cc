@@ -35,7 +35,7 @@ std::vector<std::uint8_t> Bytes(T answer) {
 TEST(Task, BytesRoundTripExactly) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper3d, 0.02);
-  for (const ModuleTask& t : SurveyTasks(chain, curve, SchemeParams())) {
+  for (const ModuleTask& t : SurveyTasks(chain, curve, test::ModularParams())) {
     const std::vector<std::uint8_t> bytes = Encode(t);
     const ModuleTask back = DecodeTask(bytes);
     EXPECT_EQ(Encode(back), bytes);
@@ -58,7 +58,7 @@ TEST(Task, AnAnswerDependsOnTheTaskAlone) {
   // a controller that has answered other tasks before: bit for bit, surveys and solves alike
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper3d, 0.02);
-  const std::vector<ModuleTask> tasks = SurveyTasks(chain, curve, SchemeParams());
+  const std::vector<ModuleTask> tasks = SurveyTasks(chain, curve, test::ModularParams());
   ModuleController used;
   for (const ModuleTask& t : tasks) used.Answer(t);
   int solved = 0;
@@ -101,7 +101,7 @@ TEST(Task, AFitGivenWithItsStartIsTheSurveysOwn) {
   // without fitting again
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper3d, 0.02);
-  for (ModuleTask t : SurveyTasks(chain, curve, SchemeParams())) {
+  for (ModuleTask t : SurveyTasks(chain, curve, test::ModularParams())) {
     const Survey a = ModuleController().Answer(t);
     t.start_fits = a.fits;
     t.start_fits[0].resize(0);  // ... but the first: fitted here
@@ -118,7 +118,7 @@ TEST(Task, AFitGivenWithItsStartIsTheSurveysOwn) {
 TEST(Task, MalformedBytesAreRejected) {
   const Chain chain = Snake24();
   const Backbone curve = BezierBackbone(kPaper3d, 0.02);
-  const std::vector<std::uint8_t> bytes = Encode(SurveyTasks(chain, curve, SchemeParams())[1]);
+  const std::vector<std::uint8_t> bytes = Encode(SurveyTasks(chain, curve, test::ModularParams())[1]);
   for (const size_t cut : {size_t(0), size_t(3), bytes.size() / 2, bytes.size() - 1}) {
     const std::vector<std::uint8_t> part(bytes.begin(), bytes.begin() + cut);
     EXPECT_THROW(DecodeTask(part), std::invalid_argument) << cut;
@@ -181,7 +181,7 @@ TEST(Candidates, FramesSitOnTheCurveAlongItsTangentEquationOnesFirst) {
   const Backbone curve = BezierBackbone(kPaper3d, 0.02);
   Pose X;
   X.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
-  const Segmentation seg = Segment(chain, curve, X, SchemeParams());
+  const Segmentation seg = Segment(chain, curve, X, test::ModularParams());
   const Layers layers = CandidateFrames(curve, seg, FirstCandidates(seg, 4, {2, 2, 2, 2}, 8, true, false));
   ASSERT_EQ(layers.size(), 4u);
   EXPECT_EQ(layers[0].size(), 20u);  // the base: rolls only, as many as a junction's candidates
@@ -206,7 +206,7 @@ TEST(Scheme, EveryControllersLoadIsCountedAndTheMainFitsNothing) {
   const Backbone curve = BezierBackbone(kPaper3d, 0.02);
   Pose X;
   X.R = MinimalRotation(Eigen::Vector3d::UnitX(), curve.tangent(0));
-  SchemeParams p;
+  SchemeParams p = test::ModularParams();
   Scheme scheme(chain, p);
   const SchemeResult r = scheme.Solve(curve, X);
   ASSERT_EQ(r.load.modules.size(), 3u);
@@ -225,7 +225,7 @@ TEST(Scheme, EveryControllersLoadIsCountedAndTheMainFitsNothing) {
 }
 
 TEST(Params, EachStageChecksItsOwnSettings) {
-  SchemeParams p;
+  SchemeParams p = test::ModularParams();
   EXPECT_NO_THROW(p.Check());
   auto fails = [](SchemeParams q, const std::string& key) {
     try {

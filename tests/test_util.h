@@ -60,8 +60,16 @@ inline Backbone SwayingCurve(int tick) {
 
 /// The scheme's settings for a bolted base (its roll not the main controller's to choose), on
 /// `threads` threads: the control loop's.
-inline SchemeParams BoltedParams(int threads) {
+/// The fixed-junction scheme's settings (Method::kModular): what the tests of its stages use.
+inline SchemeParams ModularParams() {
   SchemeParams sp;
+  sp.method = Method::kModular;
+  return sp;
+}
+
+/// The fixed-junction scheme on `threads` threads, the base roll fixed.
+inline SchemeParams BoltedParams(int threads) {
+  SchemeParams sp = ModularParams();
   sp.threads = threads;
   sp.base_roll = false;
   return sp;

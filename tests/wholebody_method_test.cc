@@ -200,20 +200,23 @@ TEST(WholeBodyMethod, DegenerateCurvesGiveFiniteAnswers) {
 }
 
 TEST(WholeBodyMethod, ScenarioSelectsIt) {
-  // scheme.method: wholebody in a scenario file (the shipped one with its method replaced)
+  // the default of a scenario without scheme.method; `method: modular` selects the fixed junctions
   std::ifstream in(test::Source("scenarios/paper_3d.yaml"));
   std::stringstream text;
   text << in.rdbuf();
   std::string yaml = text.str();
-  const std::string from = "method: modular";
-  ASSERT_NE(yaml.find(from), std::string::npos);
-  yaml.replace(yaml.find(from), from.size(), "method: wholebody");
+  ASSERT_EQ(yaml.find("method:"), std::string::npos);
   const std::string model = "model: ../models/scene.xml";
   ASSERT_NE(yaml.find(model), std::string::npos);
   yaml.replace(yaml.find(model), model.size(), "model: " + test::Source("models/scene.xml"));
   test::TempDir dir;
-  std::ofstream(dir / "wholebody.yaml") << yaml;
-  EXPECT_EQ(LoadScenario(dir / "wholebody.yaml").scheme.method, Method::kWholeBody);
+  std::ofstream(dir / "default.yaml") << yaml;
+  EXPECT_EQ(LoadScenario(dir / "default.yaml").scheme.method, Method::kWholeBody);
+  const std::string scheme = "scheme:\n";
+  ASSERT_NE(yaml.find(scheme), std::string::npos);
+  yaml.replace(yaml.find(scheme), scheme.size(), scheme + "  method: modular\n");
+  std::ofstream(dir / "modular.yaml") << yaml;
+  EXPECT_EQ(LoadScenario(dir / "modular.yaml").scheme.method, Method::kModular);
 }
 
 }  // namespace

@@ -22,7 +22,7 @@ SchemeResult Scheme::Solve(const Backbone& curve, const Pose& X_WB, const std::v
 SchemeResult Scheme::SolveFrom(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
                                int inject_fault_module, bool base_roll) {
   if (pipeline_.single) return SolveSingle(curve, X_WB);
-  if (pipeline_.wholebody) return SolveWholeBody(curve, X_WB);
+  if (pipeline_.wholebody) return SolveWholeBody(curve, X_WB, previous, inject_fault_module);
   const auto t0 = std::chrono::steady_clock::now();
   SchemeResult r;
   r.method = params_.method;

@@ -87,9 +87,18 @@ SchemeResult Scheme::FromWholeBody(const Backbone& curve, const wholebody::Whole
   return r;
 }
 
-SchemeResult Scheme::SolveWholeBody(const Backbone& curve, const Pose& X_WB) {
+SchemeResult Scheme::SolveWholeBody(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
+                                    int inject_fault_module) {
   const auto t0 = std::chrono::steady_clock::now();
-  const wholebody::WholeBodyResult wb = wholebody_->Solve(curve, X_WB);  // segments the curve first
+  wholebody_->InjectFault(inject_fault_module);
+  wholebody::WholeBodyResult wb;
+  try {
+    wb = wholebody_->Solve(curve, X_WB);  // segments the curve first
+  } catch (const wholebody::ShootingCallFailed& e) {
+    wholebody_->InjectFault(-1);
+    return HeldWholeBody(curve, X_WB, previous, e);
+  }
+  wholebody_->InjectFault(-1);
   SchemeResult r = FromWholeBody(curve, wb, wholebody_->segmentation(), Load());
   r.solve_seconds = wb.seconds;
   r.seconds = Since(t0);
@@ -102,13 +111,49 @@ SchemeResult Scheme::SolveWholeBody(const Backbone& curve, const Pose& X_WB) {
 SchemeResult Scheme::TrackWholeBody(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous) {
   if (static_cast<int>(previous.q.size()) != chain_.joints()) return SolveWholeBody(curve, X_WB);
   const auto t0 = std::chrono::steady_clock::now();
-  const wholebody::WholeBodyResult wb = wholebody_->TrackFrom(curve, X_WB, previous.q, kTrackRounds, kTrackProximal);
+  wholebody::WholeBodyResult wb;
+  try {
+    wb = wholebody_->TrackFrom(curve, X_WB, previous.q, kTrackRounds, kTrackProximal);
+  } catch (const wholebody::ShootingCallFailed& e) {
+    SchemeResult held = HeldWholeBody(curve, X_WB, &previous.q, e);
+    held.warm = true;
+    held.tick = previous.tick + 1;
+    return held;
+  }
   SchemeResult r = FromWholeBody(curve, wb, wholebody_->segmentation(), Load());
   r.warm = true;
   r.tick = previous.tick + 1;
   r.reference_rms = previous.reference_rms;
   r.solve_seconds = wb.seconds;
   r.seconds = Since(t0);
+  return r;
+}
+
+SchemeResult Scheme::HeldWholeBody(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
+                                   const wholebody::ShootingCallFailed& e) {
+  SchemeResult r;
+  r.method = params_.method;
+  r.base = X_WB;
+  r.segmentation = wholebody_->segmentation();
+  const int n = chain_.joints(), nm = params_.module_joints;
+  r.q = previous && static_cast<int>(previous->size()) == n ? *previous : std::vector<double>(n, 0.0);
+  for (int j = 0; j < static_cast<int>(r.segmentation.kinds.size()); ++j) {
+    ModuleReport mr;
+    mr.kind = r.segmentation.kinds[j];
+    mr.first_joint = j * nm;
+    mr.segment_length = r.segmentation.segment_length[j];
+    ModuleSolution& s = mr.solution;
+    s.index = j;
+    s.q = Eigen::Map<const Eigen::VectorXd>(r.q.data() + j * nm, nm);
+    s.q_fit = s.q;
+    const bool moving = mr.kind != ModuleKind::kUncontrolled;
+    s.status = moving ? SolveStatus::kFailed : SolveStatus::kNotRun;
+    s.message = j == e.module ? e.why : "module " + std::to_string(e.module + 1) + " did not answer: its target kept";
+    r.modules.push_back(mr);
+    r.load.modules.push_back(Load());
+  }
+  r.all_met = false;
+  Measure(curve, &r);
   return r;
 }
 

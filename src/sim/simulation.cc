@@ -132,6 +132,11 @@ void Simulation::SetUpMeasures() {
     goal_point_ = curve_.point(seg.end_index[last_full_]);
   else
     goal_point_ = curve_.point(curve_.size() - 1);
+  if (result_.method == Method::kWholeBody && last_full_ >= 0 && !result_.junctions.empty()) {
+    // the whole-body tip slides along the curve: its goal is the curve point where it was put
+    const Eigen::Vector3d& tip = result_.junctions.back().frame.p;
+    goal_point_ = curve_.NearestSmooth(tip, curve_.Nearest(tip)).point;
+  }
 }
 
 void Simulation::SetKinematicTargets(const std::vector<double>& q) {

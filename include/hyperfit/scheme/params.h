@@ -10,13 +10,13 @@ constexpr double kDeg = M_PI / 180.0;
 
 /// The pipeline variants (paper section 2 and the baselines it is compared with).
 enum class Method {
-  kModular,  // candidate junctions, survey, choice, bounded WLN, refinement, repair (default)
+  kModular,  // fixed junctions: candidate junctions, survey, choice, bounded WLN, refinement, repair
   kPaper,    // the paper as written: Eq. 1's frames, fit, clamped WLN
   kSingle,   // one controller: a grid fit of the whole robot along the whole curve, no WLN
   kFitOnly,  // Eq. 1's segments, per-module fit, no WLN
   kWlnOnly,  // Eq. 1's frames, WLN from the straight pose, no fit
   kWholeBody,  // the whole-body shape solver: multiple shooting over the modules, the junction
-               // frames shared variables (hyperfit/scheme/wholebody/solver.h)
+               // frames shared variables (hyperfit/scheme/wholebody/solver.h); the default
 };
 const char* ToString(Method m);
 /// Parses "modular", "paper", "single", "fit-only", "wln-only", "wholebody"; throws
@@ -70,7 +70,7 @@ struct CandidateParams {
 
 /// Everything the scheme needs besides the robot and the curve.
 struct SchemeParams {
-  Method method = Method::kModular;
+  Method method = Method::kWholeBody;
   int module_joints = 8;  // joints per module
   double epsilon = 0.05;  // Eq. 1 threshold (model units)
   FitParams fit;

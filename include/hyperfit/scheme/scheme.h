@@ -231,14 +231,20 @@ class Scheme {
   SchemeResult SolveSingle(const Backbone& curve, const Pose& X_WB);
 
   // --- the whole-body shape solver (src/scheme/wholebody_solve.cc) ---
-  // the solver's best of its starts, reported as a scheme result
-  SchemeResult SolveWholeBody(const Backbone& curve, const Pose& X_WB);
+  // the solver's best of its starts, reported as a scheme result (module inject_fault_module's
+  // controller throws: testing)
+  SchemeResult SolveWholeBody(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous = nullptr,
+                              int inject_fault_module = -1);
   // a control tick: a few proximal whole-body rounds from previous.q
   SchemeResult TrackWholeBody(const Backbone& curve, const Pose& X_WB, const SchemeResult& previous);
   // the result of a whole-body answer: modules, reached junctions, loads; `main` is the main
   // controller's work outside the solver (the segmentation)
   SchemeResult FromWholeBody(const Backbone& curve, const wholebody::WholeBodyResult& wb, const Segmentation& seg,
                              const Load& main) const;
+  // a whole-body solve whose module call failed: every moving module keeps its previous target
+  // (the rounds need them all), the failed one says why
+  SchemeResult HeldWholeBody(const Backbone& curve, const Pose& X_WB, const std::vector<double>* previous,
+                             const wholebody::ShootingCallFailed& e);
 
   // --- the module controllers' calls and the reports (src/scheme/scheme.cc) ---
   // the module tasks of `layers`, one per module, in `mode`

@@ -13,12 +13,13 @@ ShootingReply ShootingWorker::Answer(const ShootingCall& call) {
   const double t0 = ThreadCpuSeconds();
   try {
     if (call.module != module_.task().index) throw std::invalid_argument("a call for another module");
+    if (call.inject_fault) throw std::runtime_error("injected fault");
     r.state = call.state;
     Step(call, &r);
     r.ok = true;
   } catch (const std::exception& e) {
     r.ok = false;
-    r.error = "module " + std::to_string(call.module + 1) + ": " + e.what();
+    r.error = e.what();
   }
   r.load.cpu_seconds = ThreadCpuSeconds() - t0;
   return r;

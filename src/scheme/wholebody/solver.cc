@@ -41,6 +41,8 @@ WholeBodySolver::WholeBodySolver(Chain chain, WholeBodyParams params, ModuleExec
   UseExecutor(executor);
 }
 
+void WholeBodySolver::InjectFault(int module) { fault_module_ = module; }
+
 void WholeBodySolver::UseExecutor(ModuleExecutor* executor) {
   if (!executor && !own_executor_) {
     own_pool_ = std::make_unique<ThreadPool>(std::max(1, params_.threads));
@@ -87,7 +89,7 @@ const std::vector<ShootingReply>& WholeBodySolver::Call() {
   executor_->Shoot(setup_, calls_, &replies_);
   for (size_t i = 0; i < calls_.size(); ++i) {
     const ShootingReply& r = replies_[i];
-    if (!r.ok) throw std::runtime_error("whole-body module controller: " + r.error);
+    if (!r.ok) throw ShootingCallFailed(calls_[i].module, r.error);
     loads_[calls_[i].module] += r.load;
   }
   return replies_;
@@ -99,6 +101,7 @@ ShootingCall& WholeBodySolver::NewCall(ShootingKind kind, int module, const Shoo
   c.kind = kind;
   c.module = module;
   c.state = state;
+  c.inject_fault = module == fault_module_;
   return c;
 }
 

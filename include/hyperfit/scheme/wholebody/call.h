@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,7 @@ struct ShootingCall {
   NodeValue end;
   double mu = 0;            // ... the damping on its joints
   double tolerance = 0;     // kPlaceTip: the tip's distance to the curve
+  bool inject_fault = false;  // testing: the controller throws (fault handling)
 };
 
 /// A module controller's answer: the step's results, or why there are none.
@@ -64,6 +66,16 @@ struct ShootingReply {
   Pose fit_end;         // kFit: the frame after its last fitted joint, as the fit composed it
   int fit_next = 0;     // ... and the curve point the next joint's bracket starts from
   Load load;            // the call's CPU and link-end evaluations
+};
+
+/// A module controller gave no answer (it threw, missed its deadline, or its rank is late): a
+/// whole-body solve cannot go on without every module.
+struct ShootingCallFailed : std::runtime_error {
+  ShootingCallFailed(int module_index, const std::string& reason)
+      : std::runtime_error("module " + std::to_string(module_index + 1) + ": " + reason),
+        module(module_index), why(reason) {}
+  int module;       // 0-based
+  std::string why;  // the controller's or the executor's words
 };
 
 /// One module controller's workspace for the calls of one setup.

@@ -74,6 +74,9 @@ class WholeBodySolver {
   WholeBodySolver(Chain chain, WholeBodyParams params, ModuleExecutor* executor = nullptr);
   /// Where the module controllers run from now on (nullptr: the solver's own threads).
   void UseExecutor(ModuleExecutor* executor);
+  /// Testing: module `module`'s controller throws on every call from now on (-1: none). A
+  /// solve or tick whose module call fails throws ShootingCallFailed.
+  void InjectFault(int module);
   const Chain& chain() const { return chain_; }
   const WholeBodyParams& params() const { return params_; }
   /// Eq. 1's segmentation of the last solve's curve (which modules move).
@@ -130,6 +133,7 @@ class WholeBodySolver {
   std::unique_ptr<ThreadPool> own_pool_;  // when the caller gives no executor
   std::unique_ptr<ModuleExecutor> own_executor_;
   ModuleExecutor* executor_ = nullptr;
+  int fault_module_ = -1;  // testing: this module's calls fail
   Segmentation seg_;
   Pose X_WB_;
   ShootingSetup setup_;  // the moving modules' tasks and the curve
