@@ -229,9 +229,9 @@ def main():
         ours, plain = g(f"scheme/{c}d/modular_serial/k:2"), g(f"scheme/{c}d/modular_plain/k:2")
         one, eq1 = g(f"scheme/{c}d/modular_candidates_one_start/k:2"), g(f"scheme/{c}d/modular_eq1_junctions/k:2")
         if ours and plain:
-            target_row(f"default (candidate junctions, extra starts) / plain modular (Eq. 1's junctions, one start), "
+            target_row(f"modular (candidate junctions, extra starts) / plain modular (Eq. 1's junctions, one start), "
                        f"whole solve, {c}-D, k = 2", fmt(ours / plain), "<= 2", ours / plain <= 2,
-                       f"all met: default {fmt(g(f'scheme/{c}d/modular_serial/k:2', 'all_met'))}, "
+                       f"all met: modular {fmt(g(f'scheme/{c}d/modular_serial/k:2', 'all_met'))}, "
                        f"plain {fmt(g(f'scheme/{c}d/modular_plain/k:2', 'all_met'))}; candidates alone "
                        f"{fmt(one / plain) if one else '-'}x, extra starts alone {fmt(eq1 / plain) if eq1 else '-'}x")
     a = g("alloc/solve/modular_serial", "mallocs_per_call")
@@ -451,7 +451,7 @@ def main():
 
     w("### Candidates and extra starts (k = 2, one thread)")
     w()
-    w("`modular_serial` is the default (candidate junctions; `refine.starts` random starts for a "
+    w("`modular_serial` is the fixed-junction scheme as shipped (candidate junctions; `refine.starts` random starts for a "
       "module that misses its end); "
       "`modular_plain` solves Eq. 1's junctions (six constraints each) with one start; "
       "`modular_candidates_one_start` and `modular_eq1_junctions` add one of the two alone.")

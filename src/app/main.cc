@@ -72,7 +72,7 @@ void AddOverrides(CLI::App* c, Options* op) {
       ->capture_default_str();
   c->add_option("--mpi-lost", op->mpi_lost, "--mpi: seconds without an answer after which a module rank counts as gone")
       ->capture_default_str();
-  c->add_option("--method", o.method, "modular | paper | single | fit-only | wln-only | wholebody");
+  c->add_option("--method", o.method, "wholebody | modular | paper | single | fit-only | wln-only (default: the scenario's; wholebody)");
   op->k_opts.push_back(c->add_option("--k", o.k, "joints fitted at the same time (1..6)"));
   op->thread_opts.push_back(c->add_option("--threads", o.threads, "module-controller threads (0: all cores)"));
   c->add_option("--junctions", o.junctions, "paper (Eq. 1's junctions only) | candidates (the scenario's candidates; default)");
@@ -111,7 +111,7 @@ CLI::App* AddStudy(CLI::App& app, Options* op) {
   study->add_option("--scenario", st.scenario, "robot and scheme settings (the curve is replaced)")->capture_default_str();
   study->add_option("--curves", st.curves, "number of random curves")->capture_default_str();
   study->add_option("--seed", st.seed, "random seed")->capture_default_str();
-  study->add_option("--method", st.method, "modular | paper | single | fit-only | wln-only | wholebody (default: the scenario's)");
+  study->add_option("--method", st.method, "wholebody | modular | paper | single | fit-only | wln-only (default: the scenario's)");
   study->add_option("--k", st.k, "joints fitted at the same time (default: the scenario's)");
   study->add_option("--junctions", st.junctions, "paper (Eq. 1's only) | candidates (default: the scenario's)");
   study->add_option("--shifts", st.shifts, "junction candidates: positions on each side of Eq. 1's")->check(CLI::Range(0, 20));

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <map>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -215,12 +216,16 @@ class RankControllers {
       return kErrorAnswer;
     }
   }
-  // a new whole-body setup: the workers of this rank's modules
+  // a new whole-body setup: the workers of this rank's modules (the oldest setup dropped
+  // when kKeptSetups are kept)
   void Setup(const std::vector<std::uint8_t>& in) {
-    setup_ = std::make_unique<wholebody::ShootingSetup>(wholebody::DecodeSetup(in));
-    workers_.clear();
-    for (int j = 0; j < static_cast<int>(setup_->tasks.size()); ++j)
-      workers_.push_back(Mine(j) ? std::make_unique<wholebody::ShootingWorker>(*setup_, j) : nullptr);
+    Kept k;
+    k.setup = std::make_unique<wholebody::ShootingSetup>(wholebody::DecodeSetup(in));
+    for (int j = 0; j < static_cast<int>(k.setup->tasks.size()); ++j)
+      k.workers.push_back(Mine(j) ? std::make_unique<wholebody::ShootingWorker>(*k.setup, j) : nullptr);
+    const std::uint64_t id = k.setup->id;
+    setups_[id] = std::move(k);
+    if (static_cast<int>(setups_.size()) > wholebody::kKeptSetups) setups_.erase(setups_.begin());
   }
   double controller_cpu = 0;
 
@@ -242,17 +247,22 @@ class RankControllers {
   std::uint32_t Shoot(const std::vector<std::uint8_t>& in, std::vector<std::uint8_t>* out) {
     const wholebody::ShootingCall call = wholebody::DecodeCall(in);
     const int j = call.module;
-    if (!setup_ || j < 0 || j >= static_cast<int>(workers_.size()) || !workers_[j])
-      throw std::invalid_argument("module " + std::to_string(j) + " is not this rank's in its setup");
-    const wholebody::ShootingReply reply = workers_[j]->Answer(call);
+    const auto kept = setups_.find(call.setup);
+    if (kept == setups_.end() || j < 0 || j >= static_cast<int>(kept->second.workers.size()) ||
+        !kept->second.workers[j])
+      throw std::invalid_argument("module " + std::to_string(j + 1) + " is not this rank's in its setup");
+    const wholebody::ShootingReply reply = kept->second.workers[j]->Answer(call);
     controller_cpu += reply.load.cpu_seconds;
     *out = wholebody::Encode(reply);
     return kShootingAnswer;
   }
+  struct Kept {
+    std::unique_ptr<wholebody::ShootingSetup> setup;
+    std::vector<std::unique_ptr<wholebody::ShootingWorker>> workers;  // per module: this rank's
+  };
   const int rank_, ranks_;
   ModuleController controller_;
-  std::unique_ptr<wholebody::ShootingSetup> setup_;
-  std::vector<std::unique_ptr<wholebody::ShootingWorker>> workers_;
+  std::map<std::uint64_t, Kept> setups_;  // by id: the oldest first
 };
 
 }  // namespace
@@ -570,7 +580,7 @@ void MpiExecutor::Shoot(const wholebody::ShootingSetup& setup, const std::vector
   for (const wholebody::ShootingCall& c : calls) requests.push_back({c.module, wholebody::Encode(c)});
   std::unique_lock<std::mutex> lock(mutex_);
   if (!lost_.empty()) throw ModuleControllerLost(lost_);
-  if (setup.id != setup_sent_) {
+  if (std::find(setups_sent_.begin(), setups_sent_.end(), setup.id) == setups_sent_.end()) {
     // every rank gets the setup once, before its calls (MPI keeps one sender's order): no answer
     RequestHeader h;
     h.kind = kShootingSetup;
@@ -579,7 +589,8 @@ void MpiExecutor::Shoot(const wholebody::ShootingSetup& setup, const std::vector
       h.id = next_id_++;
       Post(r, WithHeader(h, bytes));
     }
-    setup_sent_ = setup.id;
+    setups_sent_.push_back(setup.id);
+    if (static_cast<int>(setups_sent_.size()) > wholebody::kKeptSetups) setups_sent_.pop_front();
   }
   const std::vector<Answer> answers = Exchange(kShootingCall, requests, lock);
   replies->assign(calls.size(), wholebody::ShootingReply{});

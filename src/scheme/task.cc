@@ -113,7 +113,7 @@ void Fields(A& a, wholebody::ShootingSetup& s) {
 }
 template <class A>
 void Fields(A& a, wholebody::ShootingCall& c) {
-  a(c.kind), a(c.module), a(c.state), a(c.first), a(c.last), a(c.fit), a(c.fit_joints), a(c.alpha), a(c.dq);
+  a(c.kind), a(c.setup), a(c.module), a(c.state), a(c.first), a(c.last), a(c.fit), a(c.fit_joints), a(c.alpha), a(c.dq);
   a(c.dx_start), a(c.dx_end), a(c.model), a(c.has_end), a(c.end), a(c.mu), a(c.tolerance), a(c.inject_fault);
 }
 template <class A>

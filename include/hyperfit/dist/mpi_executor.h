@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -156,7 +157,7 @@ class MpiExecutor : public ModuleExecutor {
   std::vector<int> pids_;        // per rank: its process id, on this host (else 0)
   std::string lost_;
   bool stopped_ = false;
-  std::uint64_t setup_sent_ = 0;  // the whole-body setup the ranks have
+  std::deque<std::uint64_t> setups_sent_;  // the whole-body setups the ranks keep (kKeptSetups)
   // the tick's counters
   std::vector<MpiRankStats> tick_base_;
   std::vector<char> tick_late_;  // per module

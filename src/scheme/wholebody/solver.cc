@@ -99,6 +99,7 @@ ShootingCall& WholeBodySolver::NewCall(ShootingKind kind, int module, const Shoo
   calls_.emplace_back();
   ShootingCall& c = calls_.back();
   c.kind = kind;
+  c.setup = setup_.id;
   c.module = module;
   c.state = state;
   c.inject_fault = module == fault_module_;

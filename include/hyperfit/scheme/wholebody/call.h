@@ -18,6 +18,10 @@
 
 namespace hyperfit::wholebody {
 
+/// Setups a module rank keeps at once: solves that share the ranks (a study's jobs) each have
+/// their own, and a call names its setup.
+constexpr int kKeptSetups = 64;
+
 /// What a solve gives every module controller once: the moving modules' tasks and the curve.
 struct ShootingSetup {
   std::uint64_t id = 0;             // which setup a call belongs to (a new one per solve or tick)
@@ -40,6 +44,7 @@ enum class ShootingKind {
 /// One call to module `module`, with everything the step needs besides the setup.
 struct ShootingCall {
   ShootingKind kind = ShootingKind::kLinearise;
+  std::uint64_t setup = 0;  // the setup it belongs to (ShootingSetup::id)
   int module = 0;
   ShootingState state;  // its variables
   int first = 0, last = 0;  // kFit, kNear: curve points
