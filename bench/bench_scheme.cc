@@ -132,10 +132,9 @@ void SingleFit(benchmark::State& state, const Problem& p, int k) {
   state.counters["evals"] = Counter(evals, Counter::kAvgIterations);
 }
 
-}  // namespace
-
-void RegisterSchemeBenchmarks() {
-  // fit vs k and grid step (5 deg is the paper's; 10 and 2.5 bracket it)
+// fit vs k and grid step (5 deg is the paper's; 10 and 2.5 bracket it), and exhaustive (no
+// branch-and-bound): the operation count of Eq. 13
+void RegisterFits() {
   for (int k = 1; k <= 4; ++k) {
     for (int step : {100, 50, 25}) {
       if (k == 4 && step == 25) continue;  // minutes per fit
@@ -145,7 +144,6 @@ void RegisterSchemeBenchmarks() {
       if (k == 4) b->MinTime(0.3);
     }
   }
-  // exhaustive (no branch-and-bound): the operation count of Eq. 13
   for (int k = 1; k <= 4; ++k) {
     const int step = k == 4 ? 100 : 50;
     auto* b = benchmark::RegisterBenchmark(("fit/exhaustive/k:" + std::to_string(k) + "/step:" + std::to_string(step)).c_str(),
@@ -153,9 +151,11 @@ void RegisterSchemeBenchmarks() {
     b->Unit(benchmark::kMicrosecond)->UseRealTime();
     if (k >= 3) b->MinTime(0.3);
   }
+}
 
-  // the scheme on the paper curves: modular and whole-body serial / parallel (threads = cores),
-  // single
+// the scheme on the paper curves: modular and whole-body serial / parallel (threads = cores),
+// single
+void RegisterPaperSolves() {
   for (int curve : {2, 3}) {
     for (int k = 1; k <= 3; ++k) {
       for (const Variant& v : Variants()) {
@@ -167,10 +167,12 @@ void RegisterSchemeBenchmarks() {
       }
     }
   }
+}
 
-  // the target "within 2x of the plain modular scheme": the default (planned junctions, extra
-  // starts) side by side with the plain scheme (Eq. 1's junctions, one start per module) and
-  // with each addition alone, serial, k = 2
+// the target "within 2x of the plain modular scheme": the shipped fixed-junction scheme
+// (planned junctions, extra starts) side by side with the plain scheme (Eq. 1's junctions, one
+// start per module) and with each addition alone, serial, k = 2
+void RegisterPlainModular() {
   struct Plain {
     const char* name;
     bool candidates;
@@ -189,8 +191,11 @@ void RegisterSchemeBenchmarks() {
       b->Unit(benchmark::kMicrosecond)->UseRealTime();
     }
   }
+}
 
-  // scaling in the number of joints: 8-joint modules, helix of the robot's length, k = 2
+// scaling in the number of joints (8-joint modules, helix of the robot's length, k = 2), and
+// module size at 24 joints (paper 2-D curve, k = 2, one thread)
+void RegisterScaling() {
   for (int n : {24, 48, 96, 192, 384}) {
     for (const Variant& v : Variants()) {
       if (v.method == Method::kSingle && n > kMaxModuleJoints) continue;  // see SingleFit
@@ -201,14 +206,11 @@ void RegisterSchemeBenchmarks() {
       b->Unit(benchmark::kMillisecond)->UseRealTime();
     }
   }
-
   for (int n : {24, 48, 96, 192, 384}) {
     auto* b = benchmark::RegisterBenchmark(("scale/joints:" + std::to_string(n) + "/single_fit").c_str(),
                                            [=](benchmark::State& s) { SingleFit(s, HelixSnake(n), 2); });
     b->Unit(benchmark::kMillisecond)->UseRealTime();
   }
-
-  // module size at 24 joints (paper 2-D curve, k = 2, one thread)
   for (int nm : {8, 12, 24}) {
     auto* b = benchmark::RegisterBenchmark(("module_size/2d/joints:" + std::to_string(nm)).c_str(),
                                            [=](benchmark::State& s) {
@@ -216,6 +218,15 @@ void RegisterSchemeBenchmarks() {
                                            });
     b->Unit(benchmark::kMicrosecond)->UseRealTime();
   }
+}
+
+}  // namespace
+
+void RegisterSchemeBenchmarks() {
+  RegisterFits();
+  RegisterPaperSolves();
+  RegisterPlainModular();
+  RegisterScaling();
 }
 
 }  // namespace hyperfit::bench

@@ -267,30 +267,59 @@ class RankControllers {
 
 }  // namespace
 
+namespace {
+
+// one look for a request from rank 0: 1 when `in` holds one, 0 when none has come, -1 on an
+// MPI error
+int ReceiveRequest(std::vector<std::uint8_t>* in) {
+  int flag = 0;
+  MPI_Status st;
+  if (MPI_Iprobe(0, kRequestTag, MPI_COMM_WORLD, &flag, &st) != MPI_SUCCESS) return -1;
+  if (!flag) return 0;
+  int n = 0;
+  MPI_Get_count(&st, MPI_BYTE, &n);
+  in->resize(static_cast<size_t>(std::max(0, n)));
+  return MPI_Recv(in->data(), n, MPI_BYTE, 0, kRequestTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE) == MPI_SUCCESS ? 1 : -1;
+}
+
+// a module rank's answers so far, which every answer carries
+struct Sent {
+  std::int64_t messages = 0, bytes = 0;
+};
+
+// the answer to rank 0 with the rank's counters; false on an MPI error
+bool SendReply(ReplyHeader rp, const std::vector<std::uint8_t>& payload, Sent* sent) {
+  ++sent->messages;
+  sent->bytes += static_cast<std::int64_t>(sizeof rp + payload.size());
+  rp.messages_sent = sent->messages;
+  rp.bytes_sent = sent->bytes;
+  const std::vector<std::uint8_t> out = WithHeader(rp, payload);
+  return MPI_Send(out.data(), static_cast<int>(out.size()), MPI_BYTE, 0, kReplyTag, MPI_COMM_WORLD) == MPI_SUCCESS;
+}
+
+}  // namespace
+
 int MpiSession::Serve() {
   RankControllers controllers(rank_, size_);
   const Fault fault = FaultFor(rank_);
   long calls = 0;
-  std::int64_t messages_sent = 0, bytes_sent = 0;
+  Sent sent;
   std::vector<std::uint8_t> in;
   Clock::time_point last = Clock::now();
   for (;;) {
-    int flag = 0;
-    MPI_Status st;
-    if (MPI_Iprobe(0, kRequestTag, MPI_COMM_WORLD, &flag, &st) != MPI_SUCCESS) return 1;
-    if (!flag) {
+    const int got = ReceiveRequest(&in);
+    if (got < 0) return 1;
+    if (got == 0) {
       Backoff(last);
       continue;
     }
-    int n = 0;
-    MPI_Get_count(&st, MPI_BYTE, &n);
-    in.resize(static_cast<size_t>(std::max(0, n)));
-    if (MPI_Recv(in.data(), n, MPI_BYTE, 0, kRequestTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE) != MPI_SUCCESS) return 1;
     const Clock::time_point t0 = Clock::now();
     RequestHeader rq;
     ReplyHeader rp;
     std::vector<std::uint8_t> payload;
-    if (!ReadHeader(in, &rq)) {
+    const bool request = ReadHeader(in, &rq);
+    const std::vector<std::uint8_t> body(in.begin() + (request ? sizeof rq : 0), in.end());
+    if (!request) {
       rp.kind = kErrorAnswer;
       const std::string why = "module rank " + std::to_string(rank_) + ": a message that is not a request";
       payload.assign(why.begin(), why.end());
@@ -300,7 +329,7 @@ int MpiSession::Serve() {
       return 0;
     } else if (rq.kind == kShootingSetup) {
       try {
-        controllers.Setup(std::vector<std::uint8_t>(in.begin() + sizeof rq, in.end()));
+        controllers.Setup(body);
       } catch (const std::exception&) {
         // the calls of this setup will say so
       }
@@ -312,19 +341,13 @@ int MpiSession::Serve() {
       if (fault.what == Fault::kKill && calls == fault.call) ::kill(::getpid(), SIGKILL);
       if (fault.what == Fault::kDelay && calls == fault.call)
         std::this_thread::sleep_for(std::chrono::duration<double>(fault.seconds));
-      rp.kind = controllers.Answer(rq.kind, std::vector<std::uint8_t>(in.begin() + sizeof rq, in.end()), &payload);
+      rp.kind = controllers.Answer(rq.kind, body, &payload);
     }
     rp.id = rq.id;
     rp.cpu_seconds = ProcessCpuSeconds();
     rp.controller_cpu_seconds = controllers.controller_cpu;
     rp.service_seconds = Since(t0);
-    ++messages_sent;
-    bytes_sent += static_cast<std::int64_t>(sizeof rp + payload.size());
-    rp.messages_sent = messages_sent;
-    rp.bytes_sent = bytes_sent;
-    const std::vector<std::uint8_t> out = WithHeader(rp, payload);
-    if (MPI_Send(out.data(), static_cast<int>(out.size()), MPI_BYTE, 0, kReplyTag, MPI_COMM_WORLD) != MPI_SUCCESS)
-      return 1;
+    if (!SendReply(rp, payload, &sent)) return 1;
     last = Clock::now();
   }
 }

@@ -57,11 +57,6 @@ NodeVector Difference(const Pose& X, const Pose& Y) {
 ShootingModule::ShootingModule(ShootingTask task)
     : task_(std::move(task)), data_(task_.chain), J_(6, task_.chain.joints()), Jp_(3, task_.chain.joints()) {}
 
-Pose ShootingModule::End(const ShootingState& s) {
-  ForwardKinematics(task_.chain, s.start, s.q.data(), &data_);
-  return data_.frames.back();
-}
-
 void ShootingModule::InitNear(const Backbone& curve, int from, ShootingState* s) {
   ForwardKinematics(task_.chain, s->start, s->q.data(), &data_);
   int prev = std::clamp(from, 0, curve.size() - 2);
@@ -282,15 +277,6 @@ void Forward(const std::vector<ModuleModel>& models, RiccatiStep* step) {
     step->lambda[j] = ms.start.Vxx * dx + ms.start.vx;
     if (j + 1 < M) dx = models[j].gap + models[j].F * dx + models[j].G * step->dq[j];
   }
-}
-
-void Riccati(const std::vector<ModuleModel>& models, const std::vector<ShootingState>& states,
-             const std::vector<ShootingTask>& tasks, double mu, RiccatiStep* step) {
-  const int M = static_cast<int>(models.size());
-  step->modules.resize(M);
-  for (int j = M - 1; j >= 0; --j)
-    Condense(tasks[j], models[j], states[j], j + 1 < M ? &step->modules[j + 1].start : nullptr, mu, &step->modules[j]);
-  Forward(models, step);
 }
 
 }  // namespace hyperfit::wholebody

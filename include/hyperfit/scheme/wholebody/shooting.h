@@ -1,8 +1,9 @@
 // The whole robot's best shape by multiple shooting: the modules are the shooting intervals,
 // the junction frames the nodes. Each module controller linearises its own interval (its link
-// ends' distances to the curve, its end frame against the next node) and condenses it into a
-// few hundred doubles; the main controller joins them by a backward Riccati recursion over the
-// junctions and a forward pass that closes the gaps.
+// ends' distances to the curve, its end frame against the next node), and on the backward
+// Riccati recursion condenses its own joints given its end node's value (6 x 6), which the main
+// controller carries from module to module; the main controller's forward pass over the
+// junctions then closes the gaps.
 #pragma once
 
 #include <vector>
@@ -79,8 +80,6 @@ class ShootingModule {
   /// Moves the tip (the last link end) onto its nearest curve point, within `tolerance`, by
   /// least-change steps of the joints (those at a limit held); the last module's final step.
   void PlaceTip(const Backbone& curve, double tolerance, ShootingState* s);
-  /// The module's end frame at `s` (world).
-  Pose End(const ShootingState& s);
 
  private:
   void Residuals(const Backbone& curve, ShootingState* s, ModuleModel* m, bool jacobians);
@@ -125,10 +124,5 @@ struct RiccatiStep {
 };
 /// The forward pass over `step->modules` (already condensed): each node's step, each module's.
 void Forward(const std::vector<ModuleModel>& models, RiccatiStep* step);
-
-/// The whole recursion in one place (a test's and a benchmark's): every module condensed from
-/// the tip back, then the forward pass.
-void Riccati(const std::vector<ModuleModel>& models, const std::vector<ShootingState>& states,
-             const std::vector<ShootingTask>& tasks, double mu, RiccatiStep* step);
 
 }  // namespace hyperfit::wholebody

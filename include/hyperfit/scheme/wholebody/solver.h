@@ -101,7 +101,7 @@ class WholeBodySolver {
   // the moving modules' tasks for this curve (Eq. 1's segmentation says which move)
   void Setup(const Backbone& curve, const Pose& X_WB);
   // the calls in calls_, run by the executor; their loads charged to their modules. Throws
-  // std::runtime_error when a module controller failed
+  // ShootingCallFailed when a module controller gave no answer
   const std::vector<ShootingReply>& Call();
   ShootingCall& NewCall(ShootingKind kind, int module, const ShootingState& state);  // appended to calls_
   // module starts from q: nodes from the forward kinematics, near points walked along
